@@ -1,0 +1,41 @@
+stages:
+  simulate:
+    cmd: python stages/simulate.py
+    deps:
+      - stages/simulate.py
+      - src/drillpinn/sim
+      - src/drillpinn/data/dataset.py
+      - src/drillpinn/config.py
+      - src/drillpinn/pipeline.py
+    params:
+      - simulate.seed
+      - simulate.n_wells
+      - simulate.length_min
+      - simulate.length_max
+      - simulate.mu_s_min
+      - simulate.mu_s_max
+      - simulate.ratio_min
+      - simulate.ratio_max
+      - simulate.omega_c
+      - simulate.rpm
+      - simulate.duration
+      - simulate.surface_rate_hz
+      - simulate.well
+      - simulate.variant
+      - simulate.n_cells
+      - simulate.label_dt
+      - simulate.label_depths
+    outs:
+      - data/sim
+  split:
+    cmd: python stages/split.py
+    deps:
+      - stages/split.py
+      - data/sim
+      - src/drillpinn/data/split.py
+      - src/drillpinn/pipeline.py
+    params:
+      - split.seed
+      - split.val_fraction
+    outs:
+      - data/split

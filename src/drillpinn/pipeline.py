@@ -1,0 +1,86 @@
+"""Stage entry points shared by `stages/*.py`, the `drillpinn` command and the tests.
+
+Each `run_<stage>` takes its typed config and paths, does the work, writes its outputs
+atomically (built in a temporary sibling, swapped in complete) and returns the figures it logs.
+`tracked_stage` wraps one in an MLflow run with the stage's params, the git commit and the
+dataset hash.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import time
+from collections.abc import Iterator
+from pathlib import Path
+from typing import Any
+
+from drillpinn import tracking
+from drillpinn.config import SimulateConfig, SplitConfig
+from drillpinn.io import atomic_dir
+
+DATA_DIR = Path("data/sim")
+SPLIT_DIR = Path("data/split")
+
+
+def run_simulate(cfg: SimulateConfig, out_dir: Path, progress: bool = True) -> dict[str, float]:
+    """Generate the dataset into `out_dir` (replaced only once complete); returns sizes."""
+    from tqdm import tqdm
+
+    from drillpinn.data.dataset import dataset_sizes, generate, write_dataset
+
+    t0 = time.perf_counter()
+    with tqdm(total=cfg.n_wells, unit="well", desc="simulate", disable=not progress) as bar:
+        ds = generate(cfg, on_progress=bar.update)
+    sim_s = time.perf_counter() - t0
+    out_dir.parent.mkdir(parents=True, exist_ok=True)
+    with atomic_dir(out_dir) as tmp:
+        write_dataset(ds, tmp)
+    sizes = dataset_sizes(ds)
+    sizes.update(simulate_s=round(sim_s, 3), write_s=round(time.perf_counter() - t0 - sim_s, 3),
+                 cell_updates_per_s=ds.meta["cell_updates"] / sim_s)
+    return sizes
+
+
+def run_split(cfg: SplitConfig, data_dir: Path, out_dir: Path) -> dict[str, float]:
+    """Split the wells and fit the normaliser on the training wells."""
+    from drillpinn.data.dataset import read_dataset
+    from drillpinn.data.split import Normaliser, split_wells, write_split
+
+    t0 = time.perf_counter()
+    ds = read_dataset(data_dir)
+    split = split_wells(ds.n_wells, cfg.val_fraction, cfg.seed)
+    norm = Normaliser.fit(ds, split.train)
+    out_dir.parent.mkdir(parents=True, exist_ok=True)
+    with atomic_dir(out_dir) as tmp:
+        write_split(tmp, split, norm)
+    return {"n_train": len(split.train), "n_val": len(split.val),
+            "split_s": round(time.perf_counter() - t0, 3)}
+
+
+@contextlib.contextmanager
+def tracked_stage(
+    stage: str,
+    section: dict[str, Any],
+    root: Path,
+    uri: str | None = None,
+    data_dir: Path | None = None,
+) -> Iterator[dict[str, float]]:
+    """MLflow run for one stage; the caller fills the yielded dict with metrics to log.
+
+    Tags: `stage`, `git_commit`, and `dataset_hash` of `data_dir` when it exists (at the end,
+    so the simulate stage tags the data it just wrote).
+    """
+    import mlflow
+
+    from drillpinn.data.dataset import directory_hash
+
+    tracking.configure(tracking.tracking_uri(root, uri), root)
+    metrics: dict[str, float] = {}
+    t0 = time.perf_counter()
+    with tracking.tracked_run(stage, params={stage: section},
+                              tags={"stage": stage, "git_commit": tracking.git_commit(root)}):
+        yield metrics
+        metrics[f"{stage}_wall_s"] = round(time.perf_counter() - t0, 3)
+        mlflow.log_metrics({k: float(v) for k, v in metrics.items()})
+        if data_dir is not None and Path(data_dir).is_dir():
+            mlflow.set_tag("dataset_hash", directory_hash(data_dir))

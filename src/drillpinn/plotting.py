@@ -1,0 +1,135 @@
+"""Figures of a simulated run: surface signals and the ω(t, x) space-time map.
+
+matplotlib is imported inside the functions (the CLI must start fast) and figures are built on
+the Agg canvas directly, without pyplot, so no global backend or figure registry is involved.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from drillpinn.io import atomic_open
+
+if TYPE_CHECKING:
+    from matplotlib.figure import Figure
+
+RAD_S_TO_RPM = 60 / (2 * math.pi)
+SAVE_FORMATS = ("png", "pdf", "svg")
+
+
+def figure_run(
+    *,
+    t: np.ndarray,
+    omega_td: np.ndarray,
+    tau_m: np.ndarray,
+    t_field: np.ndarray,
+    x: np.ndarray,
+    omega: np.ndarray,
+    length: float,
+    mu_s: float,
+    mu_k: float,
+    rpm: float,
+    variant: str,
+    well: str = "wellB",
+    omega_sp: np.ndarray | None = None,
+    bha_top: float | None = None,
+) -> Figure:
+    """Three stacked panels sharing the time axis.
+
+    Args:
+        t: outer-step times (time,) [s]; omega_td (time,) [rad/s]; tau_m (time,) [N m].
+        t_field: field times (field_time,) [s]; x: field depths (depth,) [m], non-decreasing;
+            omega: ω (field_time, depth) [rad/s].
+        length, mu_s, mu_k, rpm, variant, well: run description for the title.
+        omega_sp: optional PI set-point (time,) [rad/s], drawn dashed.
+        bha_top: optional depth of the pipe/BHA interface [m], marked on the map.
+    """
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+
+    fig = Figure(figsize=(10, 8), layout="constrained")
+    FigureCanvasAgg(fig)
+    grid = fig.add_gridspec(3, 2, height_ratios=(1, 1, 2.2), width_ratios=(40, 1))
+    ax_w = fig.add_subplot(grid[0, 0])
+    ax_tau = fig.add_subplot(grid[1, 0], sharex=ax_w)
+    ax_map = fig.add_subplot(grid[2, 0], sharex=ax_w)
+    cax = fig.add_subplot(grid[2, 1])
+
+    ax_w.plot(t, omega_td * RAD_S_TO_RPM, lw=0.9, color="C0", label="top drive")
+    if omega_sp is not None:
+        ax_w.plot(t, omega_sp * RAD_S_TO_RPM, lw=0.9, ls="--", color="0.4", label="set-point")
+        ax_w.legend(loc="lower right", fontsize="small")
+    ax_w.set_ylabel("surface speed [RPM]")
+
+    ax_tau.plot(t, tau_m / 1e3, lw=0.9, color="C3")
+    ax_tau.set_ylabel("motor torque [kN·m]")
+
+    mesh = _space_time_map(ax_map, t_field, x, omega * RAD_S_TO_RPM)
+    if bha_top is not None:
+        ax_map.axhline(bha_top, color="white", lw=0.8, ls=":")
+        ax_map.annotate("BHA", (1.0, bha_top), xycoords=("axes fraction", "data"),
+                        xytext=(-4, 3), textcoords="offset points", ha="right", va="bottom",
+                        color="white", fontsize="small")
+    ax_map.set_ylabel("measured depth [m]")
+    ax_map.set_xlabel("time [s]")
+    fig.colorbar(mesh, cax=cax, label="ω(t, x) [RPM]")
+
+    for ax in (ax_w, ax_tau):
+        ax.grid(True, lw=0.4, alpha=0.5)
+        ax.tick_params(labelbottom=False)
+    ax_w.set_xlim(float(t[0]), float(t[np.isfinite(omega_td)][-1]))
+    fig.suptitle(
+        f"L = {length:g} m, μs = {mu_s:g}, μk = {mu_k:g}, target {rpm:g} RPM "
+        f"— {variant} model, well {well}"
+    )
+    return fig
+
+
+def plot_run(path: str | os.PathLike[str], **run: object) -> None:
+    """Draw `figure_run(**run)` and save it atomically; the format follows the suffix of `path`.
+
+    Raises:
+        ValueError: if the suffix is not one of SAVE_FORMATS.
+    """
+    fmt = os.path.splitext(os.fspath(path))[1].lstrip(".").lower()
+    if fmt not in SAVE_FORMATS:
+        raise ValueError(
+            f"plot path {os.fspath(path)!r} must end in one of "
+            f"{', '.join('.' + f for f in SAVE_FORMATS)}"
+        )
+    fig = figure_run(**run)  # type: ignore[arg-type]
+    with atomic_open(path, "wb") as handle:
+        fig.savefig(handle, format=fmt, dpi=120)
+
+
+def _space_time_map(ax, t_field: np.ndarray, x: np.ndarray, values: np.ndarray):
+    """Image of values (field_time, depth), time to the right and depth downwards.
+
+    The node grid repeats x = Lp and its spacing differs slightly between pipe and BHA, so the
+    columns are first resampled (nearest node) onto a uniform depth grid; `imshow` then draws
+    a million samples far faster than `pcolormesh`.
+    """
+    n_rows = min(x.size, 600)
+    depth = np.linspace(float(x[0]), float(x[-1]), n_rows)
+    right = np.clip(np.searchsorted(x, depth), 1, x.size - 1)
+    nearest = np.where(depth - x[right - 1] <= x[right] - depth, right - 1, right)
+    image = values[:, nearest].T  # (depth, field_time)
+    finite = image[np.isfinite(image)]
+    vmin = min(0.0, float(finite.min())) if finite.size else 0.0
+    vmax = float(finite.max()) if finite.size else 1.0
+    half_t = 0.5 * (t_field[1] - t_field[0]) if t_field.size > 1 else 0.5
+    half_x = 0.5 * (depth[1] - depth[0]) if depth.size > 1 else 0.5
+    return ax.imshow(
+        image,
+        aspect="auto",
+        origin="upper",
+        interpolation="nearest",
+        cmap="viridis",
+        vmin=vmin,
+        vmax=max(vmax, vmin + 1e-9),
+        extent=(t_field[0] - half_t, t_field[-1] + half_t, depth[-1] + half_x, depth[0] - half_x),
+    )

@@ -1,0 +1,123 @@
+"""MLflow set-up in one place (design.md decision 9).
+
+Default store: an embedded SQLite file `mlflow.db` at the project root, always by absolute path,
+with artifacts in `<root>/mlartifacts`. `dvc exp run --queue` runs stages in a temporary copy
+under `<root>/.dvc/tmp/exps/…`; `project_root` maps such a copy back to the real root so queued
+experiments land in the user's store too. A URI given by the caller (the stages pass
+`MLFLOW_TRACKING_URI`) wins. Every run gets an explicit name (seeding makes generated names
+repeat) and ends FINISHED, or FAILED on any exception including Ctrl-C and SIGTERM.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import signal
+import subprocess
+from collections.abc import Iterator, Mapping
+from pathlib import Path
+from typing import Any
+
+EXPERIMENT = "drillpinn"
+
+
+def project_root(start: str | Path) -> Path:
+    """The repository root above `start`, seen through a DVC experiment's temporary copy."""
+    path = Path(start).resolve()
+    parts = path.parts
+    for i in range(len(parts) - 3):
+        if parts[i : i + 3] == (".dvc", "tmp", "exps"):
+            return Path(*parts[:i])
+    for candidate in (path, *path.parents):
+        if (candidate / "dvc.yaml").is_file() or (candidate / "pyproject.toml").is_file():
+            return candidate
+    return path
+
+
+def tracking_uri(root: str | Path, override: str | None = None) -> str:
+    """`override` if given, else `sqlite:///<abs root>/mlflow.db`."""
+    if override:
+        return override
+    return f"sqlite:///{Path(root).resolve() / 'mlflow.db'}"
+
+
+def configure(uri: str, root: str | Path, experiment: str = EXPERIMENT) -> str:
+    """Point MLflow at `uri` and make sure `experiment` exists; returns its id."""
+    import mlflow
+
+    mlflow.set_tracking_uri(uri)
+    exp = mlflow.get_experiment_by_name(experiment)
+    if exp is not None:
+        mlflow.set_experiment(experiment)
+        return exp.experiment_id
+    location = None
+    if uri.startswith("sqlite:") or uri.startswith("file:") or "://" not in uri:
+        location = (Path(root).resolve() / "mlartifacts").as_uri()
+    exp_id = mlflow.create_experiment(experiment, artifact_location=location)
+    mlflow.set_experiment(experiment)
+    return exp_id
+
+
+def flatten(d: Mapping[str, Any], prefix: str = "") -> dict[str, Any]:
+    """Nested mapping → {'a.b': value}, the form MLflow params take."""
+    out: dict[str, Any] = {}
+    for key, value in d.items():
+        name = f"{prefix}{key}"
+        if isinstance(value, Mapping):
+            out.update(flatten(value, f"{name}."))
+        else:
+            out[name] = value
+    return out
+
+
+def git_commit(root: str | Path) -> str:
+    """HEAD's commit, with `-dirty` when the tree has changes; `unknown` outside git."""
+    try:
+        sha = subprocess.run(["git", "rev-parse", "HEAD"], cwd=root, capture_output=True,
+                             text=True, check=True).stdout.strip()
+        dirty = subprocess.run(["git", "status", "--porcelain", "--untracked-files=no"],
+                               cwd=root, capture_output=True, text=True, check=True).stdout
+    except (OSError, subprocess.CalledProcessError):
+        return "unknown"
+    return sha + ("-dirty" if dirty.strip() else "")
+
+
+@contextlib.contextmanager
+def _sigterm_as_interrupt() -> Iterator[None]:
+    """SIGTERM (dvc or a scheduler stopping us) unwinds like Ctrl-C so the run is closed."""
+    def handler(signum, frame):  # noqa: ARG001
+        raise KeyboardInterrupt(f"signal {signum}")
+
+    try:
+        previous = signal.signal(signal.SIGTERM, handler)
+    except ValueError:  # not the main thread: leave signals alone
+        yield
+        return
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGTERM, previous)
+
+
+@contextlib.contextmanager
+def tracked_run(
+    name: str,
+    params: Mapping[str, Any] | None = None,
+    tags: Mapping[str, str] | None = None,
+    nested: bool = False,
+) -> Iterator[Any]:
+    """An MLflow run named `name` that ends FINISHED, or FAILED on any exception/interrupt."""
+    import mlflow
+
+    with _sigterm_as_interrupt():
+        run = mlflow.start_run(run_name=name, nested=nested, tags=dict(tags or {}))
+        try:
+            if params:
+                flat = flatten(params)
+                items = list(flat.items())
+                for i in range(0, len(items), 100):  # MLflow's batch limit
+                    mlflow.log_params(dict(items[i : i + 100]))
+            yield run
+        except BaseException:
+            mlflow.end_run(status="FAILED")
+            raise
+        mlflow.end_run(status="FINISHED")
