@@ -15,6 +15,7 @@ import yaml
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
 
 from drillpinn.sim.params import ModelOptions, NumericsParams, StringParams
+from drillpinn.sim.well import NAMED_WELLS
 
 PositiveFloat = Annotated[float, Field(gt=0)]
 Fraction = Annotated[float, Field(gt=0, lt=1)]
@@ -53,6 +54,11 @@ class SimulateConfig(Section):
 
     @model_validator(mode="after")
     def _ranges(self) -> SimulateConfig:
+        if self.well not in NAMED_WELLS and not self.well.lower().endswith(".csv"):
+            raise ValueError(
+                f"well = {self.well!r} is unknown; allowed: {', '.join(NAMED_WELLS)} or a "
+                "survey .csv path"
+            )
         for low, high in (("length_min", "length_max"), ("mu_s_min", "mu_s_max"),
                           ("ratio_min", "ratio_max")):
             if getattr(self, low) > getattr(self, high):

@@ -58,7 +58,8 @@ def check_writable(path: str | os.PathLike[str]) -> Path:
         fd, probe = _create_temp_file(_real_target(path))
     except OSError as err:
         raise ValueError(
-            f"cannot write {shown!r}: directory {str(parent)!r} is not writable ({err.strerror})"
+            f"cannot write {shown!r}: cannot create a file in directory {str(parent)!r} "
+            f"({err.strerror})"
         ) from err
     os.close(fd)
     os.unlink(probe)
@@ -121,10 +122,10 @@ def write_json(path: str | os.PathLike[str], obj: Any, indent: int = 2) -> None:
 def save_npz(
     path: str | os.PathLike[str], arrays: Mapping[str, Any], compressed: bool = True
 ) -> None:
-    """Atomically write `arrays` as an .npz archive (exactly at `path`, no suffix added).
+    """Atomically write `arrays` as an .npz archive (exactly at `path`: no suffix is added).
 
-    Arrays are saved with `allow_pickle=False` semantics on load in mind: pass numeric, bool or
-    str arrays (str scalars are 0-d unicode arrays), not Python objects.
+    Pass numeric, bool or str arrays (a str becomes a 0-d unicode array), so that the archive
+    loads with numpy's default `allow_pickle=False`.
     """
     import numpy as np  # deferred: the CLI imports this module on paths that must stay light
 

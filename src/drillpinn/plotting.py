@@ -84,13 +84,19 @@ def figure_run(
     ax_w.set_xlim(float(t[0]), float(t[np.isfinite(omega_td)][-1]))
     fig.suptitle(
         f"L = {length:g} m, μs = {mu_s:g}, μk = {mu_k:g}, target {rpm:g} RPM "
-        f"— {variant} model, well {well}"
+        f"— {variant} model, well profile {well}"
     )
     return fig
 
 
 def plot_run(path: str | os.PathLike[str], **run: object) -> None:
-    """Draw `figure_run(**run)` and save it atomically; the format follows the suffix of `path`.
+    """Draw `figure_run(**run)` and save it atomically to `path` (see `save_figure`)."""
+    check_format(path)
+    save_figure(figure_run(**run), path)  # type: ignore[arg-type]
+
+
+def check_format(path: str | os.PathLike[str]) -> str:
+    """The figure format implied by the suffix of `path`.
 
     Raises:
         ValueError: if the suffix is not one of SAVE_FORMATS.
@@ -101,7 +107,12 @@ def plot_run(path: str | os.PathLike[str], **run: object) -> None:
             f"plot path {os.fspath(path)!r} must end in one of "
             f"{', '.join('.' + f for f in SAVE_FORMATS)}"
         )
-    fig = figure_run(**run)  # type: ignore[arg-type]
+    return fmt
+
+
+def save_figure(fig: Figure, path: str | os.PathLike[str]) -> None:
+    """Save `fig` atomically; the format follows the suffix of `path`."""
+    fmt = check_format(path)
     with atomic_open(path, "wb") as handle:
         fig.savefig(handle, format=fmt, dpi=120)
 

@@ -159,9 +159,8 @@ class StringProfile:
         self, device: torch.device | str | None = None, dtype: torch.dtype | None = None
     ) -> StringProfile:
         """Copy onto `device` and/or cast to floating `dtype`."""
-        return replace(
-            self, **{f.name: getattr(self, f.name).to(device=device, dtype=dtype) for f in fields(self)}
-        )
+        moved = {f.name: getattr(self, f.name).to(device=device, dtype=dtype) for f in fields(self)}
+        return replace(self, **moved)
 
     @property
     def kappa_pipe(self) -> Tensor:

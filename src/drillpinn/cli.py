@@ -1,0 +1,221 @@
+"""The `drillpinn` command.
+
+Each subcommand is one `_register_<name>(subparsers)` function that declares its arguments and
+sets `run=<function(args) -> exit code>`; adding a command means writing that function and
+listing it in `COMMANDS`. Only argparse and the standard library are imported at module level:
+numba, matplotlib, pandas and torch load inside the command that needs them, so `--help`
+answers at once.
+
+Exit status: 0 success, 2 invalid input (nothing written), 1 the computation itself failed
+(e.g. the simulation diverged; nothing written).
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import sys
+from collections.abc import Callable, Sequence
+from pathlib import Path
+
+from drillpinn import __version__
+from drillpinn.sim.params import VARIANTS  # pure Python, cheap
+
+EXIT_INPUT = 2
+EXIT_FAILED = 1
+MAX_FIELD_BYTES = 4e9  # fields this large are a typo in --duration or --field-dt, not a plan
+
+
+class CommandFailed(Exception):
+    """The inputs were valid but the computation failed; the message is shown to the user."""
+
+
+class _Parser(argparse.ArgumentParser):
+    """argparse with a one-line error (the usage block is what `--help` is for)."""
+
+    def error(self, message: str) -> None:  # type: ignore[override]
+        self.exit(EXIT_INPUT, f"{self.prog}: error: {message} (see '{self.prog} --help')\n")
+
+
+def _finite_positive(text: str) -> float:
+    """argparse type: a finite number > 0."""
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
+    if not (math.isfinite(value) and value > 0):
+        raise argparse.ArgumentTypeError(f"{text!r} is not allowed; must be a finite number > 0")
+    return value
+
+
+# ---------------------------------------------------------------------------------------------
+# simulate
+
+
+def _register_simulate(subparsers: argparse._SubParsersAction) -> None:
+    p = subparsers.add_parser(
+        "simulate",
+        help="simulate one well and write its surface signals and state fields (.npz)",
+        description=(
+            "Simulate one well of the Aarsnes-Shor torsional drill-string model from rest, "
+            "with the PI top drive following the RPM target, and write an .npz holding the "
+            "100-Hz surface signals (t, omega_td [rad/s], tau_m [N m]) and the fields "
+            "omega, tau (t_field, x) at every cell node. See docs/simulator.md."
+        ),
+    )
+    p.add_argument("--length", "-L", type=_finite_positive, required=True, metavar="M",
+                   help="measured depth of the string L [m], longer than the 230-m BHA")
+    p.add_argument("--mu-s", type=_finite_positive, required=True, metavar="MU",
+                   help="static friction coefficient μs (> 0)")
+    p.add_argument("--mu-k", type=_finite_positive, required=True, metavar="MU",
+                   help="kinetic friction coefficient μk (> 0, at most μs)")
+    p.add_argument("--rpm", type=_finite_positive, default=60.0,
+                   help="top-drive speed target [RPM] (default: %(default)g)")
+    p.add_argument("--duration", type=_finite_positive, default=100.0, metavar="S",
+                   help="simulated time [s], a multiple of 0.01 s (default: %(default)g)")
+    p.add_argument("--well", default="wellB", metavar="NAME|CSV",
+                   help="inclination profile: 'wellB' (default) or a survey CSV with columns "
+                        "md_m, inc_deg")
+    p.add_argument("--variant", choices=VARIANTS, default="reference",
+                   help="'reference' reproduces the public Matlab code, quirks included; "
+                        "'corrected' fixes every quirk (default: %(default)s)")
+    p.add_argument("--field-dt", type=_finite_positive, default=0.1, metavar="S",
+                   help="time between stored ω, τ fields [s], a multiple of 0.01 s "
+                        "(default: %(default)g)")
+    p.add_argument("--out", "-o", type=Path, required=True, metavar="RUN.npz",
+                   help="output archive (.npz), replaced atomically")
+    p.add_argument("--plot", type=Path, metavar="RUN.png",
+                   help="also draw the run (.png, .pdf or .svg)")
+    p.set_defaults(run=run_simulate)
+
+
+def run_simulate(args: argparse.Namespace) -> int:
+    """Validate every input, simulate, then write the .npz (and the plot)."""
+    import dataclasses
+    import json
+
+    import numpy as np
+
+    from drillpinn import io
+    from drillpinn.sim.grid import build_grid
+    from drillpinn.sim.params import StringParams
+    from drillpinn.sim.simulate import SimulationDiverged, simulate, steps_for, validate_wells
+    from drillpinn.sim.well import resolve_well
+
+    # --- validation, all of it before any work ----------------------------------------------
+    if args.mu_k > args.mu_s:
+        raise ValueError(
+            f"--mu-k {args.mu_k:g} exceeds --mu-s {args.mu_s:g}; kinetic friction must not "
+            "exceed static friction"
+        )
+    if args.out.suffix.lower() != ".npz":
+        raise ValueError(f"--out {str(args.out)!r} must end in .npz")
+    io.check_writable(args.out)
+    if args.plot is not None:
+        from drillpinn.plotting import check_format
+
+        check_format(args.plot)
+        if args.plot.resolve() == args.out.resolve():
+            raise ValueError(f"--plot and --out are the same file {str(args.out)!r}")
+        io.check_writable(args.plot)
+    params = StringParams.for_variant(args.variant)
+    well = resolve_well(args.well)
+    dt_out = params.numerics.dt_out
+    n_steps = steps_for(args.duration, dt_out)
+    field_stride = steps_for(args.field_dt, dt_out) - 1
+    t_field = np.arange(0, n_steps, field_stride) * dt_out
+    field_bytes = 2 * t_field.size * params.numerics.n_cells * 4  # ω and τ, float32
+    if field_bytes > MAX_FIELD_BYTES:
+        raise ValueError(
+            f"--duration {args.duration:g} with --field-dt {args.field_dt:g} would store "
+            f"{field_bytes / 1e9:.1f} GB of fields (limit {MAX_FIELD_BYTES / 1e9:g} GB); "
+            "raise --field-dt"
+        )
+    grid = build_grid(params, args.length, well)
+    validate_wells(*(np.array([v]) for v in (args.length, args.mu_s, args.mu_k, args.rpm,
+                                              args.duration)))
+
+    # --- work -------------------------------------------------------------------------------
+    try:
+        result = simulate(params, well, args.length, args.mu_s, args.mu_k, args.rpm,
+                          args.duration, t_field=t_field)
+    except SimulationDiverged as err:
+        raise CommandFailed(str(err)) from err
+    run = {
+        "t": result.t,
+        "omega_td": result.omega_td[0],
+        "tau_m": result.tau_m[0],
+        "omega_sp": result.omega_sp[0],
+        "x": result.x[0],
+        "t_field": result.t_field,
+        "omega": result.omega[0],
+        "tau": result.tau[0],
+        "theta": grid.theta,
+        "fs": args.mu_s * grid.fs_unit,
+        "n_sub": np.int64(grid.n_sub),
+        "L": np.float64(args.length),
+        "mu_s": np.float64(args.mu_s),
+        "mu_k": np.float64(args.mu_k),
+        "rpm": np.float64(args.rpm),
+        "duration": np.float64(args.duration),
+        "omega_c": np.float64(params.omega_c),
+        "variant": np.str_(args.variant),
+        "well": np.str_(well.name),
+        "well_md": np.asarray(well.md, dtype=float),
+        "well_inclination_deg": np.asarray(well.inclination_deg, dtype=float),
+        "params_json": np.str_(json.dumps(dataclasses.asdict(params), sort_keys=True)),
+        "drillpinn_version": np.str_(__version__),
+    }
+    if args.plot is not None:
+        # Draw first: a plotting failure must not leave a half-finished pair of outputs.
+        from drillpinn.plotting import figure_run, save_figure
+
+        fig = figure_run(t=run["t"], omega_td=run["omega_td"], tau_m=run["tau_m"],
+                         t_field=run["t_field"], x=run["x"], omega=run["omega"],
+                         length=args.length, mu_s=args.mu_s, mu_k=args.mu_k, rpm=args.rpm,
+                         variant=args.variant, well=well.name, omega_sp=run["omega_sp"],
+                         bha_top=grid.lp)
+    io.save_npz(args.out, run)
+    print(f"wrote {args.out}", file=sys.stderr)
+    if args.plot is not None:
+        save_figure(fig, args.plot)
+        print(f"wrote {args.plot}", file=sys.stderr)
+    return 0
+
+
+# ---------------------------------------------------------------------------------------------
+
+COMMANDS: tuple[Callable[[argparse._SubParsersAction], None], ...] = (_register_simulate,)
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = _Parser(
+        prog="drillpinn",
+        description="Aarsnes-Shor torsional drill-string simulator and physics-informed "
+        "estimators of friction and downhole state.",
+    )
+    parser.add_argument("--version", action="version", version=f"%(prog)s {__version__}")
+    subparsers = parser.add_subparsers(
+        title="commands", dest="command", required=True, metavar="COMMAND",
+        parser_class=_Parser,
+    )
+    for register in COMMANDS:
+        register(subparsers)
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Entry point of the console script; returns the exit status."""
+    args = build_parser().parse_args(argv)
+    try:
+        return args.run(args)
+    except ValueError as err:
+        print(f"drillpinn: error: {err}", file=sys.stderr)
+        return EXIT_INPUT
+    except CommandFailed as err:
+        print(f"drillpinn: error: {err}", file=sys.stderr)
+        return EXIT_FAILED
+
+
+if __name__ == "__main__":
+    sys.exit(main())

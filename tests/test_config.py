@@ -1,0 +1,75 @@
+"""params.yaml is validated before any work: every bad value names its key."""
+
+from __future__ import annotations
+
+import copy
+from pathlib import Path
+
+import pytest
+import yaml
+
+from drillpinn.config import ConfigError, load_params, parse_params
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+@pytest.fixture
+def raw() -> dict:
+    return yaml.safe_load((ROOT / "params.yaml").read_text())
+
+
+def test_real_params_load():
+    params = load_params(ROOT / "params.yaml")
+    sim = params.simulate
+    assert sim.n_wells == 1000 and sim.rpm == 60.0 and sim.duration == 100.0
+    assert (sim.length_min, sim.length_max) == (2500.0, 4000.0)
+    assert (sim.mu_s_min, sim.mu_s_max, sim.ratio_min, sim.ratio_max) == (0.2, 0.8, 0.3, 0.9)
+    assert sim.variant == "reference" and sim.well == "wellB" and sim.surface_rate_hz == 20
+    assert params.split.val_fraction == 0.2
+
+
+@pytest.mark.parametrize(
+    ("section", "key", "value", "expected"),
+    [
+        ("simulate", "n_wells", 0, "simulate.n_wells = 0"),
+        ("simulate", "n_wells", 2.5, "simulate.n_wells = 2.5"),
+        ("simulate", "n_wells", "ten", "simulate.n_wells = 'ten'"),
+        ("simulate", "rpm", -60.0, "simulate.rpm = -60.0"),
+        ("simulate", "rpm", float("nan"), "simulate.rpm = nan"),
+        ("simulate", "duration", float("inf"), "simulate.duration = inf"),
+        ("simulate", "variant", "fixed", "simulate.variant = 'fixed'"),
+        ("simulate", "length_min", 100.0, "simulate.length_min = 100.0"),
+        ("simulate", "ratio_max", 1.5, "simulate.ratio_max = 1.5"),
+        ("simulate", "surface_rate_hz", 30, "surface_rate_hz = 30"),
+        ("simulate", "mu_s_min", 0.9, "mu_s_min = 0.9 exceeds mu_s_max"),
+        ("simulate", "label_dt", 0.3, "label_dt = 0.3 must divide duration"),
+        ("simulate", "duration", 10.005, "duration = 10.005 must be a multiple of 0.01"),
+        ("simulate", "well", "J1", "well = 'J1' is unknown"),
+        ("split", "val_fraction", 1.0, "split.val_fraction = 1.0"),
+        ("split", "seed", -1, "split.seed = -1"),
+    ],
+)
+def test_bad_values_name_the_key(raw, section, key, value, expected):
+    bad = copy.deepcopy(raw)
+    bad[section][key] = value
+    with pytest.raises(ConfigError) as err:
+        parse_params(bad)
+    assert expected in str(err.value)
+
+
+def test_unknown_and_missing_keys(raw):
+    bad = copy.deepcopy(raw)
+    bad["simulate"]["n_well"] = 10
+    del bad["simulate"]["seed"]
+    bad["extra"] = {}
+    with pytest.raises(ConfigError) as err:
+        parse_params(bad)
+    msg = str(err.value)
+    assert "simulate.n_well: unknown key" in msg
+    assert "simulate.seed: missing key" in msg
+    assert "extra: unknown key" in msg
+
+
+def test_missing_file(tmp_path):
+    with pytest.raises(ConfigError, match="not found"):
+        load_params(tmp_path / "params.yaml")

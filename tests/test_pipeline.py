@@ -1,0 +1,133 @@
+"""The simulate → split pipeline: stage functions, MLflow runs, atomic outputs, real `dvc repro`."""
+
+from __future__ import annotations
+
+import os
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import mlflow
+import numpy as np
+import pytest
+import yaml
+
+from drillpinn.data.dataset import read_dataset
+from drillpinn.data.split import read_split
+from drillpinn.pipeline import run_simulate, run_split, tracked_stage
+
+from conftest import ROOT, shrunk_raw  # tests/ is on sys.path (rootdir conftest)
+
+
+def _runs(uri: str):
+    mlflow.set_tracking_uri(uri)
+    return mlflow.search_runs(experiment_names=["drillpinn"], output_format="list")
+
+
+def test_stages_run_and_are_tracked(shrunk_params, tmp_path):
+    uri = f"sqlite:///{tmp_path / 'mlflow.db'}"
+    data, split = tmp_path / "data" / "sim", tmp_path / "data" / "split"
+    with tracked_stage("simulate", shrunk_params.simulate.model_dump(), tmp_path, uri, data) as m:
+        m.update(run_simulate(shrunk_params.simulate, data, progress=False))
+    with tracked_stage("split", shrunk_params.split.model_dump(), tmp_path, uri, data) as m:
+        m.update(run_split(shrunk_params.split, data, split))
+
+    ds = read_dataset(data)
+    indices, norm = read_split(split)
+    assert ds.n_wells == 8 and len(indices.val) == 2 and len(indices.train) == 6
+    assert norm.tau_ref > 0
+
+    runs = {r.info.run_name: r for r in _runs(uri)}
+    assert set(runs) == {"simulate", "split"}
+    for run in runs.values():
+        assert run.info.status == "FINISHED"
+        assert run.data.tags["git_commit"]
+        assert len(run.data.tags["dataset_hash"]) == 64
+    sim = runs["simulate"].data
+    assert sim.params["simulate.n_wells"] == "8" and sim.params["simulate.variant"] == "reference"
+    assert sim.metrics["n_wells"] == 8 and sim.metrics["simulate_wall_s"] > 0
+    assert runs["split"].data.metrics["n_val"] == 2
+    assert runs["split"].data.tags["dataset_hash"] == sim.tags["dataset_hash"]
+
+
+@pytest.mark.parametrize("error", [RuntimeError("boom"), KeyboardInterrupt()])
+def test_failed_stage_run_is_marked_failed(tmp_path, error):
+    uri = f"sqlite:///{tmp_path / 'mlflow.db'}"
+    with pytest.raises(type(error)), tracked_stage("simulate", {"seed": 1}, tmp_path, uri):
+        raise error
+    (run,) = _runs(uri)
+    assert run.info.status == "FAILED"
+    assert mlflow.active_run() is None
+
+
+def test_interrupted_write_keeps_previous_dataset(shrunk_params, tmp_path, monkeypatch):
+    data = tmp_path / "data" / "sim"
+    run_simulate(shrunk_params.simulate, data, progress=False)
+    before = sorted(p.name for p in data.iterdir())
+    first = np.load(data / "omega.npy")
+
+    import drillpinn.data.dataset as dataset_mod
+
+    def half_write(ds, directory):
+        (directory / "manifest.parquet").write_bytes(b"partial")
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(dataset_mod, "write_dataset", half_write)
+    other = shrunk_params.simulate.model_copy(update={"seed": 5})
+    with pytest.raises(KeyboardInterrupt):
+        run_simulate(other, data, progress=False)
+    assert sorted(p.name for p in data.iterdir()) == before
+    np.testing.assert_array_equal(np.load(data / "omega.npy"), first)
+    assert [p.name for p in data.parent.iterdir()] == ["sim"]  # no temporary left behind
+
+
+def _copy_project(dest: Path) -> None:
+    files = subprocess.run(
+        ["git", "ls-files", "--cached", "--others", "--exclude-standard"],
+        cwd=ROOT, capture_output=True, text=True, check=True,
+    ).stdout.split()
+    for rel in files:
+        src = ROOT / rel
+        if src.is_file():
+            (dest / rel).parent.mkdir(parents=True, exist_ok=True)
+            shutil.copy2(src, dest / rel)
+    git = ["git", "-c", "user.name=t", "-c", "user.email=t@t", "-c", "commit.gpgsign=false"]
+    subprocess.run(["git", "init", "-q"], cwd=dest, check=True)
+    subprocess.run([*git, "add", "-A"], cwd=dest, check=True)
+    subprocess.run([*git, "commit", "-qm", "copy"], cwd=dest, check=True)
+
+
+def _dvc(cwd: Path, env: dict, *args: str) -> str:
+    out = subprocess.run([str(Path(sys.executable).parent / "dvc"), *args], cwd=cwd, env=env,
+                         capture_output=True, text=True)
+    assert out.returncode == 0, out.stdout + out.stderr
+    return out.stdout + out.stderr
+
+
+@pytest.mark.slow
+def test_dvc_repro_on_shrunk_params(tmp_path):
+    proj = tmp_path / "proj"
+    proj.mkdir()
+    _copy_project(proj)
+    (proj / "params.yaml").write_text(yaml.safe_dump(shrunk_raw(), sort_keys=False))
+    env = dict(os.environ)
+    env["PATH"] = f"{Path(sys.executable).parent}{os.pathsep}{env['PATH']}"
+    env["MLFLOW_TRACKING_URI"] = f"sqlite:///{tmp_path / 'mlflow.db'}"
+
+    first = _dvc(proj, env, "repro", "split")
+    assert "Running stage 'simulate'" in first and "Running stage 'split'" in first
+    assert read_dataset(proj / "data" / "sim").n_wells == 8
+    assert (proj / "data" / "split" / "indices.json").is_file()
+
+    again = _dvc(proj, env, "repro", "split")
+    assert "Running stage" not in again
+
+    raw = yaml.safe_load((proj / "params.yaml").read_text())
+    raw["split"]["seed"] = 123
+    (proj / "params.yaml").write_text(yaml.safe_dump(raw, sort_keys=False))
+    changed = _dvc(proj, env, "repro", "split")
+    assert "Running stage 'split'" in changed and "Running stage 'simulate'" not in changed
+
+    names = sorted(r.info.run_name for r in _runs(env["MLFLOW_TRACKING_URI"]))
+    assert names == ["simulate", "split", "split"]
