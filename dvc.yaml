@@ -39,3 +39,19 @@ stages:
       - split.val_fraction
     outs:
       - data/split
+  train:
+    cmd: python stages/train.py
+    deps:
+      - stages/train.py
+      - data/sim
+      - data/split
+      - src/drillpinn/models
+      - src/drillpinn/physics
+      - src/drillpinn/training
+      - src/drillpinn/data/datamodule.py
+      - src/drillpinn/serving.py
+    params:
+      - train
+    outs:
+      - models:
+          persist: true

@@ -21,3 +21,34 @@ simulate:
 split:
   seed: 7
   val_fraction: 0.2
+train:
+  seed: 42
+  epochs: 100           # paper: 100 epochs, batch 16, AdamW, lr 1e-3
+  batch_size: 16
+  lr: 0.001
+  weight_decay: 0.01
+  optimizer: adamw      # adamw | adam
+  grad_clip: 1.0        # max gradient norm, 0 = off
+  w_l2: 1.0             # L = w_l2 L_L2 + w_data L_D + w_pde L_PDE + w_bc L_BC
+  w_data: 1.0
+  w_pde: 0.1
+  w_bc: 0.1
+  balancing: none       # none | relobralo (adaptive weights on top of w_*)
+  physics_to_param_net: true  # do state/physics losses back-propagate into network 1?
+  n_data_points: 1024   # label points per well per step
+  n_collocation: 1024   # residual points per well per step
+  patch_len: 20         # 1 s at 20 Hz -> 101 tokens
+  d_model: 64
+  n_heads: 4
+  n_layers: 2
+  dim_ff: 128
+  n_modes: 32
+  cnn_channels: [32, 64, 64, 128]
+  cnn_kernel: 7
+  accelerator: cpu      # cpu | gpu | auto
+  devices: 1
+  num_nodes: 1
+  strategy: auto        # e.g. ddp for several devices
+  num_workers: 0
+  log_every_n_steps: 1
+  use_tuned: false      # true: train with reports/tuning/best_params.yaml on top of these

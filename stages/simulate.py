@@ -20,8 +20,13 @@ def main() -> int:
         return 2
     root = tracking.project_root(work)
     try:
-        with tracked_stage("simulate", cfg.model_dump(), root,
-                           os.environ.get("MLFLOW_TRACKING_URI"), work / DATA_DIR) as metrics:
+        with tracked_stage(
+            "simulate",
+            cfg.model_dump(),
+            root,
+            os.environ.get("MLFLOW_TRACKING_URI"),
+            work / DATA_DIR,
+        ) as metrics:
             metrics.update(run_simulate(cfg, work / DATA_DIR))
     except ValueError as err:
         print(f"simulate: error: {err}", file=sys.stderr)

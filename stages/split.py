@@ -20,8 +20,9 @@ def main() -> int:
         return 2
     root = tracking.project_root(work)
     try:
-        with tracked_stage("split", cfg.model_dump(), root,
-                           os.environ.get("MLFLOW_TRACKING_URI"), work / DATA_DIR) as metrics:
+        with tracked_stage(
+            "split", cfg.model_dump(), root, os.environ.get("MLFLOW_TRACKING_URI"), work / DATA_DIR
+        ) as metrics:
             metrics.update(run_split(cfg, work / DATA_DIR, work / SPLIT_DIR))
     except (ValueError, FileNotFoundError) as err:
         print(f"split: error: {err}", file=sys.stderr)

@@ -18,8 +18,7 @@ np.seterr(all="raise")
 
 # Few wells, few seconds, a coarse grid: every stage in well under a second.
 SHRINK = {
-    "simulate": {"n_wells": 8, "duration": 4.0, "n_cells": 100, "label_dt": 0.2,
-                 "label_depths": 8},
+    "simulate": {"n_wells": 8, "duration": 4.0, "n_cells": 100, "label_dt": 0.2, "label_depths": 8},
     "split": {"val_fraction": 0.25},
 }
 

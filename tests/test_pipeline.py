@@ -13,11 +13,10 @@ import numpy as np
 import pytest
 import yaml
 
+from conftest import ROOT, shrunk_raw  # tests/ is on sys.path (rootdir conftest)
 from drillpinn.data.dataset import read_dataset
 from drillpinn.data.split import read_split
 from drillpinn.pipeline import run_simulate, run_split, tracked_stage
-
-from conftest import ROOT, shrunk_raw  # tests/ is on sys.path (rootdir conftest)
 
 
 def _runs(uri: str):
@@ -85,7 +84,10 @@ def test_interrupted_write_keeps_previous_dataset(shrunk_params, tmp_path, monke
 def _copy_project(dest: Path) -> None:
     files = subprocess.run(
         ["git", "ls-files", "--cached", "--others", "--exclude-standard"],
-        cwd=ROOT, capture_output=True, text=True, check=True,
+        cwd=ROOT,
+        capture_output=True,
+        text=True,
+        check=True,
     ).stdout.split()
     for rel in files:
         src = ROOT / rel
@@ -99,8 +101,13 @@ def _copy_project(dest: Path) -> None:
 
 
 def _dvc(cwd: Path, env: dict, *args: str) -> str:
-    out = subprocess.run([str(Path(sys.executable).parent / "dvc"), *args], cwd=cwd, env=env,
-                         capture_output=True, text=True)
+    out = subprocess.run(
+        [str(Path(sys.executable).parent / "dvc"), *args],
+        cwd=cwd,
+        env=env,
+        capture_output=True,
+        text=True,
+    )
     assert out.returncode == 0, out.stdout + out.stderr
     return out.stdout + out.stderr
 

@@ -114,9 +114,7 @@ def run_simulate(args: argparse.Namespace) -> int:
     if args.plot is not None:
         from drillpinn.plotting import check_format
 
-        check_format(args.plot)
-        if args.plot.resolve() == args.out.resolve():
-            raise ValueError(f"--plot and --out are the same file {str(args.out)!r}")
+        check_format(args.plot)  # a .png/.pdf/.svg suffix also keeps it apart from --out
         io.check_writable(args.plot)
     params = StringParams.for_variant(args.variant)
     well = resolve_well(args.well)

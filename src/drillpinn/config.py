@@ -59,8 +59,11 @@ class SimulateConfig(Section):
                 f"well = {self.well!r} is unknown; allowed: {', '.join(NAMED_WELLS)} or a "
                 "survey .csv path"
             )
-        for low, high in (("length_min", "length_max"), ("mu_s_min", "mu_s_max"),
-                          ("ratio_min", "ratio_max")):
+        for low, high in (
+            ("length_min", "length_max"),
+            ("mu_s_min", "mu_s_max"),
+            ("ratio_min", "ratio_max"),
+        ):
             if getattr(self, low) > getattr(self, high):
                 raise ValueError(
                     f"{low} = {getattr(self, low)} exceeds {high} = {getattr(self, high)}; "
@@ -77,9 +80,7 @@ class SimulateConfig(Section):
                 raise ValueError(f"{name} = {getattr(self, name)} must be a multiple of 0.01 s")
         ratio = self.duration / self.label_dt
         if abs(ratio - round(ratio)) > 1e-6:
-            raise ValueError(
-                f"label_dt = {self.label_dt} must divide duration = {self.duration}"
-            )
+            raise ValueError(f"label_dt = {self.label_dt} must divide duration = {self.duration}")
         return self
 
     def string_params(self) -> StringParams:
@@ -102,6 +103,52 @@ class SplitConfig(Section):
     val_fraction: Fraction
 
 
+class TrainConfig(Section):
+    """Training of the dual PINN and the CNN baseline (paper §3.2 defaults)."""
+
+    seed: int = Field(ge=0)
+    epochs: int = Field(ge=1)
+    batch_size: int = Field(ge=1)
+    lr: PositiveFloat
+    weight_decay: float = Field(ge=0)
+    optimizer: Literal["adamw", "adam"]
+    grad_clip: float = Field(ge=0, description="0 disables clipping")
+    # loss weights L = w_l2·L_L2 + w_data·L_D + w_pde·L_PDE + w_bc·L_BC
+    w_l2: float = Field(ge=0)
+    w_data: float = Field(ge=0)
+    w_pde: float = Field(ge=0)
+    w_bc: float = Field(ge=0)
+    balancing: Literal["none", "relobralo"]
+    physics_to_param_net: bool
+    n_data_points: int = Field(ge=1, description="label points per well per step")
+    n_collocation: int = Field(ge=1, description="interior residual points per well per step")
+    # architecture (both transformers share the encoder sizes)
+    patch_len: int = Field(ge=1)
+    d_model: int = Field(ge=1)
+    n_heads: int = Field(ge=1)
+    n_layers: int = Field(ge=1)
+    dim_ff: int = Field(ge=1)
+    n_modes: int = Field(ge=1)
+    cnn_channels: list[Annotated[int, Field(ge=1)]] = Field(min_length=1)
+    cnn_kernel: int = Field(ge=1)
+    # hardware / scale-out (design.md decision 11)
+    accelerator: Literal["cpu", "gpu", "auto"]
+    devices: int = Field(ge=1)
+    num_nodes: int = Field(ge=1)
+    strategy: str = Field(min_length=1)
+    num_workers: int = Field(ge=0)
+    log_every_n_steps: int = Field(ge=1)
+    use_tuned: bool
+
+    @model_validator(mode="after")
+    def _architecture(self) -> TrainConfig:
+        if self.d_model % self.n_heads:
+            raise ValueError(f"n_heads = {self.n_heads} must divide d_model = {self.d_model}")
+        if self.cnn_kernel % 2 == 0:
+            raise ValueError(f"cnn_kernel = {self.cnn_kernel} must be odd (symmetric padding)")
+        return self
+
+
 class Params(BaseModel):
     """The whole `params.yaml`."""
 
@@ -109,6 +156,21 @@ class Params(BaseModel):
 
     simulate: SimulateConfig
     split: SplitConfig
+    train: TrainConfig
+
+    @model_validator(mode="after")
+    def _cross_sections(self) -> Params:
+        seq_len = round(self.simulate.duration * self.simulate.surface_rate_hz) + 1
+        if self.train.patch_len > seq_len:
+            raise ValueError(
+                f"train.patch_len = {self.train.patch_len} is longer than the surface sequence "
+                f"({seq_len} samples = simulate.duration × surface_rate_hz + 1)"
+            )
+        return self
+
+    @property
+    def seq_len(self) -> int:
+        return round(self.simulate.duration * self.simulate.surface_rate_hz) + 1
 
 
 def _describe(err: ValidationError) -> str:
@@ -144,3 +206,18 @@ def load_params(path: str | Path = "params.yaml") -> Params:
     with path.open() as fh:
         raw = yaml.safe_load(fh)
     return parse_params(raw, str(path))
+
+
+def apply_tuned(cfg: TrainConfig, path: str | Path) -> TrainConfig:
+    """`cfg` with the values of a tuning result file (reports/tuning/best_params.yaml)."""
+    path = Path(path)
+    if not path.is_file():
+        raise ConfigError(
+            f"train.use_tuned is true but {path} does not exist; run `dvc repro tune` first"
+        )
+    tuned = yaml.safe_load(path.read_text()) or {}
+    tuned = tuned.get("train", tuned)
+    try:
+        return TrainConfig.model_validate({**cfg.model_dump(), **tuned})
+    except ValidationError as err:
+        raise ConfigError(f"{path}: invalid tuned parameters:\n  {_describe(err)}") from None

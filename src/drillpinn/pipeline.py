@@ -36,8 +36,11 @@ def run_simulate(cfg: SimulateConfig, out_dir: Path, progress: bool = True) -> d
     with atomic_dir(out_dir) as tmp:
         write_dataset(ds, tmp)
     sizes = dataset_sizes(ds)
-    sizes.update(simulate_s=round(sim_s, 3), write_s=round(time.perf_counter() - t0 - sim_s, 3),
-                 cell_updates_per_s=ds.meta["cell_updates"] / sim_s)
+    sizes.update(
+        simulate_s=round(sim_s, 3),
+        write_s=round(time.perf_counter() - t0 - sim_s, 3),
+        cell_updates_per_s=ds.meta["cell_updates"] / sim_s,
+    )
     return sizes
 
 
@@ -53,8 +56,11 @@ def run_split(cfg: SplitConfig, data_dir: Path, out_dir: Path) -> dict[str, floa
     out_dir.parent.mkdir(parents=True, exist_ok=True)
     with atomic_dir(out_dir) as tmp:
         write_split(tmp, split, norm)
-    return {"n_train": len(split.train), "n_val": len(split.val),
-            "split_s": round(time.perf_counter() - t0, 3)}
+    return {
+        "n_train": len(split.train),
+        "n_val": len(split.val),
+        "split_s": round(time.perf_counter() - t0, 3),
+    }
 
 
 @contextlib.contextmanager
@@ -77,10 +83,49 @@ def tracked_stage(
     tracking.configure(tracking.tracking_uri(root, uri), root)
     metrics: dict[str, float] = {}
     t0 = time.perf_counter()
-    with tracking.tracked_run(stage, params={stage: section},
-                              tags={"stage": stage, "git_commit": tracking.git_commit(root)}):
+    with tracking.tracked_run(
+        stage,
+        params={stage: section},
+        tags={"stage": stage, "git_commit": tracking.git_commit(root)},
+    ):
         yield metrics
         metrics[f"{stage}_wall_s"] = round(time.perf_counter() - t0, 3)
         mlflow.log_metrics({k: float(v) for k, v in metrics.items()})
         if data_dir is not None and Path(data_dir).is_dir():
             mlflow.set_tag("dataset_hash", directory_hash(data_dir))
+
+
+def run_train(
+    params,
+    data_dir: Path,
+    split_dir: Path,
+    models_dir: Path,
+    uri: str,
+    resume: bool = True,
+    progress: bool = True,
+    budget=None,
+) -> dict[str, float]:
+    """Train both estimators (inside the stage's MLflow run); flat `estimator/split/key` dict."""
+    from drillpinn.training.fit import fit
+
+    cfg = params.train
+    if cfg.use_tuned:
+        from drillpinn.config import apply_tuned
+
+        cfg = apply_tuned(cfg, TUNED_FILE)
+    models_dir.mkdir(parents=True, exist_ok=True)
+    results = fit(
+        cfg,
+        params.simulate,
+        data_dir,
+        split_dir,
+        models_dir,
+        uri,
+        resume=resume,
+        progress=progress,
+        budget=budget,
+    )
+    return {f"{name}/{key}": value for name, m in results.items() for key, value in m.items()}
+
+
+TUNED_FILE = Path("reports/tuning/best_params.yaml")

@@ -68,7 +68,9 @@ def figure_run(
     ax_tau.plot(t, tau_m / 1e3, lw=0.9, color="C3")
     ax_tau.set_ylabel("motor torque [kN·m]")
 
-    mesh = _space_time_map(ax_map, t_field, x, omega * RAD_S_TO_RPM)
+    with np.errstate(under="ignore"):  # stuck cells hold subnormal float32 speeds
+        omega_rpm = omega * np.float32(RAD_S_TO_RPM)
+    mesh = _space_time_map(ax_map, t_field, x, omega_rpm)
     if bha_top is not None:
         ax_map.axhline(bha_top, color="white", lw=0.8, ls=":")
         ax_map.annotate("BHA", (1.0, bha_top), xycoords=("axes fraction", "data"),

@@ -72,10 +72,16 @@ def flatten(d: Mapping[str, Any], prefix: str = "") -> dict[str, Any]:
 def git_commit(root: str | Path) -> str:
     """HEAD's commit, with `-dirty` when the tree has changes; `unknown` outside git."""
     try:
-        sha = subprocess.run(["git", "rev-parse", "HEAD"], cwd=root, capture_output=True,
-                             text=True, check=True).stdout.strip()
-        dirty = subprocess.run(["git", "status", "--porcelain", "--untracked-files=no"],
-                               cwd=root, capture_output=True, text=True, check=True).stdout
+        sha = subprocess.run(
+            ["git", "rev-parse", "HEAD"], cwd=root, capture_output=True, text=True, check=True
+        ).stdout.strip()
+        dirty = subprocess.run(
+            ["git", "status", "--porcelain", "--untracked-files=no"],
+            cwd=root,
+            capture_output=True,
+            text=True,
+            check=True,
+        ).stdout
     except (OSError, subprocess.CalledProcessError):
         return "unknown"
     return sha + ("-dirty" if dirty.strip() else "")
@@ -84,7 +90,8 @@ def git_commit(root: str | Path) -> str:
 @contextlib.contextmanager
 def _sigterm_as_interrupt() -> Iterator[None]:
     """SIGTERM (dvc or a scheduler stopping us) unwinds like Ctrl-C so the run is closed."""
-    def handler(signum, frame):  # noqa: ARG001
+
+    def handler(signum, frame):
         raise KeyboardInterrupt(f"signal {signum}")
 
     try:

@@ -40,8 +40,9 @@ def test_surface_is_the_simulator_output_decimated(dataset, shrunk_params):
 
     cfg = shrunk_params.simulate
     row = dataset.manifest.iloc[0]
-    res = simulate(cfg.string_params(), wellB(), row.length_m, row.mu_s, row.mu_k, cfg.rpm,
-                   cfg.duration)
+    res = simulate(
+        cfg.string_params(), wellB(), row.length_m, row.mu_s, row.mu_k, cfg.rpm, cfg.duration
+    )
     np.testing.assert_array_equal(dataset.surface[0, :, 0], res.omega_td[0, ::5])
     np.testing.assert_array_equal(dataset.surface[0, :, 1], res.tau_m[0, ::5])
     np.testing.assert_array_equal(dataset.omega[0, :, -1], res.omega[0, ::2, -1])

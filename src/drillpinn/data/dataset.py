@@ -90,21 +90,33 @@ def generate(
         )
     t_label = np.arange(round(cfg.duration / cfg.label_dt) + 1) * cfg.label_dt
     depths = np.linspace(0.0, 1.0, cfg.label_depths)[None, :] * sc.length[:, None]
-    res = simulate(params, well, sc.length, sc.mu_s, sc.mu_k, cfg.rpm, cfg.duration,
-                   t_field=t_label, depths=depths, on_progress=on_progress)
+    res = simulate(
+        params,
+        well,
+        sc.length,
+        sc.mu_s,
+        sc.mu_k,
+        cfg.rpm,
+        cfg.duration,
+        t_field=t_label,
+        depths=depths,
+        on_progress=on_progress,
+    )
     stride = round(100 / cfg.surface_rate_hz)  # plain decimation, as Redaud et al. (spec §4)
     surface = np.stack([res.omega_td[:, ::stride], res.tau_m[:, ::stride]], axis=-1)
-    manifest = pd.DataFrame({
-        "well_id": np.arange(cfg.n_wells, dtype=np.int64),
-        "length_m": sc.length,
-        "mu_s": sc.mu_s,
-        "mu_k": sc.mu_k,
-        "ratio": sc.ratio,
-        "rpm": np.full(cfg.n_wells, cfg.rpm),
-        "duration_s": np.full(cfg.n_wells, cfg.duration),
-        "n_sub": res.n_sub.astype(np.int64),
-        "bit_stuck_fraction": bit_stuck_fraction(res, cfg.omega_c),
-    })
+    manifest = pd.DataFrame(
+        {
+            "well_id": np.arange(cfg.n_wells, dtype=np.int64),
+            "length_m": sc.length,
+            "mu_s": sc.mu_s,
+            "mu_k": sc.mu_k,
+            "ratio": sc.ratio,
+            "rpm": np.full(cfg.n_wells, cfg.rpm),
+            "duration_s": np.full(cfg.n_wells, cfg.duration),
+            "n_sub": res.n_sub.astype(np.int64),
+            "bit_stuck_fraction": bit_stuck_fraction(res, cfg.omega_c),
+        }
+    )
     meta = {
         "config": cfg.model_dump(),
         "n_wells": cfg.n_wells,
@@ -113,8 +125,9 @@ def generate(
         "cell_updates": res.cell_updates,
         "channels": ["omega_td_rad_per_s", "tau_m_Nm"],
     }
-    return Dataset(manifest, surface, res.t[::stride].copy(), t_label, depths, res.omega,
-                   res.tau, meta)
+    return Dataset(
+        manifest, surface, res.t[::stride].copy(), t_label, depths, res.omega, res.tau, meta
+    )
 
 
 def bit_stuck_fraction(res: SimulationResult, omega_c: float) -> np.ndarray:
@@ -137,15 +150,19 @@ def write_dataset(ds: Dataset, directory: Path) -> None:
 def read_dataset(directory: str | Path, mmap: bool = True) -> Dataset:
     """Load a dataset directory (arrays memory-mapped by default)."""
     directory = Path(directory)
-    missing = [f for f in ("manifest.parquet", "meta.json", *(f"{n}.npy" for n in ARRAY_FILES))
-               if not (directory / f).is_file()]
+    missing = [
+        f
+        for f in ("manifest.parquet", "meta.json", *(f"{n}.npy" for n in ARRAY_FILES))
+        if not (directory / f).is_file()
+    ]
     if missing:
         raise FileNotFoundError(
             f"dataset {directory} is incomplete (missing {', '.join(missing)}); "
             "run the simulate stage (dvc repro simulate)"
         )
-    arrays = {n: np.load(directory / f"{n}.npy", mmap_mode="r" if mmap else None)
-              for n in ARRAY_FILES}
+    arrays = {
+        n: np.load(directory / f"{n}.npy", mmap_mode="r" if mmap else None) for n in ARRAY_FILES
+    }
     return Dataset(
         manifest=pd.read_parquet(directory / "manifest.parquet"),
         meta=json.loads((directory / "meta.json").read_text()),
@@ -167,8 +184,12 @@ def directory_hash(directory: str | Path) -> str:
 
 def dataset_sizes(ds: Dataset) -> dict[str, float]:
     """Sizes to print and log: wells, samples and megabytes per array."""
-    sizes: dict[str, float] = {"n_wells": ds.n_wells, "n_surface_samples": ds.surface.shape[1],
-                               "n_label_times": ds.t_label.size, "n_label_depths": ds.x_label.shape[1]}
+    sizes: dict[str, float] = {
+        "n_wells": ds.n_wells,
+        "n_surface_samples": ds.surface.shape[1],
+        "n_label_times": ds.t_label.size,
+        "n_label_depths": ds.x_label.shape[1],
+    }
     for name in ARRAY_FILES:
         sizes[f"mb_{name}"] = round(getattr(ds, name).nbytes / 2**20, 3)
     return sizes

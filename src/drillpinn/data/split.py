@@ -140,5 +140,7 @@ def read_split(directory: str | Path) -> tuple[SplitIndices, Normaliser]:
             raise FileNotFoundError(
                 f"split {directory} lacks {name}; run the split stage (dvc repro split)"
             )
-    return (SplitIndices.from_json((directory / "indices.json").read_text()),
-            Normaliser.from_json((directory / "stats.json").read_text()))
+    return (
+        SplitIndices.from_json((directory / "indices.json").read_text()),
+        Normaliser.from_json((directory / "stats.json").read_text()),
+    )

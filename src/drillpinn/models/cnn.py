@@ -21,6 +21,7 @@ the size of the default parameter transformer, so the comparison is at equal cap
 from __future__ import annotations
 
 from dataclasses import dataclass
+from itertools import pairwise
 
 import torch
 from torch import Tensor, nn
@@ -87,9 +88,8 @@ class CNNBaseline(nn.Module):
         super().__init__()
         self.config = config
         widths = (N_SURFACE_CHANNELS, *config.channels)
-        self.blocks = nn.Sequential(
-            *(ConvBlock(a, b, config.kernel_size) for a, b in zip(widths, widths[1:], strict=False))
-        )
+        blocks = (ConvBlock(a, b, config.kernel_size) for a, b in pairwise(widths))
+        self.blocks = nn.Sequential(*blocks)
         self.head = nn.Sequential(
             nn.Linear(config.channels[-1] + config.n_scalars, config.mlp_hidden),
             nn.GELU(),

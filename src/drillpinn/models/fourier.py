@@ -1,31 +1,40 @@
 """Fourier head of the state network: a per-well latent → a C∞ field S(t, x) with exact derivatives.
 
-For each output channel c ∈ (ω, τ) and mode m = 1…M the head reads, from the well's latent z,
-an amplitude A_cm, a time frequency k_cm, a space frequency q_cm and a phase φ_cm, plus an offset
-b_c. A coordinate branch g (a tanh MLP of (t, x), conditioned on the well by a shift of its first
-pre-activation computed from z) modulates each mode's amplitude. In normalised coordinates
+From the well's latent z the head reads, for each mode m = 1…M, a time frequency k_m and a space
+frequency q_m, and for each output channel c ∈ (ω, τ) an amplitude R_cm, a phase ψ_cm and an
+offset b_c. A coordinate branch e_m = 1 + g_m(t, x) (g a tanh MLP of (t, x), conditioned on the
+well by a shift of its first pre-activation computed from z) modulates each mode's amplitude
+smoothly in time and depth (start-up transient, depth profile). In normalised coordinates
 t ← t/T, x ← x/L (both in [0, 1]):
 
-    θ_cm(t, x) = 2π (k_cm t + q_cm x) + φ_cm
-    S_c(t, x)  = b_c + Σ_m A_cm (1 + g_cm(t, x)) cos θ_cm(t, x)
+    θ_m(t, x) = 2π (k_m t + q_m x)
+    S_c(t, x) = b_c + Σ_m R_cm e_m(t, x) cos(θ_m + ψ_cm)
+              = b_c + Σ_m e_m (A_cm cos θ_m + B_cm sin θ_m),   A = R cos ψ, B = −R sin ψ
 
-    ∂S_c/∂t = Σ_m A_cm [∂g_cm/∂t cos θ_cm − (1 + g_cm) 2π k_cm sin θ_cm]      (same for x with q)
+    ∂S_c/∂t = Σ_m ∂e_m/∂t (A_cm cos θ_m + B_cm sin θ_m)
+                + e_m 2π k_m (B_cm cos θ_m − A_cm sin θ_m)            (same for x with q_m)
+
+The frequencies are shared by ω and τ on purpose: the linear part of the PDE
+(τ_t + JG ω_x = 0, Jρ ω_t + τ_x = −F) maps a wave (k, q) of ω onto the same (k, q) of τ, so a
+field whose channels use different frequency sets could not satisfy it mode by mode; sharing them
+also halves the per-point work. Each channel keeps its own amplitude and phase.
 
 S is C∞ because cos and tanh are. Frequencies are bounded: k ∈ (0, max_freq_t) cycles per window
 through a sigmoid, q ∈ (−max_freq_x, max_freq_x) cycles per string length through a tanh (a wave
-runs up or down the string depending on the sign of q relative to k). At initialisation the time
-frequencies sit on an even grid (m + ½)·max_freq_t / M, so a 7 s stick-slip period in a 100 s
-window (≈ 14 cycles) and its harmonics are covered from the first step.
+runs up or down the string depending on the sign of q). At initialisation the time frequencies sit
+near an even grid (m + ½)·max_freq_t / M, so a ~7 s stick-slip period in a 100 s window (≈ 14
+cycles) and its harmonics are covered from the first step.
 
 Why analytic derivatives and not autograd: the physics residuals need ∂S/∂t and ∂S/∂x *and* their
 gradients with respect to the weights. Autograd would need ``create_graph=True`` and a second
 backward pass through the whole field; here the derivatives are ordinary tensors built in the same
-forward pass (forward-mode through the MLP by hand: for h = tanh(W u + b), ∂h = (1 − h²) ⊙ W ∂u),
+forward pass (forward mode through the MLP by hand: for h = tanh(W u + b), ∂h = (1 − h²) ⊙ W ∂u),
 so one first-order backward suffices, at about twice the cost of the values alone. The tests check
 the formulas against ``torch.autograd`` and central finite differences in float64.
 
-The encoding (the coefficients) is computed once per well; evaluating many points costs
-O(batch · points · 2 · M) and touches no transformer.
+The encoding (the coefficients) is computed once per well; evaluating P points costs
+O(batch · P · M · coord_hidden) and touches no transformer. Mode sums are batched matrix products
+(``torch.bmm``), which on a CPU are much faster than broadcast products followed by sums.
 """
 
 from __future__ import annotations
@@ -92,19 +101,24 @@ class FourierCoefficients:
 
     Attributes:
         bias: (batch, C) offsets b_c.
-        amplitude: (batch, C, M) A_cm.
-        freq_t: (batch, C, M) k_cm, cycles per window (in t/T).
-        freq_x: (batch, C, M) q_cm, cycles per string length (in x/L).
-        phase: (batch, C, M) φ_cm [rad].
+        amplitude: (batch, C, M) R_cm.
+        phase: (batch, C, M) ψ_cm [rad].
+        freq_t: (batch, M) k_m, cycles per window (in t/T).
+        freq_x: (batch, M) q_m, cycles per string length (in x/L).
         shift: (batch, coord_hidden) conditioning of the coordinate branch.
     """
 
     bias: Tensor
     amplitude: Tensor
+    phase: Tensor
     freq_t: Tensor
     freq_x: Tensor
-    phase: Tensor
     shift: Tensor
+
+    def quadrature(self) -> tuple[Tensor, Tensor]:
+        """A = R cos ψ and B = −R sin ψ, each (batch, M, C) (modes first, for ``bmm``)."""
+        amp, phase = self.amplitude.transpose(1, 2), self.phase.transpose(1, 2)
+        return amp * phase.cos(), -amp * phase.sin()
 
 
 class FourierHead(nn.Module):
@@ -112,7 +126,7 @@ class FourierHead(nn.Module):
 
     Args:
         d_model: latent width.
-        n_modes: modes M per channel.
+        n_modes: modes M.
         coord_hidden: width of the coordinate branch.
         coord_layers: hidden layers of the coordinate branch.
         max_freq_t: bound on k, cycles per window.
@@ -132,37 +146,35 @@ class FourierHead(nn.Module):
         self.n_modes = n_modes
         self.max_freq_t = max_freq_t
         self.max_freq_x = max_freq_x
-        n_coef = N_STATE * n_modes
         self.bias = nn.Linear(d_model, N_STATE)
-        self.amplitude = nn.Linear(d_model, n_coef)
-        self.freq_t = nn.Linear(d_model, n_coef)
-        self.freq_x = nn.Linear(d_model, n_coef)
-        self.phase = nn.Linear(d_model, n_coef)
+        self.amplitude = nn.Linear(d_model, N_STATE * n_modes)
+        self.phase = nn.Linear(d_model, N_STATE * n_modes)
+        self.freq_t = nn.Linear(d_model, n_modes)
+        self.freq_x = nn.Linear(d_model, n_modes)
         self.shift = nn.Linear(d_model, coord_hidden)
-        self.coords = CoordinateBranch(coord_hidden, coord_layers, n_coef)
+        self.coords = CoordinateBranch(coord_hidden, coord_layers, n_modes)
         self._init_modes()
 
     @torch.no_grad()
     def _init_modes(self) -> None:
-        # Small weights keep each well's modes near the bias grid at first.
+        # Small weights keep each well's frequencies near the bias grid at first.
         for lin in (self.freq_t, self.freq_x):
             nn.init.normal_(lin.weight, std=0.02)
         grid = (torch.arange(self.n_modes) + 0.5) / self.n_modes  # k / max_freq_t ∈ (0, 1)
-        self.freq_t.bias.copy_(torch.logit(grid).repeat(N_STATE))
+        self.freq_t.bias.copy_(torch.logit(grid))
         self.freq_x.bias.uniform_(-0.5, 0.5).atanh_()  # |q| < max_freq_x / 2 at first
         self.phase.bias.uniform_(-math.pi, math.pi)
 
     def coefficients(self, latent: Tensor) -> FourierCoefficients:
-        """Args: latent (batch, d_model). Returns the well's ``FourierCoefficients``."""
-        modes = (N_STATE, self.n_modes)
-        # Each projection: (batch, C · M) -> (batch, C, M)
+        """Args: latent (batch, d_model). Returns the wells' ``FourierCoefficients``."""
+        per_channel = (N_STATE, self.n_modes)
         return FourierCoefficients(
             bias=self.bias(latent),
-            # 1/√M keeps S = O(1) at initialisation whatever the number of modes.
-            amplitude=self.amplitude(latent).unflatten(-1, modes) / math.sqrt(self.n_modes),
-            freq_t=self.max_freq_t * torch.sigmoid(self.freq_t(latent)).unflatten(-1, modes),
-            freq_x=self.max_freq_x * torch.tanh(self.freq_x(latent)).unflatten(-1, modes),
-            phase=self.phase(latent).unflatten(-1, modes),
+            # (batch, C · M) -> (batch, C, M); 1/√M keeps S = O(1) at initialisation.
+            amplitude=self.amplitude(latent).unflatten(-1, per_channel) / math.sqrt(self.n_modes),
+            phase=self.phase(latent).unflatten(-1, per_channel),  # (batch, C · M) -> (.., C, M)
+            freq_t=self.max_freq_t * torch.sigmoid(self.freq_t(latent)),
+            freq_x=self.max_freq_x * torch.tanh(self.freq_x(latent)),
             shift=self.shift(latent),
         )
 
@@ -176,10 +188,12 @@ class FourierHead(nn.Module):
         Returns:
             (batch, points, 2) values (channels ω, τ).
         """
-        g, _ = self.coords(coords, coef.shift)
-        theta = self._phase(coef, coords)
-        env = 1 + g.unflatten(-1, theta.shape[-2:])  # (batch, points, C · M) -> (..., C, M)
-        return coef.bias.unsqueeze(1) + (coef.amplitude.unsqueeze(1) * env * theta.cos()).sum(-1)
+        g, _ = self.coords(coords, coef.shift)  # (batch, points, M)
+        theta = _phase(coef, coords)
+        env = 1 + g
+        a, b = coef.quadrature()
+        values = torch.bmm(env * theta.cos(), a) + torch.bmm(env * theta.sin(), b)
+        return values + coef.bias.unsqueeze(1)
 
     def evaluate_with_derivatives(
         self, coef: FourierCoefficients, coords: Tensor
@@ -192,25 +206,34 @@ class FourierHead(nn.Module):
             values, d_dt, d_dx: each (batch, points, 2) (channels ω, τ).
         """
         g, jac = self.coords(coords, coef.shift, jacobian=True)
-        theta = self._phase(coef, coords)
-        modes = theta.shape[-2:]
-        env = 1 + g.unflatten(-1, modes)  # (batch, points, C · M) -> (batch, points, C, M)
-        jac = jac.unflatten(-1, modes)  # (batch, points, 2, C · M) -> (batch, points, 2, C, M)
-        amp = coef.amplitude.unsqueeze(1)  # (batch, 1, C, M)
-        amp_cos = amp * theta.cos()
-        amp_env_sin = 2 * math.pi * amp * env * theta.sin()
-        values = coef.bias.unsqueeze(1) + (amp_cos * env).sum(-1)
-        d_dt = (amp_cos * jac[:, :, 0] - amp_env_sin * coef.freq_t.unsqueeze(1)).sum(-1)
-        d_dx = (amp_cos * jac[:, :, 1] - amp_env_sin * coef.freq_x.unsqueeze(1)).sum(-1)
-        return values, d_dt, d_dx
+        batch, points, n_modes = g.shape
+        theta = _phase(coef, coords)
+        cos, sin = theta.cos(), theta.sin()
+        env = 1 + g
+        a, b = coef.quadrature()  # (batch, M, C)
+        # Values and the phase part of both derivatives in two products: columns
+        # [S | 2π k-term | 2π q-term], each C wide.
+        k = 2 * math.pi * coef.freq_t.unsqueeze(-1)  # (batch, M, 1)
+        q = 2 * math.pi * coef.freq_x.unsqueeze(-1)
+        by_cos = torch.cat([a, k * b, q * b], dim=-1)  # (batch, M, 3 C)
+        by_sin = torch.cat([b, -k * a, -q * a], dim=-1)
+        out = torch.bmm(env * cos, by_cos) + torch.bmm(env * sin, by_sin)  # (batch, points, 3 C)
+        out = out.unflatten(-1, (3, N_STATE))  # (batch, points, 3 C) -> (batch, points, 3, C)
+        # Envelope part Σ_m ∂e_m (A cos θ_m + B sin θ_m), both coordinates at once:
+        # (batch, points, 2, M) -> (batch, points · 2, M)
+        jac_cos = (jac * cos.unsqueeze(-2)).reshape(batch, points * 2, n_modes)
+        jac_sin = (jac * sin.unsqueeze(-2)).reshape(batch, points * 2, n_modes)
+        d_env = torch.bmm(jac_cos, a) + torch.bmm(jac_sin, b)
+        d_env = d_env.reshape(batch, points, 2, N_STATE)  # (batch, points · 2, C) -> (.., 2, C)
+        values = out[:, :, 0] + coef.bias.unsqueeze(1)
+        return values, out[:, :, 1] + d_env[:, :, 0], out[:, :, 2] + d_env[:, :, 1]
 
-    @staticmethod
-    def _phase(coef: FourierCoefficients, coords: Tensor) -> Tensor:
-        """θ = 2π (k t + q x) + φ: (batch, points, C, M)."""
-        t = coords[..., 0, None, None]  # (batch, points) -> (batch, points, 1, 1)
-        x = coords[..., 1, None, None]
-        k, q = coef.freq_t.unsqueeze(1), coef.freq_x.unsqueeze(1)  # (batch, 1, C, M)
-        return 2 * math.pi * (k * t + q * x) + coef.phase.unsqueeze(1)
+
+def _phase(coef: FourierCoefficients, coords: Tensor) -> Tensor:
+    """θ = 2π (k t + q x): (batch, points, M)."""
+    # (batch, M) twice -> (batch, 2, M), rows (k, q)
+    freq = 2 * math.pi * torch.stack([coef.freq_t, coef.freq_x], dim=1)
+    return torch.matmul(coords, freq)
 
 
 class StateField:

@@ -24,12 +24,12 @@ def require_int(owner: object, name: str, value: object, low: int, high: int | N
 def require_float(
     owner: object, name: str, value: object, low: float, high: float, *, open_low: bool = False
 ) -> None:
-    """Raise unless ``value`` is a finite real number in ``[low, high)`` (``(low, high)`` if open)."""
+    """Raise unless ``value`` is a finite number in ``[low, high)`` (``(low, high)`` if open)."""
     ok = isinstance(value, int | float) and not isinstance(value, bool) and math.isfinite(value)
     ok = ok and (value > low if open_low else value >= low) and value < high
     if not ok:
         bracket = "(" if open_low else "["
         raise ValueError(
-            f"{type(owner).__name__}.{name} must be a finite number in {bracket}{low:g}, {high:g}), "
-            f"got {value!r}"
+            f"{type(owner).__name__}.{name} must be a finite number in "
+            f"{bracket}{low:g}, {high:g}), got {value!r}"
         )

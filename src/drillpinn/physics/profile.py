@@ -179,6 +179,8 @@ class StringProfile:
         F_s per unit μs is linearly interpolated on the node grid (at x = Lp the collar value,
         like `drillpinn.sim.grid.interpolation_weights`).
         """
+        if x.ndim != 2 or x.shape[0] != len(self):
+            raise ValueError(f"depths must be (batch={len(self)}, point), got {tuple(x.shape)}")
         length = self.length[:, None]
         if bool(((x < -_DEPTH_SLACK * length) | (x > (1 + _DEPTH_SLACK) * length)).any()):
             raise ValueError(

@@ -22,8 +22,24 @@ C_OMEGA_C, C_KP, C_KI, C_SPDIV, C_DTOUT, C_CLIPPED = range(6)
 
 
 @njit(cache=True, fastmath=False, boundscheck=False)
-def _sweep(a, b, fs, i0, i1, a_left0, b_right_last, lam, damp2, jrho, inv_jrho, inv2dt, dt, fr,
-           omega_c, clipped):
+def _sweep(
+    a,
+    b,
+    fs,
+    i0,
+    i1,
+    a_left0,
+    b_right_last,
+    lam,
+    damp2,
+    jrho,
+    inv_jrho,
+    inv2dt,
+    dt,
+    fr,
+    omega_c,
+    clipped,
+):
     """One upwind + friction update of cells [i0, i1) in place (one section)."""
     a_prev_old = a_left0  # α ghost/neighbour on the left, value at the start of the step
     for j in range(i0, i1):
@@ -52,8 +68,23 @@ def _sweep(a, b, fs, i0, i1, a_left0, b_right_last, lam, damp2, jrho, inv_jrho, 
 
 
 @njit(cache=True, boundscheck=False)
-def _run_well(wp, cp, fs, a, b, tau_open, field_steps, x_idx, x_w, tau_scale,
-              out_w, out_tau, out_sp, f_w, f_tau):
+def _run_well(
+    wp,
+    cp,
+    fs,
+    a,
+    b,
+    tau_open,
+    field_steps,
+    x_idx,
+    x_w,
+    tau_scale,
+    out_w,
+    out_tau,
+    out_sp,
+    f_w,
+    f_tau,
+):
     """Run one well in place; returns the step at which it turned non-finite, or −1."""
     npipe = int(wp[W_NPIPE])
     ncell = a.shape[0]
@@ -111,17 +142,63 @@ def _run_well(wp, cp, fs, a, b, tau_open, field_steps, x_idx, x_w, tau_scale,
             a_if = (2.0 * a_p - (1.0 - z) * b_c) * inv1z
             a_top = 2.0 * omega_td - b[0]
             b_bit = a[ncell - 1]
-            _sweep(a, b, fs, 0, npipe, a_top, b_if, lamp, damp, jrhop, inv_jrhop, inv2dt, dt, fr,
-                   omega_c, clipped)
-            _sweep(a, b, fs, npipe, ncell, a_if, b_bit, lamc, damp, jrhoc, inv_jrhoc, inv2dt, dt,
-                   fr, omega_c, clipped)
+            _sweep(
+                a,
+                b,
+                fs,
+                0,
+                npipe,
+                a_top,
+                b_if,
+                lamp,
+                damp,
+                jrhop,
+                inv_jrhop,
+                inv2dt,
+                dt,
+                fr,
+                omega_c,
+                clipped,
+            )
+            _sweep(
+                a,
+                b,
+                fs,
+                npipe,
+                ncell,
+                a_if,
+                b_bit,
+                lamc,
+                damp,
+                jrhoc,
+                inv_jrhoc,
+                inv2dt,
+                dt,
+                fr,
+                omega_c,
+                clipped,
+            )
             omega_td += td_gain * (tau_m - taup * (a[0] - b[0]))
     return -1
 
 
 @njit(cache=True, parallel=True, boundscheck=False)
-def run_batch(wp, cp, fs, tau_open, field_steps, x_idx, x_w, tau_scale,
-              out_w, out_tau, out_sp, f_w, f_tau, fail):
+def run_batch(
+    wp,
+    cp,
+    fs,
+    tau_open,
+    field_steps,
+    x_idx,
+    x_w,
+    tau_scale,
+    out_w,
+    out_tau,
+    out_sp,
+    f_w,
+    f_tau,
+    fail,
+):
     """Run every well of the batch, parallel over wells.
 
     Shapes: wp (well, N_WELL_SCALARS); fs, tau_scale (well, cell); tau_open (well, time);
@@ -133,5 +210,20 @@ def run_batch(wp, cp, fs, tau_open, field_steps, x_idx, x_w, tau_scale,
     for i in prange(n_wells):
         a = np.zeros(ncell)
         b = np.zeros(ncell)
-        fail[i] = _run_well(wp[i], cp, fs[i], a, b, tau_open[i], field_steps, x_idx[i], x_w[i],
-                            tau_scale[i], out_w[i], out_tau[i], out_sp[i], f_w[i], f_tau[i])
+        fail[i] = _run_well(
+            wp[i],
+            cp,
+            fs[i],
+            a,
+            b,
+            tau_open[i],
+            field_steps,
+            x_idx[i],
+            x_w[i],
+            tau_scale[i],
+            out_w[i],
+            out_tau[i],
+            out_sp[i],
+            f_w[i],
+            f_tau[i],
+        )

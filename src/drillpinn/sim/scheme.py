@@ -11,8 +11,9 @@ the top drive I_TD dω_TD/dt = τ_m − τ(t, 0), ω(t, 0) = ω_TD, and a free b
 Discretised with Riemann invariants α = ω + c f (travels down), β = ω − c f (travels up),
 f = τ/(JG), first-order upwind, CFL sub-steps, and a one-step "predict the stopping friction,
 project it onto the friction cone" rule for the inclusion (simulator-spec §3). This module is
-the specification in code: `kernel.py` is the fast batched version and a test keeps the two equal
-to round-off. Method credit: Aarsnes & Shor (2018), public Matlab model (MIT, Open Drilling Project).
+the specification in code: `kernel.py` is the fast batched version and a test keeps the two
+equal to round-off. Method credit: Aarsnes & Shor (2018), public Matlab model (MIT licence,
+Open Drilling Project); this is an independent implementation from the spec.
 """
 
 from __future__ import annotations
@@ -89,8 +90,8 @@ def inner_step(
     state.beta = b_star - dt * source
 
     # Top drive, explicit Euler, with the torque of the *updated* first cell.
-    tau0 = grid.j_pipe * grid.shear_modulus[0] / (2 * grid.c_pipe) * (
-        state.alpha[0] - state.beta[0]
+    tau0 = (
+        grid.j_pipe * grid.shear_modulus[0] / (2 * grid.c_pipe) * (state.alpha[0] - state.beta[0])
     )
     state.omega_td += dt / params.top_drive.inertia * (tau_m - tau0)
 

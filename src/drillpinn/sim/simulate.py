@@ -70,8 +70,13 @@ def steps_for(duration: float, dt_out: float) -> int:
 
 def validate_wells(lengths, mu_s, mu_k, rpm, duration) -> None:
     """Raise ValueError naming the first bad value (arrays of one entry per well)."""
-    for name, arr, low in (("mu_s", mu_s, 0.0), ("mu_k", mu_k, 0.0), ("rpm", rpm, 0.0),
-                           ("duration", duration, 0.0), ("length", lengths, 0.0)):
+    for name, arr, low in (
+        ("mu_s", mu_s, 0.0),
+        ("mu_k", mu_k, 0.0),
+        ("rpm", rpm, 0.0),
+        ("duration", duration, 0.0),
+        ("length", lengths, 0.0),
+    ):
         if np.any(arr <= low):
             bad = int(np.argmax(arr <= low))
             raise ValueError(f"{name} of well {bad} is {arr[bad]}; must be > {low:g}")
@@ -110,8 +115,13 @@ def simulate(
     n = max(int(np.size(v)) for v in (lengths, mu_s, mu_k, rpm, duration))
     lengths, mu_s, mu_k, rpm, duration = (
         _as_batch(name, v, n)
-        for name, v in (("length", lengths), ("mu_s", mu_s), ("mu_k", mu_k), ("rpm", rpm),
-                        ("duration", duration))
+        for name, v in (
+            ("length", lengths),
+            ("mu_s", mu_s),
+            ("mu_k", mu_k),
+            ("rpm", rpm),
+            ("duration", duration),
+        )
     )
     validate_wells(lengths, mu_s, mu_k, rpm, duration)
     dt_out = params.numerics.dt_out
@@ -143,11 +153,23 @@ def simulate(
         if motor_torque.shape[1] < n_max or not np.all(np.isfinite(motor_torque[:, :n_max])):
             raise ValueError(f"motor_torque must be finite with at least {n_max} samples a well")
 
-    wp = np.stack([_well_scalars(params, g, s, k, r, ns, motor_torque is not None)
-                   for g, s, k, r, ns in zip(grids, mu_s, mu_k, rpm, n_steps, strict=True)])
+    wp = np.stack(
+        [
+            _well_scalars(params, g, s, k, r, ns, motor_torque is not None)
+            for g, s, k, r, ns in zip(grids, mu_s, mu_k, rpm, n_steps, strict=True)
+        ]
+    )
     td = params.top_drive
-    cp = np.array([params.omega_c, td.kp, td.ki, td.setpoint_time_constant / dt_out, dt_out,
-                   float(params.options.kinetic_friction == "clipped")])
+    cp = np.array(
+        [
+            params.omega_c,
+            td.kp,
+            td.ki,
+            td.setpoint_time_constant / dt_out,
+            dt_out,
+            float(params.options.kinetic_friction == "clipped"),
+        ]
+    )
     fs = np.stack([s * g.fs_unit for g, s in zip(grids, mu_s, strict=True)])
     tau_scale = np.stack([g.j * g.shear_modulus / (2 * g.wave_speed) for g in grids])
     tau_open = motor_torque[:, :n_max].copy() if motor_torque is not None else np.zeros((n, 1))
@@ -161,10 +183,22 @@ def simulate(
     fail = np.full(n, -1, dtype=np.int64)
     for lo in range(0, n, chunk_size):
         sl = slice(lo, min(lo + chunk_size, n))
-        kernel.run_batch(wp[sl], cp, fs[sl], tau_open[sl] if motor_torque is not None
-                         else tau_open[:1].repeat(sl.stop - lo, 0), field_steps,
-                         x_idx[sl], x_w[sl], tau_scale[sl], out_w[sl], out_tau[sl], out_sp[sl],
-                         f_w[sl], f_tau[sl], fail[sl])
+        kernel.run_batch(
+            wp[sl],
+            cp,
+            fs[sl],
+            tau_open[sl] if motor_torque is not None else tau_open[:1].repeat(sl.stop - lo, 0),
+            field_steps,
+            x_idx[sl],
+            x_w[sl],
+            tau_scale[sl],
+            out_w[sl],
+            out_tau[sl],
+            out_sp[sl],
+            f_w[sl],
+            f_tau[sl],
+            fail[sl],
+        )
         bad = np.flatnonzero(fail[sl] >= 0)
         if bad.size:
             i = lo + int(bad[0])
@@ -174,12 +208,29 @@ def simulate(
             )
         if on_progress is not None:
             on_progress(sl.stop - lo)
-    return SimulationResult(t, out_w, out_tau, out_sp, t_field, depths, f_w, f_tau,
-                            np.array([g.n_sub for g in grids]), params.numerics.n_cells)
+    return SimulationResult(
+        t,
+        out_w,
+        out_tau,
+        out_sp,
+        t_field,
+        depths,
+        f_w,
+        f_tau,
+        np.array([g.n_sub for g in grids]),
+        params.numerics.n_cells,
+    )
 
 
-def _well_scalars(params: StringParams, g: WellGrid, mu_s: float, mu_k: float, rpm: float,
-                  n_steps: int, open_loop: bool) -> np.ndarray:
+def _well_scalars(
+    params: StringParams,
+    g: WellGrid,
+    mu_s: float,
+    mu_k: float,
+    rpm: float,
+    n_steps: int,
+    open_loop: bool,
+) -> np.ndarray:
     row = np.zeros(kernel.N_WELL_SCALARS)
     row[kernel.W_NPIPE] = g.n_pipe
     row[kernel.W_NSUB] = g.n_sub

@@ -1,0 +1,166 @@
+"""fit(): train the dual PINN and the CNN baseline on the same split, budget and seed.
+
+Each estimator trains in its own nested MLflow run (`train/dual_pinn`, `train/cnn`) under the
+stage's run, with a checkpoint every epoch in `models/<name>/`. A run that was killed is
+resumed from `models/<name>/last.ckpt` when the fingerprint of its config and data matches
+(`models/<name>/state.json`); a changed config starts afresh. The final weights are copied
+atomically to `models/<name>.ckpt` only when training completes.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import shutil
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from drillpinn import io as dio
+from drillpinn import tracking
+from drillpinn.config import SimulateConfig, TrainConfig
+
+ESTIMATORS = ("dual_pinn", "cnn")
+
+
+@dataclass(frozen=True)
+class FitBudget:
+    """Overrides for tests and tuning trials (never from params.yaml)."""
+
+    max_epochs: int | None = None
+    limit_train_batches: int | float | None = None
+    limit_val_batches: int | float | None = None
+    max_wells: int | None = None
+
+
+def fingerprint(cfg: dict[str, Any], data_hash: str, budget: FitBudget) -> str:
+    blob = json.dumps(
+        {"train": cfg, "data": data_hash, "budget": budget.__dict__}, sort_keys=True, default=str
+    )
+    return hashlib.sha256(blob.encode()).hexdigest()[:16]
+
+
+def _resume_path(ckpt_dir: Path, fp: str, resume: bool) -> Path | None:
+    """last.ckpt of an unfinished run with the same fingerprint, else None (dir cleared)."""
+    state_file = ckpt_dir / "state.json"
+    if resume and state_file.is_file() and (ckpt_dir / "last.ckpt").is_file():
+        state = json.loads(state_file.read_text())
+        if state.get("fingerprint") == fp and not state.get("complete"):
+            return ckpt_dir / "last.ckpt"
+    if ckpt_dir.exists():
+        shutil.rmtree(ckpt_dir)
+    ckpt_dir.mkdir(parents=True)
+    dio.write_json(state_file, {"fingerprint": fp, "complete": False})
+    return None
+
+
+def build_module(name: str, cfg: dict[str, Any], dm, sim_cfg: SimulateConfig):
+    """The LightningModule of estimator `name` for the data module's dataset."""
+    from drillpinn.physics.profile import StringProfile
+    from drillpinn.sim.well import resolve_well
+    from drillpinn.training.module import CNNModule, DualPINNModule, norm_dict
+
+    seq_len = int(dm.train_set.surface.shape[1])
+    norm = norm_dict(dm.norm)
+    if name == "cnn":
+        return CNNModule(cfg, norm, seq_len)
+    module = DualPINNModule(cfg, norm, seq_len, dm.duration, dm.t_label.tolist())
+    lengths = dm.dataset.manifest["length_m"].to_numpy()
+    module.attach_physics(
+        StringProfile.from_params(sim_cfg.string_params(), lengths, resolve_well(sim_cfg.well))
+    )
+    return module
+
+
+def fit(
+    cfg: TrainConfig,
+    sim_cfg: SimulateConfig,
+    data_dir: Path,
+    split_dir: Path,
+    models_dir: Path,
+    uri: str,
+    resume: bool = True,
+    progress: bool = True,
+    budget: FitBudget | None = None,
+    estimators: tuple[str, ...] = ESTIMATORS,
+    extra_callbacks: list | None = None,
+    log_model: bool = True,
+) -> dict[str, dict[str, float]]:
+    """Train each estimator; returns its final validation metrics {name: {key: value}}.
+
+    Must run inside an active MLflow run (the stage's); each estimator gets a nested run.
+    """
+    import lightning.pytorch as pl
+    import mlflow
+    from lightning.pytorch.callbacks import LearningRateMonitor, ModelCheckpoint
+    from lightning.pytorch.loggers import MLFlowLogger
+
+    from drillpinn.data.datamodule import WellDataModule
+    from drillpinn.data.dataset import directory_hash
+
+    budget = budget or FitBudget()
+    train = cfg.model_dump()
+    dm = WellDataModule(
+        data_dir, split_dir, cfg.batch_size, cfg.seed, cfg.num_workers, budget.max_wells
+    )
+    dm.setup()
+    fp = fingerprint(train, directory_hash(data_dir), budget)
+    results: dict[str, dict[str, float]] = {}
+    for name in estimators:
+        if name not in ESTIMATORS:
+            raise ValueError(f"unknown estimator {name!r}; allowed: {', '.join(ESTIMATORS)}")
+        ckpt_dir = models_dir / name
+        resume_from = _resume_path(ckpt_dir, fp, resume)
+        pl.seed_everything(cfg.seed, workers=True, verbose=False)
+        module = build_module(name, train, dm, sim_cfg)
+        with tracking.tracked_run(
+            f"train/{name}",
+            params={"train": train},
+            tags={"estimator": name, "resumed": str(bool(resume_from))},
+            nested=True,
+        ) as run:
+            logger = MLFlowLogger(tracking_uri=uri, run_id=run.info.run_id)
+            ckpt = ModelCheckpoint(
+                dirpath=ckpt_dir,
+                filename="best",
+                monitor="val/score",
+                mode="min",
+                save_top_k=1,
+                save_last=True,
+                every_n_epochs=1,
+            )
+            trainer = pl.Trainer(
+                max_epochs=budget.max_epochs or cfg.epochs,
+                limit_train_batches=budget.limit_train_batches,
+                limit_val_batches=budget.limit_val_batches,
+                accelerator=cfg.accelerator,
+                devices=cfg.devices,
+                num_nodes=cfg.num_nodes,
+                strategy=cfg.strategy,
+                deterministic=True,
+                logger=logger,
+                callbacks=[ckpt, LearningRateMonitor(), *(extra_callbacks or [])],
+                gradient_clip_val=cfg.grad_clip or None,
+                log_every_n_steps=cfg.log_every_n_steps,
+                enable_progress_bar=progress,
+                enable_model_summary=False,
+            )
+            trainer.fit(module, datamodule=dm, ckpt_path=resume_from)
+            if trainer.interrupted:
+                raise KeyboardInterrupt(f"training of {name} was interrupted")
+            metrics = {
+                k: float(v) for k, v in trainer.callback_metrics.items() if k.startswith("val/")
+            }
+            final = models_dir / f"{name}.ckpt"
+            with dio.atomic_open(final) as fh:
+                fh.write((ckpt_dir / "last.ckpt").read_bytes())
+            dio.write_json(ckpt_dir / "state.json", {"fingerprint": fp, "complete": True})
+            if ckpt.best_model_path:
+                mlflow.log_artifact(ckpt.best_model_path, artifact_path="checkpoints")
+                mlflow.set_tag("best_checkpoint", Path(ckpt.best_model_path).name)
+            if log_model:
+                from drillpinn.serving import log_estimator
+
+                log_estimator(final, module.seq_len)
+        results[name] = metrics
+    return results

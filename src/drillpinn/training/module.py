@@ -1,0 +1,266 @@
+"""LightningModules: the dual PINN (both transformers, trained together) and the CNN baseline.
+
+Loss of the dual PINN (paper eq. 5 plus network 1's L2 loss, design.md decision 5–6):
+
+    L = w_l2·L_L2 + w_data·L_D + w_pde·(r_compat² + r_momentum²) + w_bc·(r_top² + r_bit²)
+
+each term a mean over the batch's wells and points, optionally re-weighted by ReLoBRaLo. With
+`physics_to_param_net: false` neither the state data loss (through M̂ fed to network 2) nor the
+physics residuals (through F_k, F_s) reach network 1, which then learns from L_L2 alone.
+
+Every random draw of a step (label points, collocation points, look-back) comes from a generator
+seeded by (seed, global_step), so a resumed run repeats the uninterrupted one exactly.
+"""
+
+from __future__ import annotations
+
+from dataclasses import asdict
+from typing import Any
+
+import lightning.pytorch as pl
+import torch
+from torch import Tensor
+
+from drillpinn.data.split import Normaliser
+from drillpinn.evaluation.metrics import field_errors, mu_metrics, score
+from drillpinn.models.cnn import CNNBaseline, CNNBaselineConfig
+from drillpinn.models.dual import DualPINN, DualPINNConfig
+from drillpinn.models.parameter import ParameterTransformerConfig
+from drillpinn.models.state import StateTransformerConfig
+from drillpinn.physics.collocation import interpolate_signal, sample_collocation
+from drillpinn.physics.profile import StringProfile
+from drillpinn.physics.residuals import FieldSample, physics_loss
+from drillpinn.physics.scaling import Scales
+from drillpinn.training.balancing import ReLoBRaLo
+
+TERMS = ("l2", "data", "pde", "bc")
+EVAL_CHUNK = 8192  # label points evaluated at once in validation (memory bound)
+
+
+def model_configs(train: dict[str, Any], seq_len: int) -> tuple[DualPINNConfig, CNNBaselineConfig]:
+    """Network configs from the `train` section of params.yaml."""
+    enc = dict(
+        seq_len=seq_len,
+        patch_len=train["patch_len"],
+        d_model=train["d_model"],
+        n_heads=train["n_heads"],
+        n_layers=train["n_layers"],
+        dim_ff=train["dim_ff"],
+        n_scalars=1,
+    )
+    dual = DualPINNConfig(
+        parameter=ParameterTransformerConfig(**enc),
+        state=StateTransformerConfig(**enc, n_modes=train["n_modes"]),
+        detach_mu=not train["physics_to_param_net"],
+    )
+    cnn = CNNBaselineConfig(
+        channels=tuple(train["cnn_channels"]), kernel_size=train["cnn_kernel"], n_scalars=1
+    )
+    return dual, cnn
+
+
+def _step_generator(seed: int, step: int) -> torch.Generator:
+    return torch.Generator().manual_seed(seed * 1_000_003 + step)
+
+
+class _EstimatorModule(pl.LightningModule):
+    """What both estimators share: optimiser, normaliser, μ metrics, the shared step."""
+
+    def __init__(self, train: dict[str, Any], norm: dict[str, Any], seq_len: int):
+        super().__init__()
+        self.save_hyperparameters()
+        self.train_cfg = train
+        self.norm = Normaliser(
+            **{k: tuple(v) if isinstance(v, list) else v for k, v in norm.items()}
+        )
+        self.seq_len = seq_len
+        self._val: list[dict[str, Tensor]] = []
+
+    def configure_optimizers(self):
+        cfg = self.train_cfg
+        cls = torch.optim.AdamW if cfg["optimizer"] == "adamw" else torch.optim.Adam
+        return cls(self.parameters(), lr=cfg["lr"], weight_decay=cfg["weight_decay"])
+
+    def predict_mu(self, surface: Tensor, scalars: Tensor) -> Tensor:
+        """Physical (μk, μs) (batch, 2) from normalised inputs."""
+        raise NotImplementedError
+
+    def training_step(self, batch: dict[str, Tensor], batch_idx: int) -> Tensor:
+        return self._shared_step(batch, "train")
+
+    def validation_step(self, batch: dict[str, Tensor], batch_idx: int) -> None:
+        self._shared_step(batch, "val")
+
+    def on_validation_epoch_start(self) -> None:
+        self._val = []
+
+    def on_validation_epoch_end(self) -> None:
+        if not self._val:
+            return
+        rows = {k: torch.cat([v[k] for v in self._val]) for k in self._val[0]}
+        metrics = mu_metrics(rows["mu_true"], rows["mu_pred"], "val")
+        for name in ("omega", "tau"):
+            if f"{name}_rel_l2" in rows:
+                metrics[f"val/{name}_rel_l2"] = float(rows[f"{name}_rel_l2"].mean())
+                metrics[f"val/{name}_mae"] = float(rows[f"{name}_mae"].mean())
+        self.log_dict(metrics, prog_bar=False)
+        self.log("val/score", score(metrics, "val"), prog_bar=True)
+
+    def _shared_step(self, batch: dict[str, Tensor], split: str) -> Tensor:
+        raise NotImplementedError
+
+
+class DualPINNModule(_EstimatorModule):
+    """Parameter transformer + state transformer with the physics-informed loss."""
+
+    def __init__(
+        self,
+        train: dict[str, Any],
+        norm: dict[str, Any],
+        seq_len: int,
+        duration: float,
+        t_label: list[float],
+    ):
+        super().__init__(train, norm, seq_len)
+        dual_cfg, _ = model_configs(train, seq_len)
+        self.model = DualPINN(dual_cfg)
+        self.duration = duration
+        self.register_buffer(
+            "t_label", torch.tensor(t_label, dtype=torch.float32) / duration, persistent=False
+        )
+        self.profile: StringProfile | None = None
+        self.balancer = ReLoBRaLo(len(TERMS)) if train["balancing"] == "relobralo" else None
+
+    def attach_physics(self, profile: StringProfile) -> None:
+        """The physics residuals need every well's string profile (indexed by well id)."""
+        self.profile = profile.to(dtype=torch.float32)
+
+    def predict_mu(self, surface: Tensor, scalars: Tensor) -> Tensor:
+        return self.norm.mu_inverse(self.model.parameter(surface, scalars))
+
+    def _scales(self, profile: StringProfile) -> Scales:
+        return Scales.for_profile(
+            profile, self.duration, omega_ref=self.norm.omega_ref, tau_ref=self.norm.tau_ref
+        )
+
+    def _label_points(self, state: Tensor, n: int, g: torch.Generator) -> tuple[Tensor, Tensor]:
+        """Random label points: coords (batch, n, 2) and targets (batch, n, 2)."""
+        b, n_t, n_x, _ = state.shape
+        flat = torch.randint(0, n_t * n_x, (b, n), generator=g).to(state.device)
+        it, ix = flat // n_x, flat % n_x
+        coords = torch.stack([self.t_label[it], ix.to(state.dtype) / (n_x - 1)], dim=-1)
+        target = state.reshape(b, n_t * n_x, 2).gather(1, flat[..., None].expand(b, n, 2))
+        return coords, target
+
+    def _losses(self, batch: dict[str, Tensor], g: torch.Generator) -> dict[str, Tensor]:
+        cfg = self.train_cfg
+        out = self.model(batch["surface"], batch["scalars"])
+        losses = {"l2": torch.mean((out.mu_hat - batch["mu"]) ** 2)}
+        coords, target = self._label_points(batch["state"], cfg["n_data_points"], g)
+        losses["data"] = torch.mean((out.state(coords) - target) ** 2)
+        if self.profile is None or (cfg["w_pde"] == 0 and cfg["w_bc"] == 0):
+            zero = losses["l2"].new_zeros(())
+            losses.update(pde=zero, bc=zero)
+            return losses
+        profile = self.profile.select(batch["well"].cpu()).to(device=self.device)
+        scales = self._scales(profile)
+        mu_hat = out.mu_hat if cfg["physics_to_param_net"] else out.mu_hat.detach()
+        col = sample_collocation(len(batch["well"]), cfg["n_collocation"], g)
+        col_int, col_top, col_bit = (c.to(self.device) for c in (col.interior, col.top, col.bit))
+        v, d_t, d_x = out.state.with_derivatives(col_int)
+        v_top, dt_top, _ = out.state.with_derivatives(col_top)
+        tau_m = interpolate_signal(batch["tau_m"], col_top[..., 0])
+        phys = physics_loss(
+            profile,
+            scales,
+            self.norm.mu_inverse(mu_hat),
+            FieldSample(col_int[..., 1], v, d_t, d_x),
+            top=FieldSample(col_top[..., 1], v_top, dt_top),
+            tau_m_top=tau_m,
+            bit=FieldSample(col_bit[..., 1], out.state(col_bit)),
+        )
+        losses["pde"] = phys["pde_compat"] + phys["pde_momentum"]
+        losses["bc"] = phys["bc_top"] + phys["bc_bit"]
+        for name, value in phys.items():
+            losses[f"raw_{name}"] = value
+        return losses
+
+    def _shared_step(self, batch: dict[str, Tensor], split: str) -> Tensor:
+        g = _step_generator(self.train_cfg["seed"], self.global_step)
+        losses = self._losses(batch, g)
+        cfg = self.train_cfg
+        weights = torch.tensor([cfg[f"w_{t}"] for t in TERMS])
+        if self.balancer is not None and split == "train":
+            stacked = torch.stack([losses[t].detach() for t in TERMS])
+            weights = weights * self.balancer.update(stacked, g)
+        weighted = {t: weights[i].item() * losses[t] for i, t in enumerate(TERMS)}
+        total = sum(weighted.values())
+        n = len(batch["well"])
+        log = {f"{split}/loss": total}
+        log.update({f"{split}/loss_{k}": v for k, v in losses.items()})
+        log.update({f"{split}/weighted_{k}": v for k, v in weighted.items()})
+        self.log_dict(log, batch_size=n, on_step=split == "train", on_epoch=split != "train")
+        if split == "val":
+            self._collect_val(batch)
+        return total
+
+    @torch.no_grad()
+    def _collect_val(self, batch: dict[str, Tensor]) -> None:
+        out = self.model(batch["surface"], batch["scalars"])
+        state = batch["state"]
+        b, n_t, n_x, _ = state.shape
+        t = self.t_label[:, None].expand(n_t, n_x)
+        x = torch.linspace(0, 1, n_x, device=state.device)[None, :].expand(n_t, n_x)
+        grid = torch.stack([t, x], dim=-1).reshape(1, n_t * n_x, 2).expand(b, -1, -1)
+        pred = torch.cat(
+            [out.state(grid[:, i : i + EVAL_CHUNK]) for i in range(0, n_t * n_x, EVAL_CHUNK)], dim=1
+        )
+        pred = self.norm.state_inverse(pred.double())
+        true = self.norm.state_inverse(state.reshape(b, -1, 2).double())
+        row = {
+            "mu_true": self.norm.mu_inverse(batch["mu"].double()),
+            "mu_pred": self.norm.mu_inverse(out.mu_hat.double()),
+        }
+        for c, name in enumerate(("omega", "tau")):
+            row[f"{name}_rel_l2"], row[f"{name}_mae"] = field_errors(true[..., c], pred[..., c])
+        self._val.append(row)
+
+    def on_save_checkpoint(self, checkpoint: dict) -> None:
+        if self.balancer is not None:
+            checkpoint["relobralo"] = self.balancer.state_dict()
+
+    def on_load_checkpoint(self, checkpoint: dict) -> None:
+        if self.balancer is not None and "relobralo" in checkpoint:
+            self.balancer.load_state_dict(checkpoint["relobralo"])
+
+
+class CNNModule(_EstimatorModule):
+    """The CNN baseline: (μk, μs) from the same inputs, L2 loss on normalised μ."""
+
+    def __init__(self, train: dict[str, Any], norm: dict[str, Any], seq_len: int):
+        super().__init__(train, norm, seq_len)
+        _, cnn_cfg = model_configs(train, seq_len)
+        self.model = CNNBaseline(cnn_cfg)
+
+    def predict_mu(self, surface: Tensor, scalars: Tensor) -> Tensor:
+        return self.norm.mu_inverse(self.model(surface, scalars))
+
+    def _shared_step(self, batch: dict[str, Tensor], split: str) -> Tensor:
+        mu_hat = self.model(batch["surface"], batch["scalars"])
+        loss = torch.mean((mu_hat - batch["mu"]) ** 2)
+        n = len(batch["well"])
+        self.log(
+            f"{split}/loss", loss, batch_size=n, on_step=split == "train", on_epoch=split != "train"
+        )
+        if split == "val":
+            self._val.append(
+                {
+                    "mu_true": self.norm.mu_inverse(batch["mu"].double()),
+                    "mu_pred": self.norm.mu_inverse(mu_hat.detach().double()),
+                }
+            )
+        return loss
+
+
+def norm_dict(norm: Normaliser) -> dict[str, Any]:
+    return asdict(norm)

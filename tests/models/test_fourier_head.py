@@ -1,0 +1,85 @@
+"""The Fourier head's analytic ∂S/∂t, ∂S/∂x against autograd and central differences (float64)."""
+
+import math
+
+import pytest
+import torch
+
+from drillpinn.models import FourierHead
+
+H = 1e-6  # central-difference step: truncation ~ H² |S'''| ≈ 1e-9, round-off ~ 1e-16 / H
+
+
+@pytest.fixture
+def head_and_coefficients():
+    head = FourierHead(d_model=8, n_modes=5, coord_hidden=6, coord_layers=3,
+                       max_freq_t=6.0, max_freq_x=2.0).double()
+    latent = torch.randn(3, 8, dtype=torch.float64)
+    # Make the coordinate branch matter: at initialisation its output layer is tiny.
+    with torch.no_grad():
+        head.coords.out.weight.normal_(std=1.0)
+        head.coords.out.bias.normal_(std=1.0)
+    return head, head.coefficients(latent)
+
+
+def test_derivatives_match_autograd(head_and_coefficients):
+    head, coef = head_and_coefficients
+    coords = torch.rand(3, 11, 2, dtype=torch.float64, requires_grad=True)
+    values, d_dt, d_dx = head.evaluate_with_derivatives(coef, coords)
+    for c in range(2):
+        # Points are independent, so the gradient of the sum is the pointwise derivative.
+        (grad,) = torch.autograd.grad(values[..., c].sum(), coords, retain_graph=True)
+        torch.testing.assert_close(d_dt[..., c], grad[..., 0], rtol=1e-12, atol=1e-12)
+        torch.testing.assert_close(d_dx[..., c], grad[..., 1], rtol=1e-12, atol=1e-12)
+
+
+def test_derivatives_match_central_differences(head_and_coefficients):
+    head, coef = head_and_coefficients
+    coords = torch.rand(3, 11, 2, dtype=torch.float64)
+    with torch.no_grad():
+        _, d_dt, d_dx = head.evaluate_with_derivatives(coef, coords)
+        for d, analytic in ((0, d_dt), (1, d_dx)):
+            step = torch.zeros(2, dtype=torch.float64)
+            step[d] = H
+            numeric = (head.evaluate(coef, coords + step) - head.evaluate(coef, coords - step)) / (
+                2 * H
+            )
+            torch.testing.assert_close(analytic, numeric, rtol=1e-6, atol=1e-6)
+
+
+def test_values_agree_between_both_paths(head_and_coefficients):
+    head, coef = head_and_coefficients
+    coords = torch.rand(3, 11, 2, dtype=torch.float64)
+    values, _, _ = head.evaluate_with_derivatives(coef, coords)
+    torch.testing.assert_close(head.evaluate(coef, coords), values, rtol=1e-14, atol=1e-14)
+
+
+def test_matches_the_closed_form_without_envelope():
+    # With the coordinate branch silenced (e = 1) S is the plain sum of cosines.
+    head = FourierHead(d_model=4, n_modes=3, coord_hidden=4, coord_layers=1,
+                       max_freq_t=8.0, max_freq_x=2.0).double()
+    with torch.no_grad():
+        head.coords.out.weight.zero_()
+    coef = head.coefficients(torch.randn(2, 4, dtype=torch.float64))
+    coords = torch.rand(2, 7, 2, dtype=torch.float64)
+    t, x = coords[..., 0, None, None], coords[..., 1, None, None]  # (batch, points, 1, 1)
+    theta = 2 * math.pi * (coef.freq_t[:, None, None] * t + coef.freq_x[:, None, None] * x)
+    wave = coef.amplitude[:, None] * torch.cos(theta + coef.phase[:, None])  # (b, p, C, M)
+    expected = coef.bias[:, None] + wave.sum(-1)
+    torch.testing.assert_close(head.evaluate(coef, coords), expected, rtol=1e-12, atol=1e-12)
+
+
+def test_frequencies_stay_bounded_for_extreme_latents():
+    head = FourierHead(d_model=4, n_modes=8, coord_hidden=4, coord_layers=1,
+                       max_freq_t=64.0, max_freq_x=4.0)
+    coef = head.coefficients(1e4 * torch.randn(16, 4))
+    assert 0 <= coef.freq_t.min() and coef.freq_t.max() <= 64.0
+    assert coef.freq_x.abs().max() <= 4.0
+
+
+def test_initial_time_frequencies_cover_the_band():
+    head = FourierHead(d_model=16, n_modes=32, coord_hidden=8, coord_layers=1,
+                       max_freq_t=64.0, max_freq_x=4.0)
+    k = head.coefficients(torch.nn.functional.layer_norm(torch.randn(4, 16), (16,))).freq_t
+    grid = (torch.arange(32) + 0.5) * 2.0  # the even grid (m + ½) · 64 / 32
+    assert (k - grid).abs().max() < 1.5  # near the grid: 14 cycles/window (7 s) is covered
