@@ -111,7 +111,12 @@ def main() -> None:
         threads = numba.get_num_threads()
     except ImportError:  # pragma: no cover - numba is a dependency
         threads = 1
-    row("machine", f"{platform.machine()}, {os.cpu_count()} CPUs, numba threads {threads}")
+    load = ", ".join(f"{v:.1f}" for v in os.getloadavg())
+    row(
+        "machine",
+        f"{platform.machine()}, {os.cpu_count()} CPUs, numba threads {threads}, "
+        f"load average {load} at start",
+    )
     row(
         "run",
         f"{args.wells} wells x {args.duration:g} s, chunk {args.chunk_size}, fields every "
@@ -144,7 +149,7 @@ def main() -> None:
     one_rate = one.cell_updates / one_wall
     diff = np.max(np.abs(one.tau_m[0] - ref.tau_m)) / np.max(np.abs(ref.tau_m))
     row(
-        f"readable scheme, 1 well",
+        "readable scheme, 1 well",
         f"L = {L:.0f} m, {args.readable_duration:g} s: "
         f"{ref_wall:.2f} s, {ref_rate:.3e} cell updates/s",
     )

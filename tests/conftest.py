@@ -20,6 +20,19 @@ np.seterr(all="raise")
 SHRINK = {
     "simulate": {"n_wells": 8, "duration": 4.0, "n_cells": 100, "label_dt": 0.2, "label_depths": 8},
     "split": {"val_fraction": 0.25},
+    "train": {
+        "epochs": 1,
+        "batch_size": 3,
+        "patch_len": 8,
+        "d_model": 16,
+        "n_heads": 2,
+        "n_layers": 1,
+        "dim_ff": 32,
+        "n_modes": 4,
+        "n_data_points": 64,
+        "n_collocation": 64,
+        "cnn_channels": [8, 8],
+    },
 }
 
 
@@ -40,3 +53,15 @@ def shrunk_params() -> Params:
 @pytest.fixture(scope="session")
 def reference_dir() -> Path:
     return REFERENCE_DIR
+
+
+@pytest.fixture(scope="session")
+def shrunk_data(shrunk_params, tmp_path_factory) -> tuple[Path, Path]:
+    """The shrunk dataset and split, built once: (data_dir, split_dir)."""
+    from drillpinn.pipeline import run_simulate, run_split
+
+    base = tmp_path_factory.mktemp("pipeline")
+    data, split = base / "data" / "sim", base / "data" / "split"
+    run_simulate(shrunk_params.simulate, data, progress=False)
+    run_split(shrunk_params.split, data, split)
+    return data, split

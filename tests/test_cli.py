@@ -70,8 +70,19 @@ def test_simulate_corrected_variant_with_survey_and_plot(tmp_path, capsys):
     survey = tmp_path / "deviated.csv"
     survey.write_text("md_m,inc_deg\n0,0\n800,0\n2000,70\n3200,70\n")
     out, png = tmp_path / "run.npz", tmp_path / "run.png"
-    argv = [*BASE, "--variant", "corrected", "--well", str(survey), "--field-dt", "0.5",
-            "--out", str(out), "--plot", str(png)]
+    argv = [
+        *BASE,
+        "--variant",
+        "corrected",
+        "--well",
+        str(survey),
+        "--field-dt",
+        "0.5",
+        "--out",
+        str(out),
+        "--plot",
+        str(png),
+    ]
     assert run_cli(argv) == 0
     with np.load(out) as run:
         assert str(run["variant"]) == "corrected" and str(run["well"]) == "deviated"
@@ -83,8 +94,13 @@ def test_simulate_corrected_variant_with_survey_and_plot(tmp_path, capsys):
     assert "wrote" in capsys.readouterr().err
 
 
-GOOD = {"--length": "3000", "--mu-s": "0.5", "--mu-k": "0.3", "--duration": "2",
-        "--out": "{tmp}/run.npz"}
+GOOD = {
+    "--length": "3000",
+    "--mu-s": "0.5",
+    "--mu-k": "0.3",
+    "--duration": "2",
+    "--out": "{tmp}/run.npz",
+}
 # (test id, options changed from GOOD, text the one-line error must contain); {tmp} = tmp_path.
 BAD_INPUTS = [
     ("L-not-longer-than-BHA", {"--length": "230"}, "230"),
@@ -125,10 +141,12 @@ def bad_inputs_dir(tmp_path: Path) -> Path:
     return tmp_path
 
 
-@pytest.mark.parametrize(("changes", "needle"), [c[1:] for c in BAD_INPUTS],
-                         ids=[c[0] for c in BAD_INPUTS])
-def test_bad_input_exits_2_naming_the_value_and_writes_nothing(bad_inputs_dir, capsys,
-                                                               changes, needle):
+@pytest.mark.parametrize(
+    ("changes", "needle"), [c[1:] for c in BAD_INPUTS], ids=[c[0] for c in BAD_INPUTS]
+)
+def test_bad_input_exits_2_naming_the_value_and_writes_nothing(
+    bad_inputs_dir, capsys, changes, needle
+):
     tmp = str(bad_inputs_dir)
     options = {**GOOD, **changes}
     argv = ["simulate"] + [s.format(tmp=tmp) for pair in options.items() for s in pair]
@@ -156,16 +174,26 @@ def test_diverged_simulation_exits_1_without_output(tmp_path, capsys, monkeypatc
 def test_help_lists_options_and_needs_no_heavy_import(capsys):
     assert run_cli(["simulate", "--help"]) == 0
     text = capsys.readouterr().out
-    for option in ("--length", "--mu-s", "--mu-k", "--rpm", "--duration", "--well",
-                   "--variant", "--out", "--plot"):
+    for option in (
+        "--length",
+        "--mu-s",
+        "--mu-k",
+        "--rpm",
+        "--duration",
+        "--well",
+        "--variant",
+        "--out",
+        "--plot",
+    ):
         assert option in text
     probe = (
         "import sys; from drillpinn import cli; cli.build_parser(); "
         "print(','.join(m for m in ('numpy', 'numba', 'matplotlib', 'pandas', 'torch') "
         "if m in sys.modules))"
     )
-    loaded = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True,
-                            check=True).stdout.strip()
+    loaded = subprocess.run(
+        [sys.executable, "-c", probe], capture_output=True, text=True, check=True
+    ).stdout.strip()
     assert loaded == ""
 
 

@@ -47,6 +47,14 @@ def test_real_params_load():
         ("simulate", "well", "J1", "well = 'J1' is unknown"),
         ("split", "val_fraction", 1.0, "split.val_fraction = 1.0"),
         ("split", "seed", -1, "split.seed = -1"),
+        ("train", "lr", -0.001, "train.lr = -0.001"),
+        ("train", "batch_size", 0, "train.batch_size = 0"),
+        ("train", "optimizer", "sgd2", "train.optimizer = 'sgd2'"),
+        ("train", "n_heads", 3, "n_heads = 3 must divide d_model = 64"),
+        ("train", "patch_len", 5000, "train.patch_len = 5000 is longer than the surface"),
+        ("train", "balancing", "gradnorm", "train.balancing = 'gradnorm'"),
+        ("train", "cnn_kernel", 4, "cnn_kernel = 4 must be odd"),
+        ("train", "epochs", 0, "train.epochs = 0"),
     ],
 )
 def test_bad_values_name_the_key(raw, section, key, value, expected):

@@ -63,29 +63,72 @@ def _register_simulate(subparsers: argparse._SubParsersAction) -> None:
             "omega, tau (t_field, x) at every cell node. See docs/simulator.md."
         ),
     )
-    p.add_argument("--length", "-L", type=_finite_positive, required=True, metavar="M",
-                   help="measured depth of the string L [m], longer than the 230-m BHA")
-    p.add_argument("--mu-s", type=_finite_positive, required=True, metavar="MU",
-                   help="static friction coefficient μs (> 0)")
-    p.add_argument("--mu-k", type=_finite_positive, required=True, metavar="MU",
-                   help="kinetic friction coefficient μk (> 0, at most μs)")
-    p.add_argument("--rpm", type=_finite_positive, default=60.0,
-                   help="top-drive speed target [RPM] (default: %(default)g)")
-    p.add_argument("--duration", type=_finite_positive, default=100.0, metavar="S",
-                   help="simulated time [s], a multiple of 0.01 s (default: %(default)g)")
-    p.add_argument("--well", default="wellB", metavar="NAME|CSV",
-                   help="inclination profile: 'wellB' (default) or a survey CSV with columns "
-                        "md_m, inc_deg")
-    p.add_argument("--variant", choices=VARIANTS, default="reference",
-                   help="'reference' reproduces the public Matlab code, quirks included; "
-                        "'corrected' fixes every quirk (default: %(default)s)")
-    p.add_argument("--field-dt", type=_finite_positive, default=0.1, metavar="S",
-                   help="time between stored ω, τ fields [s], a multiple of 0.01 s "
-                        "(default: %(default)g)")
-    p.add_argument("--out", "-o", type=Path, required=True, metavar="RUN.npz",
-                   help="output archive (.npz), replaced atomically")
-    p.add_argument("--plot", type=Path, metavar="RUN.png",
-                   help="also draw the run (.png, .pdf or .svg)")
+    p.add_argument(
+        "--length",
+        "-L",
+        type=_finite_positive,
+        required=True,
+        metavar="M",
+        help="measured depth of the string L [m], longer than the 230-m BHA",
+    )
+    p.add_argument(
+        "--mu-s",
+        type=_finite_positive,
+        required=True,
+        metavar="MU",
+        help="static friction coefficient μs (> 0)",
+    )
+    p.add_argument(
+        "--mu-k",
+        type=_finite_positive,
+        required=True,
+        metavar="MU",
+        help="kinetic friction coefficient μk (> 0, at most μs)",
+    )
+    p.add_argument(
+        "--rpm",
+        type=_finite_positive,
+        default=60.0,
+        help="top-drive speed target [RPM] (default: %(default)g)",
+    )
+    p.add_argument(
+        "--duration",
+        type=_finite_positive,
+        default=100.0,
+        metavar="S",
+        help="simulated time [s], a multiple of 0.01 s (default: %(default)g)",
+    )
+    p.add_argument(
+        "--well",
+        default="wellB",
+        metavar="NAME|CSV",
+        help="inclination profile: 'wellB' (default) or a survey CSV with columns md_m, inc_deg",
+    )
+    p.add_argument(
+        "--variant",
+        choices=VARIANTS,
+        default="reference",
+        help="'reference' reproduces the public Matlab code, quirks included; "
+        "'corrected' fixes every quirk (default: %(default)s)",
+    )
+    p.add_argument(
+        "--field-dt",
+        type=_finite_positive,
+        default=0.1,
+        metavar="S",
+        help="time between stored ω, τ fields [s], a multiple of 0.01 s (default: %(default)g)",
+    )
+    p.add_argument(
+        "--out",
+        "-o",
+        type=Path,
+        required=True,
+        metavar="RUN.npz",
+        help="output archive (.npz), replaced atomically",
+    )
+    p.add_argument(
+        "--plot", type=Path, metavar="RUN.png", help="also draw the run (.png, .pdf or .svg)"
+    )
     p.set_defaults(run=run_simulate)
 
 
@@ -130,13 +173,22 @@ def run_simulate(args: argparse.Namespace) -> int:
             "raise --field-dt"
         )
     grid = build_grid(params, args.length, well)
-    validate_wells(*(np.array([v]) for v in (args.length, args.mu_s, args.mu_k, args.rpm,
-                                              args.duration)))
+    validate_wells(
+        *(np.array([v]) for v in (args.length, args.mu_s, args.mu_k, args.rpm, args.duration))
+    )
 
     # --- work -------------------------------------------------------------------------------
     try:
-        result = simulate(params, well, args.length, args.mu_s, args.mu_k, args.rpm,
-                          args.duration, t_field=t_field)
+        result = simulate(
+            params,
+            well,
+            args.length,
+            args.mu_s,
+            args.mu_k,
+            args.rpm,
+            args.duration,
+            t_field=t_field,
+        )
     except SimulationDiverged as err:
         raise CommandFailed(str(err)) from err
     run = {
@@ -168,11 +220,22 @@ def run_simulate(args: argparse.Namespace) -> int:
         # Draw first: a plotting failure must not leave a half-finished pair of outputs.
         from drillpinn.plotting import figure_run, save_figure
 
-        fig = figure_run(t=run["t"], omega_td=run["omega_td"], tau_m=run["tau_m"],
-                         t_field=run["t_field"], x=run["x"], omega=run["omega"],
-                         length=args.length, mu_s=args.mu_s, mu_k=args.mu_k, rpm=args.rpm,
-                         variant=args.variant, well=well.name, omega_sp=run["omega_sp"],
-                         bha_top=grid.lp)
+        fig = figure_run(
+            t=run["t"],
+            omega_td=run["omega_td"],
+            tau_m=run["tau_m"],
+            t_field=run["t_field"],
+            x=run["x"],
+            omega=run["omega"],
+            length=args.length,
+            mu_s=args.mu_s,
+            mu_k=args.mu_k,
+            rpm=args.rpm,
+            variant=args.variant,
+            well=well.name,
+            omega_sp=run["omega_sp"],
+            bha_top=grid.lp,
+        )
     io.save_npz(args.out, run)
     print(f"wrote {args.out}", file=sys.stderr)
     if args.plot is not None:
@@ -194,7 +257,10 @@ def build_parser() -> argparse.ArgumentParser:
     )
     parser.add_argument("--version", action="version", version=f"%(prog)s {__version__}")
     subparsers = parser.add_subparsers(
-        title="commands", dest="command", required=True, metavar="COMMAND",
+        title="commands",
+        dest="command",
+        required=True,
+        metavar="COMMAND",
         parser_class=_Parser,
     )
     for register in COMMANDS:

@@ -73,9 +73,17 @@ def figure_run(
     mesh = _space_time_map(ax_map, t_field, x, omega_rpm)
     if bha_top is not None:
         ax_map.axhline(bha_top, color="white", lw=0.8, ls=":")
-        ax_map.annotate("BHA", (1.0, bha_top), xycoords=("axes fraction", "data"),
-                        xytext=(-4, 3), textcoords="offset points", ha="right", va="bottom",
-                        color="white", fontsize="small")
+        ax_map.annotate(
+            "BHA",
+            (1.0, bha_top),
+            xycoords=("axes fraction", "data"),
+            xytext=(-4, 3),
+            textcoords="offset points",
+            ha="right",
+            va="bottom",
+            color="white",
+            fontsize="small",
+        )
     ax_map.set_ylabel("measured depth [m]")
     ax_map.set_xlabel("time [s]")
     fig.colorbar(mesh, cax=cax, label="ω(t, x) [RPM]")

@@ -20,6 +20,13 @@ TINY_ENCODER = dict(
 TINY_HEAD = dict(n_modes=6, coord_hidden=8, coord_layers=2, max_freq_t=6.0, max_freq_x=2.0)
 
 
+@pytest.fixture(scope="session", autouse=True)
+def _import_optimizer_machinery() -> None:
+    # The first torch.optim optimizer of a process imports torch._dynamo (~1 s); paying it here
+    # keeps the per-test durations about the tests.
+    torch.optim.Adam([torch.zeros(1, requires_grad=True)])
+
+
 @pytest.fixture(autouse=True)
 def _seed_and_one_thread():
     # Tiny tensors: thread start-up costs more than it saves, and on a shared 2-core machine

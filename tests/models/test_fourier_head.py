@@ -80,6 +80,9 @@ def test_frequencies_stay_bounded_for_extreme_latents():
 def test_initial_time_frequencies_cover_the_band():
     head = FourierHead(d_model=16, n_modes=32, coord_hidden=8, coord_layers=1,
                        max_freq_t=64.0, max_freq_x=4.0)
-    k = head.coefficients(torch.nn.functional.layer_norm(torch.randn(4, 16), (16,))).freq_t
+    latent = torch.nn.functional.layer_norm(torch.randn(64, 16), (16,))  # like the CLS output
+    k = head.coefficients(latent).freq_t  # (wells, modes)
     grid = (torch.arange(32) + 0.5) * 2.0  # the even grid (m + ½) · 64 / 32
-    assert (k - grid).abs().max() < 1.5  # near the grid: 14 cycles/window (7 s) is covered
+    # Around the grid on average (14 cycles/window, a 7 s period, is covered), spread per well.
+    assert (k.mean(0) - grid).abs().max() < 1.0
+    assert 0.1 < k.std(0).mean() < 3.0

@@ -28,4 +28,3 @@ def free_profile(params: StringParams) -> StringProfile:
     """Reference string without damping (friction is switched off through μ = 0)."""
     opts = dataclasses.replace(params.options, damping="rate", damping_rate=0.0)
     return StringProfile.from_params(dataclasses.replace(params, options=opts), [3000.0], wellB())
-

@@ -56,7 +56,9 @@ def test_integrated_torque_derivative(profile, state):
     else:
         fn = lambda t, x: static_twist(x, profile, MU, 0.7)  # noqa: E731
     got = _autograd(fn, t, x)
-    np.testing.assert_allclose(got["fields"].tau_x.detach().numpy(), got["tau_x"].numpy(), rtol=1e-9)
+    np.testing.assert_allclose(
+        got["fields"].tau_x.detach().numpy(), got["tau_x"].numpy(), rtol=1e-9
+    )
     assert torch.all(got["tau_t"] == 0) and torch.all(got["omega_x"] == 0)
 
 

@@ -33,7 +33,9 @@ def test_chain_rule_matches_closed_form(profile):
     t_hat, x_hat = coords[..., 0], coords[..., 1]
     a, b, c = 3.0, 5.0, 7.0
     values = torch.stack([torch.sin(a * t_hat + b * x_hat), torch.cos(c * t_hat) * x_hat**2], -1)
-    grads = [torch.autograd.grad(values[..., i].sum(), coords, retain_graph=True)[0] for i in (0, 1)]
+    grads = [
+        torch.autograd.grad(values[..., i].sum(), coords, retain_graph=True)[0] for i in (0, 1)
+    ]
     d_dt = torch.stack([g[..., 0] for g in grads], -1)
     d_dx = torch.stack([g[..., 1] for g in grads], -1)
     f = to_physical(values.detach(), d_dt, d_dx, s)

@@ -1,0 +1,111 @@
+"""Training on the shrunk real config: logged keys, exported model, exact resume."""
+
+from __future__ import annotations
+
+import mlflow
+import numpy as np
+import pytest
+from lightning.pytorch.callbacks import Callback
+
+from drillpinn import tracking
+from drillpinn.data.dataset import read_dataset
+from drillpinn.serving import estimate_mu, load_estimator
+from drillpinn.training.fit import FitBudget, fit
+
+
+def _fit(params, data, split, tmp_path, **kw):
+    uri = f"sqlite:///{tmp_path / 'mlflow.db'}"
+    tracking.configure(uri, tmp_path)
+    with tracking.tracked_run("train"):
+        out = fit(
+            params.train,
+            params.simulate,
+            data,
+            split,
+            tmp_path / "models",
+            uri,
+            progress=False,
+            **kw,
+        )
+    return out, uri
+
+
+def test_fit_logs_metrics_and_exports_a_servable_model(shrunk_params, shrunk_data, tmp_path):
+    data, split = shrunk_data
+    results, uri = _fit(shrunk_params, data, split, tmp_path, budget=FitBudget(max_epochs=1))
+    assert set(results) == {"dual_pinn", "cnn"}
+    for key in (
+        "val/mu_k_rel_err",
+        "val/mu_s_rel_err",
+        "val/omega_rel_l2",
+        "val/tau_rel_l2",
+        "val/score",
+        "val/loss_pde",
+        "val/loss_bc",
+    ):
+        assert np.isfinite(results["dual_pinn"][key]), key
+    assert "val/mu_k_rel_err" in results["cnn"] and "val/omega_rel_l2" not in results["cnn"]
+    assert (tmp_path / "models" / "dual_pinn.ckpt").is_file()
+    assert (tmp_path / "models" / "cnn.ckpt").is_file()
+
+    mlflow.set_tracking_uri(uri)
+    runs = {
+        r.info.run_name: r
+        for r in mlflow.search_runs(experiment_names=["drillpinn"], output_format="list")
+    }
+    assert set(runs) == {"train", "train/dual_pinn", "train/cnn"}
+    dual = runs["train/dual_pinn"]
+    assert dual.info.status == "FINISHED"
+    assert dual.data.tags["mlflow.parentRunId"] == runs["train"].info.run_id
+    client = mlflow.MlflowClient(uri)
+    for key in (
+        "train/loss_l2",
+        "train/loss_data",
+        "train/loss_raw_pde_compat",
+        "train/loss_raw_pde_momentum",
+        "train/loss_raw_bc_top",
+        "train/loss_raw_bc_bit",
+        "train/weighted_pde",
+        "train/weighted_bc",
+        "val/mu_k_rel_err",
+        "val/omega_rel_l2",
+        "lr-AdamW",
+    ):
+        assert client.get_metric_history(dual.info.run_id, key), key
+    steps = client.get_metric_history(dual.info.run_id, "train/loss")
+    assert len(steps) == 2  # 6 train wells / batch 3, logged every step
+
+    # the pyfunc model answers like the checkpoint it wraps
+    ds = read_dataset(data)
+    surface = np.asarray(ds.surface[:2])
+    length = ds.manifest["length_m"].to_numpy()[:2]
+    model = mlflow.pyfunc.load_model(f"runs:/{dual.info.run_id}/estimator")
+    pred = model.predict({"surface": surface, "length_m": length})
+    direct = estimate_mu(load_estimator(tmp_path / "models" / "dual_pinn.ckpt"), surface, length)
+    np.testing.assert_allclose(pred[["mu_k", "mu_s"]].to_numpy(), direct, rtol=1e-6)
+
+
+class _Crash(Callback):
+    def on_train_epoch_start(self, trainer, pl_module):
+        if trainer.current_epoch == 1:
+            raise RuntimeError("killed")
+
+
+@pytest.mark.slow
+def test_resumed_run_matches_uninterrupted(shrunk_params, shrunk_data, tmp_path):
+    data, split = shrunk_data
+    budget = FitBudget(max_epochs=3)
+    kw = dict(budget=budget, estimators=("dual_pinn",), log_model=False)
+    full, _ = _fit(shrunk_params, data, split, tmp_path / "a", **kw)
+    with pytest.raises(RuntimeError, match="killed"):
+        _fit(shrunk_params, data, split, tmp_path / "b", extra_callbacks=[_Crash()], **kw)
+    assert (tmp_path / "b" / "models" / "dual_pinn" / "last.ckpt").is_file()
+    assert not (tmp_path / "b" / "models" / "dual_pinn.ckpt").exists()
+    resumed, uri = _fit(shrunk_params, data, split, tmp_path / "b", **kw)
+    assert resumed["dual_pinn"] == full["dual_pinn"]
+    mlflow.set_tracking_uri(uri)
+    statuses = sorted(
+        r.info.status
+        for r in mlflow.search_runs(experiment_names=["drillpinn"], output_format="list")
+    )
+    assert statuses.count("FAILED") == 2 and statuses.count("FINISHED") == 2
