@@ -16,6 +16,7 @@ import argparse
 import os
 import platform
 import resource
+import statistics
 import time
 
 import numpy as np
@@ -26,7 +27,7 @@ from drillpinn.sim.scheme import simulate_well
 from drillpinn.sim.simulate import simulate, steps_for
 from drillpinn.sim.well import wellB
 
-PAPER_WELLS = 1000
+PAPER_WELLS, PAPER_DURATION = 1000, 100.0  # the paper's dataset: 1000 wells x 100 s
 
 
 def sample_wells(n: int, seed: int) -> dict[str, np.ndarray]:
@@ -48,6 +49,22 @@ def row(label: str, value: str) -> None:
     print(f"{label + ':':<28}{value}")
 
 
+def best_of(repeat: int, fn):
+    """(result of the last call, wall times [s] of `repeat` calls)."""
+    walls = []
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        out = fn()
+        walls.append(time.perf_counter() - t0)
+    return out, walls
+
+
+def spread(walls: list[float]) -> str:
+    if len(walls) == 1:
+        return f"{walls[0]:.3g} s"
+    return f"best {min(walls):.3g} s, median {statistics.median(walls):.3g} s of {len(walls)}"
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--wells", type=int, default=64)
@@ -64,6 +81,12 @@ def main() -> None:
         default=20.0,
         help="[s] simulated by the readable scheme (0: skip it)",
     )
+    ap.add_argument(
+        "--repeat",
+        type=int,
+        default=1,
+        help="time every measurement this many times; rates use the best (least disturbed)",
+    )
     args = ap.parse_args()
 
     params = StringParams()  # reference variant
@@ -75,36 +98,6 @@ def main() -> None:
     depths = None
     if args.depths:
         depths = np.stack([np.linspace(0.0, L, args.depths) for L in wells["lengths"]])
-
-    t0 = time.perf_counter()
-    simulate(params, well, 3000.0, 0.5, 0.3, 60.0, 0.1)  # load / compile the kernel
-    warmup_s = time.perf_counter() - t0
-    rss_before = peak_rss_mib()
-
-    t0 = time.perf_counter()
-    result = simulate(
-        params,
-        well,
-        wells["lengths"],
-        wells["mu_s"],
-        wells["mu_k"],
-        60.0,
-        args.duration,
-        t_field=t_field,
-        depths=depths,
-        chunk_size=args.chunk_size,
-    )
-    wall = time.perf_counter() - t0
-    rss_after = peak_rss_mib()
-    rate = result.cell_updates / wall
-    out_mib = (
-        sum(
-            a.nbytes
-            for a in (result.omega_td, result.tau_m, result.omega_sp, result.omega, result.tau)
-        )
-        / 2**20
-    )
-
     try:
         import numba
 
@@ -122,8 +115,33 @@ def main() -> None:
         f"{args.wells} wells x {args.duration:g} s, chunk {args.chunk_size}, fields every "
         f"{args.field_dt:g} s at {args.depths or 'every node'} depths, seed {args.seed}",
     )
-    row("kernel warm-up (excluded)", f"{warmup_s:.2f} s (numba load or compile)")
-    row("batched wall time", f"{wall:.2f} s ({wall / args.wells * 1e3:.1f} ms/well)")
+
+    t0 = time.perf_counter()
+    simulate(params, well, 3000.0, 0.5, 0.3, 60.0, 0.1)  # load / compile the kernel
+    row("kernel warm-up (excluded)", f"{time.perf_counter() - t0:.2f} s (numba load or compile)")
+    rss_before = peak_rss_mib()
+
+    def batch():
+        return simulate(
+            params,
+            well,
+            wells["lengths"],
+            wells["mu_s"],
+            wells["mu_k"],
+            60.0,
+            args.duration,
+            t_field=t_field,
+            depths=depths,
+            chunk_size=args.chunk_size,
+        )
+
+    result, walls = best_of(args.repeat, batch)
+    rss_after = peak_rss_mib()
+    wall = min(walls)
+    rate = result.cell_updates / wall
+    arrays = (result.omega_td, result.tau_m, result.omega_sp, result.omega, result.tau)
+    out_mib = sum(a.nbytes for a in arrays) / 2**20
+    row("batched wall time", f"{spread(walls)} ({wall / args.wells * 1e3:.1f} ms/well)")
     row("cell updates", f"{result.cell_updates:.3e}")
     row("cell updates per second", f"{rate:.3e}")
     row(
@@ -131,31 +149,30 @@ def main() -> None:
         f"{rss_after:.0f} MiB (before the batch {rss_before:.0f} MiB; "
         f"output arrays {out_mib:.0f} MiB)",
     )
-    row(f"projected {PAPER_WELLS} wells", f"{wall * PAPER_WELLS / args.wells:.0f} s")
+    projected = wall * PAPER_WELLS / args.wells * PAPER_DURATION / args.duration
+    row(f"projected {PAPER_WELLS} x {PAPER_DURATION:g} s", f"{projected:.0f} s")
 
     if args.readable_duration <= 0:
         return
-    # Same first well, same duration, readable numpy scheme vs the kernel alone.
+    # Same first well, same duration: the readable numpy scheme, then the kernel alone.
     L, ms, mk = (float(wells[k][0]) for k in ("lengths", "mu_s", "mu_k"))
     grid = build_grid(params, L, well)
     n_ref = steps_for(args.readable_duration, dt_out)
-    t0 = time.perf_counter()
-    ref = simulate_well(params, grid, ms, mk, 60.0, n_ref)
-    ref_wall = time.perf_counter() - t0
-    ref_rate = n_ref * grid.n_sub * grid.n_cells / ref_wall
-    t0 = time.perf_counter()
-    one = simulate(params, well, L, ms, mk, 60.0, args.readable_duration)
-    one_wall = time.perf_counter() - t0
-    one_rate = one.cell_updates / one_wall
+    ref, ref_walls = best_of(args.repeat, lambda: simulate_well(params, grid, ms, mk, 60.0, n_ref))
+    ref_rate = n_ref * grid.n_sub * grid.n_cells / min(ref_walls)
+    one, one_walls = best_of(
+        args.repeat, lambda: simulate(params, well, L, ms, mk, 60.0, args.readable_duration)
+    )
+    one_rate = one.cell_updates / min(one_walls)
     diff = np.max(np.abs(one.tau_m[0] - ref.tau_m)) / np.max(np.abs(ref.tau_m))
     row(
         "readable scheme, 1 well",
-        f"L = {L:.0f} m, {args.readable_duration:g} s: "
-        f"{ref_wall:.2f} s, {ref_rate:.3e} cell updates/s",
+        f"L = {L:.0f} m, {args.readable_duration:g} s: {spread(ref_walls)}, "
+        f"{ref_rate:.3e} cell updates/s",
     )
     row(
         "kernel, same well alone",
-        f"{one_wall:.3f} s, {one_rate:.3e} cell updates/s, "
+        f"{spread(one_walls)}, {one_rate:.3e} cell updates/s, "
         f"{one_rate / ref_rate:.0f}x readable (max rel. torque difference {diff:.1e})",
     )
     row("batched vs readable", f"{rate / ref_rate:.0f}x (cell updates per second)")

@@ -1,4 +1,5 @@
-"""Shared fixtures: numpy errors raise, and a shrunk copy of the real params.yaml."""
+"""Test configuration shared by every test package: numpy errors raise, the reference fixture,
+and a shrunk copy of the real params.yaml (with its dataset built once per session)."""
 
 from __future__ import annotations
 
@@ -13,10 +14,9 @@ from drillpinn.config import Params, parse_params
 
 ROOT = Path(__file__).resolve().parents[1]
 REFERENCE_DIR = ROOT.parent / "shared" / "reference"
+REFERENCE_NPZ = "wellB_L3000_mus0.50_muk0.30_60rpm_100s.npz"
 
-np.seterr(all="raise")
-
-# Few wells, few seconds, a coarse grid: every stage in well under a second.
+# Few wells, few seconds, a coarse grid, a tiny model: every stage in about a second.
 SHRINK = {
     "simulate": {"n_wells": 8, "duration": 4.0, "n_cells": 100, "label_dt": 0.2, "label_depths": 8},
     "split": {"val_fraction": 0.25},
@@ -36,10 +36,34 @@ SHRINK = {
 }
 
 
+@pytest.fixture(autouse=True)
+def _raise_on_floating_point_errors():
+    """Turn overflow, invalid operations and division by zero into errors (py-pde's conftest).
+
+    Underflow stays silent: the upwind scheme smears every wave front over the cells ahead of
+    it, and the far tail of that smear decays through the subnormal range to zero. That is
+    expected arithmetic (the reference Matlab does the same), not a bug.
+    """
+    old = np.seterr(all="raise", under="ignore")
+    yield
+    np.seterr(**old)
+
+
+@pytest.fixture(scope="session")
+def reference_dir() -> Path:
+    """`shared/reference/`, the repository's sibling folder (CI has it; nothing is skipped)."""
+    return REFERENCE_DIR
+
+
+@pytest.fixture(scope="session")
+def reference_npz_path(reference_dir: Path) -> Path:
+    """The Octave run of the original Matlab model used as a regression fixture."""
+    return reference_dir / REFERENCE_NPZ
+
+
 def shrunk_raw() -> dict:
     """The real params.yaml with the SHRINK overrides (every other value kept)."""
-    raw = yaml.safe_load((ROOT / "params.yaml").read_text())
-    raw = copy.deepcopy(raw)
+    raw = copy.deepcopy(yaml.safe_load((ROOT / "params.yaml").read_text()))
     for section, values in SHRINK.items():
         raw[section].update(values)
     return raw
@@ -48,11 +72,6 @@ def shrunk_raw() -> dict:
 @pytest.fixture(scope="session")
 def shrunk_params() -> Params:
     return parse_params(shrunk_raw())
-
-
-@pytest.fixture(scope="session")
-def reference_dir() -> Path:
-    return REFERENCE_DIR
 
 
 @pytest.fixture(scope="session")

@@ -115,6 +115,7 @@ BAD_INPUTS = [
     ("duration-inf", {"--duration": "inf"}, "'inf'"),
     ("duration-negative", {"--duration": "-5"}, "'-5'"),
     ("duration-off-grid", {"--duration": "1.005"}, "1.005"),
+    ("field-dt-off-grid", {"--field-dt": "0.005"}, "0.005"),
     ("unknown-well", {"--well": "wellZ"}, "'wellZ'"),
     ("survey-not-monotonic", {"--well": "{tmp}/decreasing.csv"}, "900"),
     ("survey-bad-columns", {"--well": "{tmp}/columns.csv"}, "depth"),
@@ -168,6 +169,19 @@ def test_diverged_simulation_exits_1_without_output(tmp_path, capsys, monkeypatc
     monkeypatch.setattr(sim_module, "simulate", diverge)
     assert run_cli([*BASE, "--out", str(tmp_path / "run.npz")]) == 1
     assert "drillpinn: error: well 0 turned non-finite" in capsys.readouterr().err
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_plot_failure_writes_neither_output(tmp_path, monkeypatch):
+    from drillpinn import plotting
+
+    def broken(fig, path):
+        raise RuntimeError("renderer broke")
+
+    monkeypatch.setattr(plotting, "figure_bytes", broken)
+    argv = [*BASE, "--out", str(tmp_path / "run.npz"), "--plot", str(tmp_path / "run.png")]
+    with pytest.raises(RuntimeError, match="renderer broke"):
+        run_cli(argv)
     assert list(tmp_path.iterdir()) == []
 
 

@@ -163,7 +163,9 @@ def run_simulate(args: argparse.Namespace) -> int:
     well = resolve_well(args.well)
     dt_out = params.numerics.dt_out
     n_steps = steps_for(args.duration, dt_out)
-    field_stride = steps_for(args.field_dt, dt_out) - 1
+    field_stride = round(args.field_dt / dt_out)
+    if field_stride < 1 or not math.isclose(field_stride * dt_out, args.field_dt, rel_tol=1e-9):
+        raise ValueError(f"--field-dt {args.field_dt:g} must be a multiple of {dt_out:g} s")
     t_field = np.arange(0, n_steps, field_stride) * dt_out
     field_bytes = 2 * t_field.size * params.numerics.n_cells * 4  # ω and τ, float32
     if field_bytes > MAX_FIELD_BYTES:
@@ -217,8 +219,8 @@ def run_simulate(args: argparse.Namespace) -> int:
         "drillpinn_version": np.str_(__version__),
     }
     if args.plot is not None:
-        # Draw first: a plotting failure must not leave a half-finished pair of outputs.
-        from drillpinn.plotting import figure_run, save_figure
+        # Render in memory first: a plotting failure must not leave the .npz without its plot.
+        from drillpinn.plotting import figure_bytes, figure_run
 
         fig = figure_run(
             t=run["t"],
@@ -236,10 +238,11 @@ def run_simulate(args: argparse.Namespace) -> int:
             omega_sp=run["omega_sp"],
             bha_top=grid.lp,
         )
+        image = figure_bytes(fig, args.plot)
     io.save_npz(args.out, run)
     print(f"wrote {args.out}", file=sys.stderr)
     if args.plot is not None:
-        save_figure(fig, args.plot)
+        io.write_bytes(args.plot, image)
         print(f"wrote {args.plot}", file=sys.stderr)
     return 0
 

@@ -53,7 +53,8 @@ def check_writable(path: str | os.PathLike[str]) -> Path:
         raise ValueError(f"cannot write {shown!r}: directory {str(parent)!r} does not exist")
     if not parent.is_dir():
         raise ValueError(f"cannot write {shown!r}: {str(parent)!r} is not a directory")
-    # os.access alone says yes to root on a read-only mount or under an ACL: create a probe.
+    # Permission bits do not decide it (root ignores them; ACLs and read-only mounts override
+    # them), so try: create and remove an empty temporary file.
     try:
         fd, probe = _create_temp_file(_real_target(path))
     except OSError as err:

@@ -6,13 +6,14 @@ the Agg canvas directly, without pyplot, so no global backend or figure registry
 
 from __future__ import annotations
 
+import io
 import math
 import os
 from typing import TYPE_CHECKING
 
 import numpy as np
 
-from drillpinn.io import atomic_open
+from drillpinn.io import write_bytes
 
 if TYPE_CHECKING:
     from matplotlib.figure import Figure
@@ -120,11 +121,16 @@ def check_format(path: str | os.PathLike[str]) -> str:
     return fmt
 
 
+def figure_bytes(fig: Figure, path: str | os.PathLike[str]) -> bytes:
+    """Render `fig` in memory in the format that the suffix of `path` names."""
+    buffer = io.BytesIO()
+    fig.savefig(buffer, format=check_format(path), dpi=120)
+    return buffer.getvalue()
+
+
 def save_figure(fig: Figure, path: str | os.PathLike[str]) -> None:
     """Save `fig` atomically; the format follows the suffix of `path`."""
-    fmt = check_format(path)
-    with atomic_open(path, "wb") as handle:
-        fig.savefig(handle, format=fmt, dpi=120)
+    write_bytes(path, figure_bytes(fig, path))
 
 
 def _space_time_map(ax, t_field: np.ndarray, x: np.ndarray, values: np.ndarray):

@@ -58,5 +58,5 @@ def test_overfits_one_tiny_batch(dual_config, inputs, fit):
         out = model(surface, scalars)
         return (out.mu_hat - mu).square().mean() + (out.state(coords) - target).square().mean()
 
-    first, last = fit(model, loss, 150, 1e-2)
+    first, last = fit(model, loss, 60, 1e-2)
     assert last < first / 10

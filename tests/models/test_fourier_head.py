@@ -12,8 +12,9 @@ H = 1e-6  # central-difference step: truncation ~ H² |S'''| ≈ 1e-9, round-off
 
 @pytest.fixture
 def head_and_coefficients():
-    head = FourierHead(d_model=8, n_modes=5, coord_hidden=6, coord_layers=3,
-                       max_freq_t=6.0, max_freq_x=2.0).double()
+    head = FourierHead(
+        d_model=8, n_modes=5, coord_hidden=6, coord_layers=3, max_freq_t=6.0, max_freq_x=2.0
+    ).double()
     latent = torch.randn(3, 8, dtype=torch.float64)
     # Make the coordinate branch matter: at initialisation its output layer is tiny.
     with torch.no_grad():
@@ -56,8 +57,9 @@ def test_values_agree_between_both_paths(head_and_coefficients):
 
 def test_matches_the_closed_form_without_envelope():
     # With the coordinate branch silenced (e = 1) S is the plain sum of cosines.
-    head = FourierHead(d_model=4, n_modes=3, coord_hidden=4, coord_layers=1,
-                       max_freq_t=8.0, max_freq_x=2.0).double()
+    head = FourierHead(
+        d_model=4, n_modes=3, coord_hidden=4, coord_layers=1, max_freq_t=8.0, max_freq_x=2.0
+    ).double()
     with torch.no_grad():
         head.coords.out.weight.zero_()
     coef = head.coefficients(torch.randn(2, 4, dtype=torch.float64))
@@ -70,16 +72,18 @@ def test_matches_the_closed_form_without_envelope():
 
 
 def test_frequencies_stay_bounded_for_extreme_latents():
-    head = FourierHead(d_model=4, n_modes=8, coord_hidden=4, coord_layers=1,
-                       max_freq_t=64.0, max_freq_x=4.0)
+    head = FourierHead(
+        d_model=4, n_modes=8, coord_hidden=4, coord_layers=1, max_freq_t=64.0, max_freq_x=4.0
+    )
     coef = head.coefficients(1e4 * torch.randn(16, 4))
     assert 0 <= coef.freq_t.min() and coef.freq_t.max() <= 64.0
     assert coef.freq_x.abs().max() <= 4.0
 
 
 def test_initial_time_frequencies_cover_the_band():
-    head = FourierHead(d_model=16, n_modes=32, coord_hidden=8, coord_layers=1,
-                       max_freq_t=64.0, max_freq_x=4.0)
+    head = FourierHead(
+        d_model=16, n_modes=32, coord_hidden=8, coord_layers=1, max_freq_t=64.0, max_freq_x=4.0
+    )
     latent = torch.nn.functional.layer_norm(torch.randn(64, 16), (16,))  # like the CLS output
     k = head.coefficients(latent).freq_t  # (wells, modes)
     grid = (torch.arange(32) + 0.5) * 2.0  # the even grid (m + ½) · 64 / 32

@@ -30,8 +30,9 @@ def test_last_sample_reaches_the_output(parameter_config, inputs):
 
 
 def test_without_scalars(inputs):
-    config = ParameterTransformerConfig(seq_len=50, patch_len=10, d_model=8, n_heads=2,
-                                        n_layers=1, dim_ff=8, n_scalars=0)
+    config = ParameterTransformerConfig(
+        seq_len=50, patch_len=10, d_model=8, n_heads=2, n_layers=1, dim_ff=8, n_scalars=0
+    )
     surface, _, _, _ = inputs(batch=2)
     assert ParameterTransformer(config)(surface, torch.zeros(2, 0)).shape == (2, 2)
 

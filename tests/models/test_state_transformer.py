@@ -33,8 +33,9 @@ def test_shared_coordinates_broadcast_over_wells(state_config, inputs):
     surface, scalars, mu, coords = inputs(batch=3, points=9)
     grid = coords[:1]  # (1, points, 2): one grid for every well
     field = model.encode(surface, scalars, mu)
-    for shared, own in zip(field.with_derivatives(grid),
-                           field.with_derivatives(grid.expand(3, -1, -1)), strict=True):
+    for shared, own in zip(
+        field.with_derivatives(grid), field.with_derivatives(grid.expand(3, -1, -1)), strict=True
+    ):
         assert shared.shape == (3, 9, 2)
         torch.testing.assert_close(shared, own)
 
@@ -42,8 +43,9 @@ def test_shared_coordinates_broadcast_over_wells(state_config, inputs):
 def test_mu_hat_changes_the_field(state_config, inputs):
     model = StateTransformer(state_config)
     surface, scalars, mu, coords = inputs()
-    assert not torch.allclose(model(surface, scalars, mu, coords),
-                              model(surface, scalars, mu + 1.0, coords))
+    assert not torch.allclose(
+        model(surface, scalars, mu, coords), model(surface, scalars, mu + 1.0, coords)
+    )
 
 
 @pytest.mark.parametrize("shape", [(3, 5), (3, 5, 3), (2, 5, 2)])
@@ -74,5 +76,5 @@ def test_overfits_one_tiny_batch(state_config, inputs, fit):
     def loss():
         return (model(surface, scalars, mu, coords) - target).square().mean()
 
-    first, last = fit(model, loss, 150, 1e-2)
+    first, last = fit(model, loss, 60, 1e-2)
     assert last < first / 10

@@ -38,3 +38,12 @@ def test_interpolate_signal_is_exact_on_linear_signals():
     got = interpolate_signal(signal, query)
     expected = torch.stack([3 * query[0] + 1, -2 * query[1]])
     np.testing.assert_allclose(got.numpy(), expected.numpy(), rtol=1e-13, atol=1e-15)
+
+
+def test_interpolate_signal_hold():
+    signal = torch.tensor([[0.0, 10.0, 20.0]])  # samples at t̂ = 0, 0.5, 1
+    query = torch.tensor([[0.0, 0.49, 0.5, 0.99, 1.0]])
+    got = interpolate_signal(signal, query, mode="hold")
+    assert got.tolist() == [[0.0, 0.0, 10.0, 10.0, 20.0]]
+    with pytest.raises(ValueError, match="mode"):
+        interpolate_signal(signal, query, mode="cubic")

@@ -99,7 +99,7 @@ def test_gradients_reach_mu(profile):
     slip = steady_rotation(x, profile, MU * torch.tensor([1.5, 1.0], dtype=torch.float64), 6.0)
     stuck = static_twist(x, profile, MU, 1.25)
     for f, column in ((slip, 0), (stuck, 1)):
-        rc, rm = _residuals(f, x, profile, mu)
+        _, rm = _residuals(f, x, profile, mu)
         (grad,) = torch.autograd.grad(rm.square().mean(), mu)
         assert torch.all(grad[:, column] != 0) and torch.all(grad[:, 1 - column] == 0)
 
@@ -151,3 +151,21 @@ def test_physics_loss_needs_motor_torque(profile):
     sample = FieldSample(torch.zeros(2, 3, dtype=torch.float64), v, v, v)
     with pytest.raises(ValueError, match="tau_m_top"):
         physics_loss(profile, s, MU, sample, top=sample)
+
+
+def test_float32_matches_float64(profile):
+    """Training runs in float32: the residuals keep ~1e-5 relative accuracy there."""
+    s64 = Scales.for_profile(profile, duration=100.0)
+    x_hat = torch.linspace(0.01, 0.99, 64, dtype=torch.float64)[None].repeat(2, 1)
+    f = steady_rotation(x_hat * profile.length[:, None], profile, MU, 6.0)
+    values, d_dt, d_dx = to_normalised(f, s64)
+    mu = MU * 1.1
+    out = {}
+    for dtype in (torch.float64, torch.float32):
+        p, s = profile.to(dtype=dtype), s64.to(dtype=dtype)
+        sample = FieldSample(*(a.to(dtype) for a in (x_hat, values, d_dt, d_dx)))
+        out[dtype] = physics_loss(p, s, mu.to(dtype), sample)
+    for key, value in out[torch.float64].items():
+        got = out[torch.float32][key]
+        assert got.dtype == torch.float32
+        assert got.item() == pytest.approx(value.item(), rel=1e-4, abs=1e-9)

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import mlflow
 import numpy as np
+import pandas as pd
 import pytest
 from lightning.pytorch.callbacks import Callback
 
@@ -47,6 +48,9 @@ def test_fit_logs_metrics_and_exports_a_servable_model(shrunk_params, shrunk_dat
     assert "val/mu_k_rel_err" in results["cnn"] and "val/omega_rel_l2" not in results["cnn"]
     assert (tmp_path / "models" / "dual_pinn.ckpt").is_file()
     assert (tmp_path / "models" / "cnn.ckpt").is_file()
+    history = pd.read_csv(tmp_path / "models" / "dual_pinn" / "history.csv")
+    assert {"train/loss_l2", "train/weighted_pde", "val/mu_k_rel_err"} <= set(history.columns)
+    assert history["val/mu_k_rel_err"].notna().sum() == 1
 
     mlflow.set_tracking_uri(uri)
     runs = {
@@ -103,6 +107,9 @@ def test_resumed_run_matches_uninterrupted(shrunk_params, shrunk_data, tmp_path)
     assert not (tmp_path / "b" / "models" / "dual_pinn.ckpt").exists()
     resumed, uri = _fit(shrunk_params, data, split, tmp_path / "b", **kw)
     assert resumed["dual_pinn"] == full["dual_pinn"]
+    h_full = pd.read_csv(tmp_path / "a" / "models" / "dual_pinn" / "history.csv")
+    h_resumed = pd.read_csv(tmp_path / "b" / "models" / "dual_pinn" / "history.csv")
+    pd.testing.assert_frame_equal(h_resumed[h_full.columns], h_full)
     mlflow.set_tracking_uri(uri)
     statuses = sorted(
         r.info.status

@@ -83,16 +83,27 @@ class CoordinateBranch(nn.Module):
             jac: (batch, points, 2, n_out), [:, :, 0] = ∂g/∂t, [:, :, 1] = ∂g/∂x; None if not asked.
         """
         h = torch.tanh(self.inp(coords) + shift.unsqueeze(1))  # (batch, points, hidden)
-        # ∂(first pre-activation)/∂(t, x) is W_inp, the same for every point: (2, hidden).
-        jac = (1 - h * h).unsqueeze(-2) * self.inp.weight.T if jacobian else None
-        for layer in self.hidden:
-            h = torch.tanh(layer(h))
-            if jac is not None:
-                jac = (1 - h * h).unsqueeze(-2) * F.linear(jac, layer.weight)
-        g = self.out(h)
-        if jac is not None:
-            jac = F.linear(jac, self.out.weight)
-        return g, jac
+        if not jacobian:
+            for layer in self.hidden:
+                h = torch.tanh(layer(h))
+            return self.out(h), None
+        # ∂h/∂(t, x) = (1 − h²) ⊙ W_inp[:, d]. It is never materialised: the next linear map W
+        # takes it to ((1 − h²) ⊙ W_inp[:, d]) Wᵀ = (1 − h²) (W ⊙ W_inp[:, d])ᵀ, one product for
+        # both coordinates with the stacked weight (2 · n_next, hidden).
+        slope = 1 - h * h  # (batch, points, hidden)
+        w_t, w_x = self.inp.weight.T  # (hidden,) each
+        jac = None
+        for layer in (*self.hidden, self.out):
+            if jac is None:
+                stacked = torch.cat([layer.weight * w_t, layer.weight * w_x])  # (2 · n_next, hid)
+                # (batch, points, 2 · n_next) -> (batch, points, 2, n_next)
+                jac = F.linear(slope, stacked).unflatten(-1, (2, -1))
+            else:
+                jac = F.linear(jac, layer.weight)
+            if layer is not self.out:
+                h = torch.tanh(layer(h))
+                jac = (1 - h * h).unsqueeze(-2) * jac
+        return self.out(h), jac
 
 
 @dataclass(frozen=True)

@@ -31,7 +31,7 @@ class StateTransformerConfig(EncoderConfig):
     """Sizes of the state transformer: ``EncoderConfig`` fields plus the Fourier head's.
 
     Attributes:
-        n_modes: Fourier modes M per output channel.
+        n_modes: Fourier modes M (frequencies shared by ω and τ, amplitude and phase per channel).
         coord_hidden: width of the coordinate branch (tanh MLP of (t, x)).
         coord_layers: hidden layers of the coordinate branch.
         max_freq_t: bound on the time frequencies, cycles per window (100 s window: 64 cycles

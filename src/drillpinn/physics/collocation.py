@@ -7,6 +7,7 @@ column 0 = t̂ and column 1 = x̂.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Literal
 
 import torch
 from torch import Tensor
@@ -56,19 +57,27 @@ def sample_collocation(
     return Collocation(interior, top, bit)
 
 
-def interpolate_signal(signal: Tensor, t_hat: Tensor) -> Tensor:
-    """Linear interpolation of a uniformly sampled signal at normalised times.
+def interpolate_signal(
+    signal: Tensor, t_hat: Tensor, mode: Literal["linear", "hold"] = "linear"
+) -> Tensor:
+    """A uniformly sampled signal at normalised times.
 
     Args:
         signal: (batch, time) samples at t̂ = k/(time − 1), k = 0 … time − 1 (e.g. τ_m at 20 Hz
             over the window).
         t_hat: (batch, point) in [0, 1].
+        mode: "linear" interpolation, or "hold": the sample at or before t̂ (the simulator
+            applies τ_m[k] over [t_k, t_k + Δt_out), a zero-order hold).
 
     Returns:
         (batch, point).
     """
+    if mode not in ("linear", "hold"):
+        raise ValueError(f"unknown mode {mode!r}; allowed: linear, hold")
     n = signal.shape[1]
     pos = t_hat.clamp(0, 1) * (n - 1)
+    if mode == "hold":
+        return torch.gather(signal, 1, pos.floor().long().clamp(0, n - 1))
     index = pos.floor().long().clamp(0, n - 2)
     weight = pos - index.to(pos.dtype)
     v0 = torch.gather(signal, 1, index)

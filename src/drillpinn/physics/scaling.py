@@ -74,7 +74,10 @@ class Scales:
         """The wells at `index`."""
         return replace(self, **{f.name: getattr(self, f.name)[index] for f in fields(self)})
 
-    def to(self, device=None, dtype: torch.dtype | None = None) -> Scales:
+    def to(
+        self, device: torch.device | str | None = None, dtype: torch.dtype | None = None
+    ) -> Scales:
+        """Copy onto `device` and/or cast to floating `dtype`."""
         moved = {f.name: getattr(self, f.name).to(device=device, dtype=dtype) for f in fields(self)}
         return replace(self, **moved)
 

@@ -97,6 +97,7 @@ def fit(
 
     from drillpinn.data.datamodule import WellDataModule
     from drillpinn.data.dataset import directory_hash
+    from drillpinn.training.history import LossHistory
 
     budget = budget or FitBudget()
     train = cfg.model_dump()
@@ -139,7 +140,8 @@ def fit(
                 strategy=cfg.strategy,
                 deterministic=True,
                 logger=logger,
-                callbacks=[ckpt, LearningRateMonitor(), *(extra_callbacks or [])],
+                callbacks=[ckpt, LearningRateMonitor(), LossHistory(ckpt_dir / "history.csv"),
+                           *(extra_callbacks or [])],
                 gradient_clip_val=cfg.grad_clip or None,
                 log_every_n_steps=cfg.log_every_n_steps,
                 enable_progress_bar=progress,
