@@ -55,3 +55,37 @@ stages:
     outs:
       - models:
           persist: true
+  evaluate:
+    cmd: python stages/evaluate.py
+    deps:
+      - stages/evaluate.py
+      - data/sim
+      - data/split
+      - models
+      - src/drillpinn/evaluation
+      - src/drillpinn/serving.py
+    params:
+      - evaluate
+    outs:
+      - reports/figures:
+          cache: false
+      - reports/report.md:
+          cache: false
+    metrics:
+      - reports/metrics.json:
+          cache: false
+    plots:
+      - reports/plots/mu_estimates.csv:
+          cache: false
+plots:
+  - mu_k_estimates:
+      template: scatter
+      x: mu_k_true
+      y:
+        reports/plots/mu_estimates.csv: [mu_k_dual_pinn, mu_k_cnn]
+  - mu_s_estimates:
+      template: scatter
+      x: mu_s_true
+      y:
+        reports/plots/mu_estimates.csv: [mu_s_dual_pinn, mu_s_cnn]
+  - reports/figures:

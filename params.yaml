@@ -52,3 +52,29 @@ train:
   num_workers: 0
   log_every_n_steps: 1
   use_tuned: false      # true: train with reports/tuning/best_params.yaml on top of these
+evaluate:
+  n_example_wells: 3    # validation wells drawn as space-time maps (stuck and free ones)
+  latency_repeats: 20   # latency = median of this many single-well runs
+tune:                   # Optuna sweep over train keys (docs/tuning.md); writes reports/tuning/
+  seed: 2025
+  study_name: drillpinn # change it when you change the space or budget (old trials stay comparable)
+  n_trials: 40          # trials each worker (each `dvc repro tune`) adds to the study
+  max_epochs: 10        # per-trial budget: epochs ...
+  max_wells: 400        # ... on the first max_wells train wells (max_wells/4 val wells); null = all
+  pruner_startup_trials: 5  # MedianPruner: no pruning until 5 trials finished ...
+  pruner_warmup_epochs: 2   # ... nor before epoch 2 of a trial
+  log_uniform:          # [low, high], sampled log-uniformly
+    lr: [1.0e-4, 3.0e-3]
+    w_l2: [0.1, 10.0]   # the w_* are sampled only in trials with balancing = none
+    w_data: [0.1, 10.0]
+    w_pde: [0.01, 1.0]
+    w_bc: [0.01, 1.0]
+  int_range:            # [low, high], uniform integers
+    n_layers: [1, 4]
+  choices:              # categorical
+    balancing: [none, relobralo]
+    d_model: [32, 64, 128]
+    n_heads: [2, 4]     # every head count must divide every d_model
+    patch_len: [10, 20, 40]
+    n_modes: [16, 32, 64]
+    n_collocation: [256, 512, 1024, 2048]

@@ -86,14 +86,20 @@ def main() -> None:
     steps_epoch = math.ceil(n_train / b)
     total = train["epochs"] * steps_epoch * (t_dual + t_cnn)
     n_par = sum(p.numel() for p in dual.parameters())
-    print(f"threads: {torch.get_num_threads()}, batch {b}, seq_len {seq_len}, "
-          f"label grid {n_t}x{n_x}, {train['n_data_points']} data + "
-          f"{train['n_collocation']} collocation points per well")
+    print(
+        f"threads: {torch.get_num_threads()}, batch {b}, seq_len {seq_len}, "
+        f"label grid {n_t}x{n_x}, {train['n_data_points']} data + "
+        f"{train['n_collocation']} collocation points per well"
+    )
     print(f"dual PINN: {n_par} parameters, {t_dual * 1e3:.1f} ms/step = {1 / t_dual:.2f} steps/s")
-    print(f"CNN:       {sum(p.numel() for p in cnn.parameters())} parameters, "
-          f"{t_cnn * 1e3:.1f} ms/step = {1 / t_cnn:.2f} steps/s")
-    print(f"projected default training ({train['epochs']} epochs x {steps_epoch} steps, both "
-          f"estimators, validation excluded): {total / 60:.1f} min")
+    print(
+        f"CNN:       {sum(p.numel() for p in cnn.parameters())} parameters, "
+        f"{t_cnn * 1e3:.1f} ms/step = {1 / t_cnn:.2f} steps/s"
+    )
+    print(
+        f"projected default training ({train['epochs']} epochs x {steps_epoch} steps, both "
+        f"estimators, validation excluded): {total / 60:.1f} min"
+    )
 
 
 if __name__ == "__main__":

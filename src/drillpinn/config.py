@@ -12,7 +12,14 @@ from pathlib import Path
 from typing import Annotated, Any, Literal
 
 import yaml
-from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
+from pydantic import (
+    AfterValidator,
+    BaseModel,
+    ConfigDict,
+    Field,
+    ValidationError,
+    model_validator,
+)
 
 from drillpinn.sim.params import ModelOptions, NumericsParams, StringParams
 from drillpinn.sim.well import NAMED_WELLS
@@ -149,6 +156,115 @@ class TrainConfig(Section):
         return self
 
 
+def _ordered(bounds: list) -> list:
+    if bounds[0] > bounds[1]:
+        raise ValueError(f"low = {bounds[0]} exceeds high = {bounds[1]}; need [low, high]")
+    return bounds
+
+
+PositiveInt = Annotated[int, Field(ge=1)]
+FloatRange = Annotated[
+    list[PositiveFloat], Field(min_length=2, max_length=2), AfterValidator(_ordered)
+]
+IntRange = Annotated[list[PositiveInt], Field(min_length=2, max_length=2), AfterValidator(_ordered)]
+IntChoices = Annotated[list[PositiveInt], Field(min_length=1)]
+
+
+class _Space(Section):
+    """A group of the search space: every key is an optional `train` key that can be tuned."""
+
+    @model_validator(mode="before")
+    @classmethod
+    def _known_names(cls, raw: Any) -> Any:
+        if isinstance(raw, dict):
+            unknown = sorted(set(raw) - set(cls.model_fields))
+            if unknown:
+                raise ValueError(
+                    f"unknown parameter {', '.join(map(repr, unknown))}; "
+                    f"allowed: {', '.join(cls.model_fields)}"
+                )
+        return raw
+
+    def given(self) -> dict[str, Any]:
+        """{name: range or choices} of the parameters this group tunes."""
+        return {k: v for k, v in self.model_dump().items() if v is not None}
+
+
+class LogUniformSpace(_Space):
+    """Floats sampled log-uniformly on [low, high] (scale parameters: rates and weights)."""
+
+    lr: FloatRange | None = None
+    w_l2: FloatRange | None = None
+    w_data: FloatRange | None = None
+    w_pde: FloatRange | None = None
+    w_bc: FloatRange | None = None
+
+
+class IntRangeSpace(_Space):
+    """Integers sampled uniformly on [low, high]."""
+
+    n_layers: IntRange | None = None
+    n_modes: IntRange | None = None
+    patch_len: IntRange | None = None
+    n_collocation: IntRange | None = None
+
+
+class ChoiceSpace(_Space):
+    """Categorical parameters; `n_heads` × `d_model` must be valid for every combination."""
+
+    balancing: Annotated[list[Literal["none", "relobralo"]], Field(min_length=1)] | None = None
+    d_model: IntChoices | None = None
+    n_heads: IntChoices | None = None
+    n_layers: IntChoices | None = None
+    n_modes: IntChoices | None = None
+    patch_len: IntChoices | None = None
+    n_collocation: IntChoices | None = None
+
+
+class TuneConfig(Section):
+    """Optuna sweep over `train` keys (design.md decision 10); a key left out keeps its value."""
+
+    seed: int = Field(ge=0)
+    study_name: str = Field(min_length=1)
+    n_trials: int = Field(ge=1, description="trials each worker runs")
+    max_epochs: int = Field(ge=1, description="per-trial budget (train.epochs is the full run)")
+    max_wells: PositiveInt | None = Field(description="train wells per trial (null = all)")
+    pruner_startup_trials: int = Field(ge=0)
+    pruner_warmup_epochs: int = Field(ge=0)
+    log_uniform: LogUniformSpace
+    int_range: IntRangeSpace
+    choices: ChoiceSpace
+
+    @model_validator(mode="after")
+    def _space(self) -> TuneConfig:
+        groups = {"log_uniform": self.log_uniform, "int_range": self.int_range}
+        both = sorted(set(self.int_range.given()) & set(self.choices.given()))
+        if both:
+            raise ValueError(
+                f"{', '.join(both)} given under both int_range and choices; keep one"
+            )
+        if not any(g.given() for g in (*groups.values(), self.choices)):
+            raise ValueError(
+                "the search space is empty; name at least one parameter under log_uniform, "
+                "int_range or choices"
+            )
+        return self
+
+    def space(self) -> dict[str, Any]:
+        """Every tuned parameter: {name: ("log_uniform" | "int_range" | "choices", values)}."""
+        out: dict[str, Any] = {}
+        for group in ("log_uniform", "int_range", "choices"):
+            out.update({k: (group, v) for k, v in getattr(self, group).given().items()})
+        return out
+
+
+class EvaluateConfig(Section):
+    """The comparison on the validation wells."""
+
+    n_example_wells: int = Field(ge=1, description="wells drawn as space-time maps")
+    latency_repeats: int = Field(ge=1, description="timed repeats per latency (median)")
+
+
 class Params(BaseModel):
     """The whole `params.yaml`."""
 
@@ -157,6 +273,8 @@ class Params(BaseModel):
     simulate: SimulateConfig
     split: SplitConfig
     train: TrainConfig
+    evaluate: EvaluateConfig
+    tune: TuneConfig
 
     @model_validator(mode="after")
     def _cross_sections(self) -> Params:
@@ -166,11 +284,36 @@ class Params(BaseModel):
                 f"train.patch_len = {self.train.patch_len} is longer than the surface sequence "
                 f"({seq_len} samples = simulate.duration × surface_rate_hz + 1)"
             )
+        self._tune_against_train(seq_len)
         return self
 
-    @property
-    def seq_len(self) -> int:
-        return round(self.simulate.duration * self.simulate.surface_rate_hz) + 1
+    def _tune_against_train(self, seq_len: int) -> None:
+        """Values the sweep can sample stay valid with the `train` keys it leaves alone."""
+        space = self.tune.space()
+        patch = space.get("patch_len")
+        if patch and max(patch[1]) > seq_len:
+            raise ValueError(
+                f"tune.{patch[0]}.patch_len = {patch[1]} reaches beyond the surface sequence "
+                f"({seq_len} samples)"
+            )
+        choices = self.tune.choices
+        h_key, heads = (
+            ("tune.choices.n_heads", choices.n_heads)
+            if choices.n_heads
+            else ("train.n_heads", [self.train.n_heads])
+        )
+        d_key, widths = (
+            ("tune.choices.d_model", choices.d_model)
+            if choices.d_model
+            else ("train.d_model", [self.train.d_model])
+        )
+        for d in widths:
+            for h in heads:
+                if d % h:
+                    raise ValueError(
+                        f"{h_key} = {h} does not divide {d_key} = {d}; every head count the "
+                        "sweep can sample must divide every d_model it can sample"
+                    )
 
 
 def _describe(err: ValidationError) -> str:

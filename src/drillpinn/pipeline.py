@@ -129,3 +129,31 @@ def run_train(
 
 
 TUNED_FILE = Path("reports/tuning/best_params.yaml")
+
+
+REPORTS_DIR = Path("reports")
+
+
+def run_evaluate(
+    params, data_dir: Path, split_dir: Path, models_dir: Path, reports_dir: Path
+) -> dict[str, float]:
+    """Evaluate every estimator (inside the stage's MLflow run); logs figures and the report."""
+    import mlflow
+
+    from drillpinn.evaluation.evaluate import evaluate
+
+    t0 = time.perf_counter()
+    times = tracking.stage_wall_times(("simulate", "split", "train"))
+    metrics = evaluate(params, data_dir, split_dir, models_dir, reports_dir, times)
+    mlflow.log_artifacts(str(reports_dir / "figures"), artifact_path="figures")
+    mlflow.log_artifact(str(reports_dir / "report.md"))
+    mlflow.log_artifact(str(reports_dir / "metrics.json"))
+    flat = {
+        f"{name}/{key}": float(v)
+        for name, block in metrics.items()
+        if isinstance(block, dict)
+        for key, v in block.items()
+    }
+    flat["n_val"] = metrics["n_val"]
+    flat["evaluate_s"] = round(time.perf_counter() - t0, 3)
+    return flat

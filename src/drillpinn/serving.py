@@ -63,7 +63,8 @@ class EstimatorModel(mlflow.pyfunc.PythonModel):
     def load_context(self, context: Any) -> None:
         self.module = load_estimator(context.artifacts["checkpoint"])
 
-    def predict(self, context: Any, model_input: Any, params: Any = None) -> pd.DataFrame:
+    # no type hints here: MLflow would try to build a schema from them; the signature is logged
+    def predict(self, context, model_input, params=None):
         if isinstance(model_input, pd.DataFrame):
             model_input = {c: np.stack(model_input[c].to_numpy()) for c in model_input.columns}
         mu = estimate_mu(self.module, model_input["surface"], model_input["length_m"])

@@ -111,12 +111,17 @@ def tracked_run(
     params: Mapping[str, Any] | None = None,
     tags: Mapping[str, str] | None = None,
     nested: bool = False,
+    run_id: str | None = None,
 ) -> Iterator[Any]:
-    """An MLflow run named `name` that ends FINISHED, or FAILED on any exception/interrupt."""
+    """An MLflow run named `name` that ends FINISHED, or FAILED on any exception/interrupt.
+
+    With `run_id` the existing run is reopened instead (an Optuna study's parent run, shared by
+    its workers and reruns).
+    """
     import mlflow
 
     with _sigterm_as_interrupt():
-        run = mlflow.start_run(run_name=name, nested=nested, tags=dict(tags or {}))
+        run = mlflow.start_run(run_id=run_id, run_name=name, nested=nested, tags=dict(tags or {}))
         try:
             if params:
                 flat = flatten(params)
@@ -128,3 +133,21 @@ def tracked_run(
             mlflow.end_run(status="FAILED")
             raise
         mlflow.end_run(status="FINISHED")
+
+
+def stage_wall_times(stages: tuple[str, ...]) -> dict[str, float]:
+    """`<stage>_wall_s` of the latest FINISHED top-level run of each stage (where logged)."""
+    import mlflow
+
+    out: dict[str, float] = {}
+    for stage in stages:
+        runs = mlflow.search_runs(
+            experiment_names=[EXPERIMENT],
+            filter_string=f"attributes.run_name = '{stage}' and attributes.status = 'FINISHED'",
+            order_by=["attributes.start_time DESC"],
+            max_results=1,
+            output_format="list",
+        )
+        if runs and f"{stage}_wall_s" in runs[0].data.metrics:
+            out[stage] = runs[0].data.metrics[f"{stage}_wall_s"]
+    return out

@@ -10,10 +10,15 @@ from drillpinn.models import FourierHead
 H = 1e-6  # central-difference step: truncation ~ H² |S'''| ≈ 1e-9, round-off ~ 1e-16 / H
 
 
-@pytest.fixture
-def head_and_coefficients():
+@pytest.fixture(params=[1, 3], ids=["1-layer-branch", "3-layer-branch"])
+def head_and_coefficients(request):
     head = FourierHead(
-        d_model=8, n_modes=5, coord_hidden=6, coord_layers=3, max_freq_t=6.0, max_freq_x=2.0
+        d_model=8,
+        n_modes=5,
+        coord_hidden=6,
+        coord_layers=request.param,
+        max_freq_t=6.0,
+        max_freq_x=2.0,
     ).double()
     latent = torch.randn(3, 8, dtype=torch.float64)
     # Make the coordinate branch matter: at initialisation its output layer is tiny.

@@ -7,6 +7,8 @@ Layout of a dataset directory (every array `.npy`, so the same params give byte-
                       n_sub, bit_stuck_fraction
     surface.npy       (well, time, 2) float64: ω_TD [rad/s], τ_m [N m] at `surface_rate_hz`
     t_surface.npy     (time,) [s]
+    tau_m_full.npy    (well, step) float64: τ_m at every 0.01-s controller step [N m], what the
+                      model-based baseline replays (zero-order hold, exactly as simulated)
     t_label.npy       (label_time,) [s]
     x_label.npy       (well, depth) [m], `label_depths` points from 0 to L
     omega.npy, tau.npy (well, label_time, depth) float32 [rad/s], [N m]
@@ -28,7 +30,7 @@ from drillpinn.config import SimulateConfig
 from drillpinn.sim.simulate import SimulationResult, simulate
 from drillpinn.sim.well import resolve_well
 
-ARRAY_FILES = ("surface", "t_surface", "t_label", "x_label", "omega", "tau")
+ARRAY_FILES = ("surface", "t_surface", "tau_m_full", "t_label", "x_label", "omega", "tau")
 # Bit speed below ω_c after start-up (the set-point lag has settled by then) counts as stuck.
 STARTUP_S = 20.0
 
@@ -63,6 +65,7 @@ class Dataset:
     manifest: pd.DataFrame
     surface: np.ndarray
     t_surface: np.ndarray
+    tau_m_full: np.ndarray
     t_label: np.ndarray
     x_label: np.ndarray
     omega: np.ndarray
@@ -126,7 +129,8 @@ def generate(
         "channels": ["omega_td_rad_per_s", "tau_m_Nm"],
     }
     return Dataset(
-        manifest, surface, res.t[::stride].copy(), t_label, depths, res.omega, res.tau, meta
+        manifest, surface, res.t[::stride].copy(), res.tau_m, t_label, depths, res.omega,
+        res.tau, meta
     )
 
 

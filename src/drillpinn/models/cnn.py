@@ -110,6 +110,7 @@ class CNNBaseline(nn.Module):
                 f"scalars must be ({surface.shape[0]}, {self.config.n_scalars}), "
                 f"got {tuple(scalars.shape)}"
             )
-        features = self.blocks(surface.transpose(1, 2))  # (batch, 2, time) -> (batch, C, time')
+        channels_first = surface.transpose(1, 2)  # (batch, time, 2) -> (batch, 2, time)
+        features = self.blocks(channels_first)  # (batch, channels[-1], ceil(time / 2^blocks))
         pooled = features.mean(dim=-1)  # (batch, C)
         return self.head(torch.cat([pooled, scalars], dim=-1))

@@ -89,12 +89,12 @@ class PatchEmbedding(nn.Module):
         nn.init.normal_(self.pos, std=0.02)
 
     def forward(self, surface: Tensor) -> Tensor:
-        batch, time, channels = surface.shape
-        if time != self.seq_len or channels != N_SURFACE_CHANNELS:
+        if surface.shape[1:] != (self.seq_len, N_SURFACE_CHANNELS):
             raise ValueError(
                 f"surface must be (batch, {self.seq_len}, {N_SURFACE_CHANNELS}), "
                 f"got {tuple(surface.shape)}"
             )
+        batch, time, channels = surface.shape
         pad = self.n_patches * self.patch_len - time
         if pad:
             surface = torch.cat([surface, surface[:, -1:].expand(batch, pad, channels)], dim=1)

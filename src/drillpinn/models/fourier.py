@@ -29,8 +29,10 @@ Why analytic derivatives and not autograd: the physics residuals need ∂S/∂t 
 gradients with respect to the weights. Autograd would need ``create_graph=True`` and a second
 backward pass through the whole field; here the derivatives are ordinary tensors built in the same
 forward pass (forward mode through the MLP by hand: for h = tanh(W u + b), ∂h = (1 − h²) ⊙ W ∂u),
-so one first-order backward suffices, at about twice the cost of the values alone. The tests check
-the formulas against ``torch.autograd`` and central finite differences in float64.
+so one first-order backward suffices. Forward + backward for 16 wells × 2048 points on one CPU
+thread: values only 42 ms, values + analytic derivatives 141 ms, values + autograd derivatives
+(``create_graph``) 211 ms. The tests check the formulas against ``torch.autograd`` and central
+finite differences in float64.
 
 The encoding (the coefficients) is computed once per well; evaluating P points costs
 O(batch · P · M · coord_hidden) and touches no transformer. Mode sums are batched matrix products
@@ -68,42 +70,40 @@ class CoordinateBranch(nn.Module):
         nn.init.normal_(self.out.weight, std=0.02)
         nn.init.zeros_(self.out.bias)
 
-    def forward(
-        self, coords: Tensor, shift: Tensor, jacobian: bool = False
-    ) -> tuple[Tensor, Tensor | None]:
-        """Evaluate g and optionally its Jacobian.
+    def forward(self, coords: Tensor, shift: Tensor) -> Tensor:
+        """g on ``coords``.
 
         Args:
             coords: (batch or 1, points, 2) normalised (t, x).
             shift: (batch, hidden) per-well shift of the first pre-activation.
-            jacobian: also return ∂g/∂(t, x).
 
         Returns:
-            g: (batch, points, n_out).
-            jac: (batch, points, 2, n_out), [:, :, 0] = ∂g/∂t, [:, :, 1] = ∂g/∂x; None if not asked.
+            (batch, points, n_out).
         """
         h = torch.tanh(self.inp(coords) + shift.unsqueeze(1))  # (batch, points, hidden)
-        if not jacobian:
-            for layer in self.hidden:
-                h = torch.tanh(layer(h))
-            return self.out(h), None
-        # ∂h/∂(t, x) = (1 − h²) ⊙ W_inp[:, d]. It is never materialised: the next linear map W
-        # takes it to ((1 − h²) ⊙ W_inp[:, d]) Wᵀ = (1 − h²) (W ⊙ W_inp[:, d])ᵀ, one product for
-        # both coordinates with the stacked weight (2 · n_next, hidden).
-        slope = 1 - h * h  # (batch, points, hidden)
-        w_t, w_x = self.inp.weight.T  # (hidden,) each
-        jac = None
-        for layer in (*self.hidden, self.out):
-            if jac is None:
-                stacked = torch.cat([layer.weight * w_t, layer.weight * w_x])  # (2 · n_next, hid)
-                # (batch, points, 2 · n_next) -> (batch, points, 2, n_next)
-                jac = F.linear(slope, stacked).unflatten(-1, (2, -1))
-            else:
-                jac = F.linear(jac, layer.weight)
-            if layer is not self.out:
-                h = torch.tanh(layer(h))
-                jac = (1 - h * h).unsqueeze(-2) * jac
-        return self.out(h), jac
+        for layer in self.hidden:
+            h = torch.tanh(layer(h))
+        return self.out(h)
+
+    def forward_with_jacobian(
+        self, coords: Tensor, shift: Tensor
+    ) -> tuple[Tensor, tuple[Tensor, Tensor]]:
+        """g, ∂g/∂t and ∂g/∂x on ``coords`` (args as ``forward``); each (batch, points, n_out).
+
+        Forward mode, one tangent per coordinate: for h' = tanh(W h + b),
+        ∂h' = (1 − h'²) ⊙ (W ∂h). The two tangents are kept as separate tensors of the shape of
+        h, so every product is a plain same-shape one (much faster on a CPU than broadcasting a
+        (…, 2, hidden) layout).
+        """
+        h = torch.tanh(self.inp(coords) + shift.unsqueeze(1))  # (batch, points, hidden)
+        slope = 1 - h * h
+        tangents = [slope * w for w in self.inp.weight.T]  # ∂h/∂t, ∂h/∂x: W_inp columns
+        for layer in self.hidden:
+            h = torch.tanh(layer(h))
+            slope = 1 - h * h
+            tangents = [slope * F.linear(d, layer.weight) for d in tangents]
+        d_dt, d_dx = (F.linear(d, self.out.weight) for d in tangents)
+        return self.out(h), (d_dt, d_dx)
 
 
 @dataclass(frozen=True)
@@ -128,6 +128,7 @@ class FourierCoefficients:
 
     def quadrature(self) -> tuple[Tensor, Tensor]:
         """A = R cos ψ and B = −R sin ψ, each (batch, M, C) (modes first, for ``bmm``)."""
+        # (batch, C, M) -> (batch, M, C)
         amp, phase = self.amplitude.transpose(1, 2), self.phase.transpose(1, 2)
         return amp * phase.cos(), -amp * phase.sin()
 
@@ -199,7 +200,7 @@ class FourierHead(nn.Module):
         Returns:
             (batch, points, 2) values (channels ω, τ).
         """
-        g, _ = self.coords(coords, coef.shift)  # (batch, points, M)
+        g = self.coords(coords, coef.shift)  # (batch, points, M)
         theta = _phase(coef, coords)
         env = 1 + g
         a, b = coef.quadrature()
@@ -216,8 +217,7 @@ class FourierHead(nn.Module):
         Returns:
             values, d_dt, d_dx: each (batch, points, 2) (channels ω, τ).
         """
-        g, jac = self.coords(coords, coef.shift, jacobian=True)
-        batch, points, n_modes = g.shape
+        g, (g_t, g_x) = self.coords.forward_with_jacobian(coords, coef.shift)
         theta = _phase(coef, coords)
         cos, sin = theta.cos(), theta.sin()
         env = 1 + g
@@ -229,15 +229,11 @@ class FourierHead(nn.Module):
         by_cos = torch.cat([a, k * b, q * b], dim=-1)  # (batch, M, 3 C)
         by_sin = torch.cat([b, -k * a, -q * a], dim=-1)
         out = torch.bmm(env * cos, by_cos) + torch.bmm(env * sin, by_sin)  # (batch, points, 3 C)
-        out = out.unflatten(-1, (3, N_STATE))  # (batch, points, 3 C) -> (batch, points, 3, C)
-        # Envelope part Σ_m ∂e_m (A cos θ_m + B sin θ_m), both coordinates at once:
-        # (batch, points, 2, M) -> (batch, points · 2, M)
-        jac_cos = (jac * cos.unsqueeze(-2)).reshape(batch, points * 2, n_modes)
-        jac_sin = (jac * sin.unsqueeze(-2)).reshape(batch, points * 2, n_modes)
-        d_env = torch.bmm(jac_cos, a) + torch.bmm(jac_sin, b)
-        d_env = d_env.reshape(batch, points, 2, N_STATE)  # (batch, points · 2, C) -> (.., 2, C)
-        values = out[:, :, 0] + coef.bias.unsqueeze(1)
-        return values, out[:, :, 1] + d_env[:, :, 0], out[:, :, 2] + d_env[:, :, 1]
+        values, d_dt, d_dx = out.split(N_STATE, dim=-1)
+        # Envelope part Σ_m ∂e_m (A_cm cos θ_m + B_cm sin θ_m) of each derivative.
+        d_dt = d_dt + torch.bmm(g_t * cos, a) + torch.bmm(g_t * sin, b)
+        d_dx = d_dx + torch.bmm(g_x * cos, a) + torch.bmm(g_x * sin, b)
+        return values + coef.bias.unsqueeze(1), d_dt, d_dx
 
 
 def _phase(coef: FourierCoefficients, coords: Tensor) -> Tensor:

@@ -9,9 +9,11 @@ atomically to `models/<name>.ckpt` only when training completes.
 
 from __future__ import annotations
 
+import contextlib
 import hashlib
 import json
 import shutil
+from collections.abc import Iterator
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -72,6 +74,21 @@ def build_module(name: str, cfg: dict[str, Any], dm, sim_cfg: SimulateConfig):
     return module
 
 
+@contextlib.contextmanager
+def _active_run(params: dict[str, Any], tags: dict[str, str]) -> Iterator[Any]:
+    """The caller's active run, given the params and tags a nested run would get."""
+    import mlflow
+
+    run = mlflow.active_run()
+    if run is None:
+        raise RuntimeError("fit(nested_run=False) needs an active MLflow run")
+    items = list(tracking.flatten(params).items())
+    for i in range(0, len(items), 100):  # MLflow's batch limit
+        mlflow.log_params(dict(items[i : i + 100]))
+    mlflow.set_tags(tags)
+    yield run
+
+
 def fit(
     cfg: TrainConfig,
     sim_cfg: SimulateConfig,
@@ -85,10 +102,12 @@ def fit(
     estimators: tuple[str, ...] = ESTIMATORS,
     extra_callbacks: list | None = None,
     log_model: bool = True,
+    nested_run: bool = True,
 ) -> dict[str, dict[str, float]]:
     """Train each estimator; returns its final validation metrics {name: {key: value}}.
 
-    Must run inside an active MLflow run (the stage's); each estimator gets a nested run.
+    Must run inside an active MLflow run (the stage's); each estimator gets a nested run, or
+    with `nested_run=False` (one estimator only: an Optuna trial's run) logs into the active run.
     """
     import lightning.pytorch as pl
     import mlflow
@@ -99,6 +118,8 @@ def fit(
     from drillpinn.data.dataset import directory_hash
     from drillpinn.training.history import LossHistory
 
+    if not nested_run and len(estimators) != 1:
+        raise ValueError(f"nested_run=False needs exactly one estimator, got {estimators}")
     budget = budget or FitBudget()
     train = cfg.model_dump()
     dm = WellDataModule(
@@ -114,11 +135,14 @@ def fit(
         resume_from = _resume_path(ckpt_dir, fp, resume)
         pl.seed_everything(cfg.seed, workers=True, verbose=False)
         module = build_module(name, train, dm, sim_cfg)
-        with tracking.tracked_run(
-            f"train/{name}",
-            params={"train": train},
-            tags={"estimator": name, "resumed": str(bool(resume_from))},
-            nested=True,
+        run_args = (
+            {"train": train},
+            {"estimator": name, "resumed": str(bool(resume_from))},
+        )
+        with (
+            tracking.tracked_run(f"train/{name}", *run_args, nested=True)
+            if nested_run
+            else _active_run(*run_args)
         ) as run:
             logger = MLFlowLogger(tracking_uri=uri, run_id=run.info.run_id)
             ckpt = ModelCheckpoint(
@@ -140,8 +164,12 @@ def fit(
                 strategy=cfg.strategy,
                 deterministic=True,
                 logger=logger,
-                callbacks=[ckpt, LearningRateMonitor(), LossHistory(ckpt_dir / "history.csv"),
-                           *(extra_callbacks or [])],
+                callbacks=[
+                    ckpt,
+                    LearningRateMonitor(),
+                    LossHistory(ckpt_dir / "history.csv"),
+                    *(extra_callbacks or []),
+                ],
                 gradient_clip_val=cfg.grad_clip or None,
                 log_every_n_steps=cfg.log_every_n_steps,
                 enable_progress_bar=progress,

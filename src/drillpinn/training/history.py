@@ -29,17 +29,16 @@ class LossHistory(pl.Callback):
             self.rows = old[old["step"] <= trainer.global_step].to_dict("records")
 
     def on_train_batch_end(self, trainer, pl_module, outputs, batch, batch_idx) -> None:
-        logged = {k: float(v) for k, v in trainer.logged_metrics.items()
-                  if k.startswith("train/")}
+        logged = {k: float(v) for k, v in trainer.logged_metrics.items() if k.startswith("train/")}
         if logged:
-            self.rows.append({"step": trainer.global_step, "epoch": trainer.current_epoch,
-                              **logged})
+            self.rows.append(
+                {"step": trainer.global_step, "epoch": trainer.current_epoch, **logged}
+            )
 
     def on_validation_end(self, trainer, pl_module) -> None:
         if trainer.sanity_checking:
             return
-        logged = {k: float(v) for k, v in trainer.callback_metrics.items()
-                  if k.startswith("val/")}
+        logged = {k: float(v) for k, v in trainer.callback_metrics.items() if k.startswith("val/")}
         self.rows.append({"step": trainer.global_step, "epoch": trainer.current_epoch, **logged})
 
     def on_train_epoch_end(self, trainer, pl_module) -> None:

@@ -1,0 +1,151 @@
+"""Figures of the evaluation report (matplotlib, Agg); each returns a Figure, saved by the caller.
+
+Conventions: time [s] horizontal, measured depth [m] downward, ω in RPM, torque in kN·m, shared
+colour scales between truth and estimate, a symmetric scale for the error.
+"""
+
+from __future__ import annotations
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt
+import numpy as np
+import pandas as pd
+
+RAD_S_TO_RPM = 60 / (2 * np.pi)
+
+
+def mu_scatter(true: np.ndarray, estimates: dict[str, np.ndarray], errors: dict[str, dict]):
+    """True vs estimated μk, μs for each estimator side by side (the paper's Fig. 4)."""
+    names = list(estimates)
+    fig, axes = plt.subplots(2, len(names), figsize=(4.2 * len(names), 8), squeeze=False)
+    for col, name in enumerate(names):
+        for row, (label, c) in enumerate((("μk", 0), ("μs", 1))):
+            ax = axes[row, col]
+            lo = min(true[:, c].min(), estimates[name][:, c].min())
+            hi = max(true[:, c].max(), estimates[name][:, c].max())
+            ax.plot([lo, hi], [lo, hi], "k--", lw=1, label="identity")
+            ax.scatter(true[:, c], estimates[name][:, c], s=10, alpha=0.7)
+            key = "mu_k" if c == 0 else "mu_s"
+            rel = errors[name][f"{key}_rel_err"]
+            std = errors[name][f"{key}_err_std"]
+            ax.set_title(f"{name}: {label}  (rel. err {100 * rel:.2f} %, std {std:.2e})")
+            ax.set_xlabel(f"true {label} [-]")
+            ax.set_ylabel(f"estimated {label} [-]")
+            ax.grid(alpha=0.3)
+    fig.suptitle(f"Friction estimates on {len(true)} validation wells")
+    fig.tight_layout()
+    return fig
+
+
+def state_maps(
+    t: np.ndarray,
+    x: np.ndarray,
+    true: dict[str, np.ndarray],
+    est: dict[str, np.ndarray],
+    title: str,
+    est_name: str = "dual PINN",
+):
+    """ω and τ over (t, x) for one well: true / estimated / error (the paper's Fig. 5).
+
+    Args:
+        t: (time,) [s]. x: (depth,) [m]. true, est: {'omega': (time, depth) [rad/s],
+        'tau': (time, depth) [N m]}.
+    """
+    fig, axes = plt.subplots(2, 3, figsize=(15, 7.5), sharex=True, sharey=True)
+    extent = (t[0], t[-1], x[-1], x[0])  # depth downward
+    for row, (key, unit, scale) in enumerate(
+        (("omega", "RPM", RAD_S_TO_RPM), ("tau", "kN·m", 1e-3))
+    ):
+        a, b = true[key].T * scale, est[key].T * scale
+        vmin, vmax = min(a.min(), b.min()), max(a.max(), b.max())
+        err = b - a
+        emax = float(np.abs(err).max()) or 1.0
+        label = "ω" if key == "omega" else "τ"
+        for col, (data, name, kw) in enumerate(
+            (
+                (a, f"true {label}", dict(vmin=vmin, vmax=vmax, cmap="turbo")),
+                (b, f"{est_name} {label}", dict(vmin=vmin, vmax=vmax, cmap="turbo")),
+                (
+                    err,
+                    f"error {label} ({est_name} − true)",
+                    dict(vmin=-emax, vmax=emax, cmap="RdBu_r"),
+                ),
+            )
+        ):
+            ax = axes[row, col]
+            im = ax.imshow(data, aspect="auto", extent=extent, interpolation="nearest", **kw)
+            fig.colorbar(im, ax=ax, label=f"{label} [{unit}]")
+            ax.set_title(name)
+            if row == 1:
+                ax.set_xlabel("time [s]")
+            if col == 0:
+                ax.set_ylabel("measured depth [m]")
+    fig.suptitle(title)
+    fig.tight_layout()
+    return fig
+
+
+def surface_torque(t: np.ndarray, wells: list[dict], t_motor: np.ndarray):
+    """Torque at the top of the string: true vs estimated vs re-simulated, and τ_m, per well.
+
+    Each well dict: title, tau_m (motor torque on t_motor) and series {name: (time,) [N m]}.
+    """
+    fig, axes = plt.subplots(len(wells), 1, figsize=(12, 3.2 * len(wells)), squeeze=False)
+    for ax, w in zip(axes[:, 0], wells, strict=True):
+        ax.plot(t_motor, w["tau_m"] * 1e-3, color="0.75", lw=1, label="motor torque τ_m")
+        for name, series in w["series"].items():
+            style = "k-" if name == "true" else "--"
+            ax.plot(t, series * 1e-3, style, lw=1.2, label=f"{name} τ(t, 0)")
+        ax.set_title(w["title"])
+        ax.set_ylabel("torque [kN·m]")
+        ax.grid(alpha=0.3)
+        ax.legend(loc="lower right", fontsize=8, ncol=4)
+    axes[-1, 0].set_xlabel("time [s]")
+    fig.tight_layout()
+    return fig
+
+
+def training_curves(histories: dict[str, pd.DataFrame]):
+    """Each raw loss term per step (log scale) and the validation score per epoch."""
+    fig, (ax_l, ax_v) = plt.subplots(1, 2, figsize=(14, 5))
+    for name, h in histories.items():
+        train = h[h.filter(like="train/").notna().any(axis=1)]
+        cols = [
+            c
+            for c in train.columns
+            if c.startswith("train/loss_") and not c.startswith("train/loss_raw")
+        ] or ["train/loss"]
+        cols = [c for c in cols if c in train and train[c].notna().any()]
+        for c in cols:
+            ax_l.plot(train["step"], train[c], lw=1, label=f"{name} {c.removeprefix('train/')}")
+        val = h[h.get("val/score", pd.Series(dtype=float)).notna()] if "val/score" in h else None
+        if val is not None and len(val):
+            ax_v.plot(val["epoch"] + 1, val["val/score"], "o-", label=name)
+    ax_l.set_yscale("log")
+    ax_l.set_xlabel("optimiser step")
+    ax_l.set_ylabel("loss term (unweighted, normalised units)")
+    ax_l.set_title("training losses")
+    ax_l.legend(fontsize=8)
+    ax_l.grid(alpha=0.3, which="both")
+    ax_v.set_xlabel("epoch")
+    ax_v.set_ylabel("validation score (lower is better)")
+    ax_v.set_title("validation score: mean μ rel. err + ½ mean field rel. L2")
+    ax_v.set_yscale("log")
+    ax_v.legend()
+    ax_v.grid(alpha=0.3, which="both")
+    fig.tight_layout()
+    return fig
+
+
+def save(fig, path) -> None:
+    """Render to PNG in memory, then write atomically."""
+    import io
+
+    from drillpinn import io as dio
+
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", dpi=110)
+    plt.close(fig)
+    dio.write_bytes(path, buf.getvalue())

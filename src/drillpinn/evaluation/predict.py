@@ -1,0 +1,132 @@
+"""Run every estimator on the validation wells: μ, the state field, and their latency.
+
+Estimators (design.md decision 7):
+    dual_pinn    network 1 gives μ, network 2 the field on the label grid;
+    cnn          μ only;
+    model_based  the simulator re-run with the dual PINN's μ and the measured motor torque
+                 (every 0.01-s controller sample, replayed open loop), a non-learned state
+                 estimate; `model_based_cnn` does the same with the CNN's μ.
+The simulator needs 0 < μk ≤ μs: estimates are clipped into that cone first (documented in the
+report; with the true μ the re-simulation reproduces the labels to round-off).
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+
+import numpy as np
+import torch
+
+from drillpinn.config import SimulateConfig
+from drillpinn.data.dataset import Dataset
+from drillpinn.sim.simulate import simulate
+from drillpinn.sim.well import resolve_well
+
+MU_FLOOR = 1e-3  # smallest μ handed to the simulator
+
+
+@dataclass(frozen=True)
+class Estimate:
+    """One estimator's output on the validation wells.
+
+    Attributes:
+        mu: (well, 2) (μk, μs).
+        omega, tau: (well, label_time, depth) [rad/s], [N m], or None (μ-only estimators).
+        latency_ms: per well, μ only; latency_field_ms: per well, μ + field (or None).
+    """
+
+    mu: np.ndarray
+    omega: np.ndarray | None
+    tau: np.ndarray | None
+    latency_ms: float
+    latency_field_ms: float | None = None
+
+
+def _inputs(module, ds: Dataset, ids: list[int]) -> tuple[torch.Tensor, torch.Tensor]:
+    norm = module.norm
+    surface = torch.as_tensor(norm.surface(np.asarray(ds.surface[ids])), dtype=torch.float32)
+    length = ds.manifest["length_m"].to_numpy()[ids]
+    return surface, torch.as_tensor(norm.length(length)[:, None], dtype=torch.float32)
+
+
+def _grid(n_t: int, n_x: int, t_hat: torch.Tensor) -> torch.Tensor:
+    """(1, n_t·n_x, 2) normalised (t/T, x/L) label grid, time-major."""
+    t = t_hat[:, None].expand(n_t, n_x)
+    x = torch.linspace(0, 1, n_x)[None, :].expand(n_t, n_x)
+    return torch.stack([t, x], dim=-1).reshape(1, n_t * n_x, 2)
+
+
+def _median_ms(fn, repeats: int) -> float:
+    fn()  # warm-up
+    times = []
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        fn()
+        times.append(time.perf_counter() - t0)
+    return 1e3 * float(np.median(times))
+
+
+@torch.no_grad()
+def predict_dual(
+    module, ds: Dataset, ids: list[int], repeats: int = 5, chunk: int = 16
+) -> Estimate:
+    """μ and the field of every validation well from the dual PINN."""
+    surface, scalars = _inputs(module, ds, ids)
+    n_t, n_x = ds.omega.shape[1], ds.omega.shape[2]
+    grid = _grid(n_t, n_x, module.t_label.cpu())
+    mus, fields = [], []
+    for i in range(0, len(ids), chunk):
+        out = module.model(surface[i : i + chunk], scalars[i : i + chunk])
+        mus.append(module.norm.mu_inverse(out.mu_hat.double()))
+        fields.append(module.norm.state_inverse(out.state(grid).double()))
+    field = torch.cat(fields).reshape(len(ids), n_t, n_x, 2).numpy()
+
+    one_s, one_l = surface[:1], scalars[:1]
+    lat_mu = _median_ms(lambda: module.model.parameter(one_s, one_l), repeats)
+    lat_field = _median_ms(lambda: module.model(one_s, one_l).state(grid), repeats)
+    return Estimate(torch.cat(mus).numpy(), field[..., 0], field[..., 1], lat_mu, lat_field)
+
+
+@torch.no_grad()
+def predict_cnn(module, ds: Dataset, ids: list[int], repeats: int = 5) -> Estimate:
+    surface, scalars = _inputs(module, ds, ids)
+    mu = module.norm.mu_inverse(module.model(surface, scalars).double()).numpy()
+    lat = _median_ms(lambda: module.model(surface[:1], scalars[:1]), repeats)
+    return Estimate(mu, None, None, lat)
+
+
+def feasible_mu(mu: np.ndarray) -> np.ndarray:
+    """Clip (μk, μs) into the simulator's cone MU_FLOOR ≤ μk ≤ μs."""
+    mu_s = np.maximum(mu[:, 1], MU_FLOOR)
+    mu_k = np.clip(mu[:, 0], MU_FLOOR, mu_s)
+    return np.stack([mu_k, mu_s], axis=1)
+
+
+def predict_model_based(
+    cfg: SimulateConfig, ds: Dataset, ids: list[int], mu: np.ndarray
+) -> Estimate:
+    """Re-simulate the wells with estimated μ and their measured motor torque (open loop)."""
+    mu = feasible_mu(mu)
+    man = ds.manifest.iloc[ids]
+    params, well = cfg.string_params(), resolve_well(cfg.well)
+    t_label = np.asarray(ds.t_label)
+
+    def run(sel: slice):
+        return simulate(
+            params,
+            well,
+            man["length_m"].to_numpy()[sel],
+            mu[sel, 1],
+            mu[sel, 0],
+            man["rpm"].to_numpy()[sel],
+            man["duration_s"].to_numpy()[sel],
+            t_field=t_label,
+            depths=np.asarray(ds.x_label[ids])[sel],
+            motor_torque=np.asarray(ds.tau_m_full[ids])[sel],
+        )
+
+    res = run(slice(None))
+    # real-time latency: one well alone (the batch amortises nothing a rig would have)
+    lat = _median_ms(lambda: run(slice(0, 1)), repeats=1)
+    return Estimate(mu, res.omega, res.tau, float("nan"), lat)

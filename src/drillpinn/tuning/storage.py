@@ -1,0 +1,116 @@
+"""Where a study lives: a journal file by default, any database URL Optuna supports otherwise.
+
+`open_storage(target)` takes either
+
+* a **file path** (default `reports/tuning/study.journal`): Optuna's `JournalStorage` over a
+  `JournalFileBackend`, an append-only log that several processes on one machine (or on a
+  shared file system with working locks) write safely; SQLite would lock under parallel writers;
+* a **database URL** (`sqlite:///…`, `postgresql://…`, `mysql://…`): `RDBStorage`, the way to
+  share one study between workers on many machines (design.md decision 11).
+
+**Workers that die.** A killed worker leaves its trial RUNNING for ever. Both kinds of storage
+use Optuna's heartbeat: while a trial runs, its worker stamps it every `heartbeat_interval`
+seconds, and every worker, before each trial it starts, fails the RUNNING trials of its study
+whose last stamp (or start, before the first stamp) is older than `grace_period`. RDBStorage has
+this built in; for the journal file `HeartbeatJournalStorage` adds the same three methods (the
+stamp is a trial system attribute). So a restarted worker fails the dead worker's trial (at its
+first trial once the grace period has passed, or at a later one) and carries on; only that one
+trial is lost. `on_stale` is called with each trial failed this way (the study closes its MLflow
+run). The grace period must exceed the longest pause between stamps, not the trial length.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable, Container
+from pathlib import Path
+from typing import Any
+
+import optuna
+from optuna.storages import BaseStorage, JournalStorage, RDBStorage
+from optuna.storages.journal import JournalFileBackend
+
+# Optuna's heartbeat interface; RDBStorage implements it the same way (not re-exported).
+from optuna.storages._heartbeat import BaseHeartbeat
+from optuna.trial import FrozenTrial, TrialState
+
+HEARTBEAT_KEY = "drillpinn:heartbeat"
+HEARTBEAT_INTERVAL_S = 60
+GRACE_PERIOD_S = 180
+
+StaleCallback = Callable[[optuna.Study, FrozenTrial], None]
+
+
+class HeartbeatJournalStorage(JournalStorage, BaseHeartbeat):
+    """JournalStorage with Optuna's heartbeat, so trials of dead workers are failed."""
+
+    def __init__(
+        self,
+        backend: Any,
+        heartbeat_interval: int = HEARTBEAT_INTERVAL_S,
+        grace_period: int | None = None,
+        on_stale: StaleCallback | None = None,
+    ):
+        super().__init__(backend)
+        if heartbeat_interval < 1:
+            raise ValueError(f"heartbeat_interval = {heartbeat_interval} must be >= 1 s")
+        self._heartbeat_interval = heartbeat_interval
+        self._grace_period = grace_period or 2 * heartbeat_interval
+        self._on_stale = on_stale
+
+    def record_heartbeat(self, trial_id: int) -> None:
+        self.set_trial_system_attr(trial_id, HEARTBEAT_KEY, time.time())
+
+    def _get_stale_trial_ids(self, study_id: int) -> list[int]:
+        now = time.time()
+        stale = []
+        running: Container[TrialState] = (TrialState.RUNNING,)
+        for trial in self.get_all_trials(study_id, deepcopy=False, states=running):
+            beat = trial.system_attrs.get(HEARTBEAT_KEY)
+            if beat is None and trial.datetime_start is not None:
+                beat = trial.datetime_start.timestamp()  # naive local time, as Optuna stores it
+            if beat is not None and now - beat > self._grace_period:
+                stale.append(trial._trial_id)
+        return stale
+
+    def get_heartbeat_interval(self) -> int | None:
+        return self._heartbeat_interval
+
+    def get_heartbeat_stale_trial_callback(self) -> StaleCallback | None:
+        return self._on_stale
+
+
+def is_database_url(target: str | Path) -> bool:
+    return "://" in str(target)
+
+
+def open_storage(
+    target: str | Path,
+    heartbeat_interval: int = HEARTBEAT_INTERVAL_S,
+    grace_period: int | None = GRACE_PERIOD_S,
+    on_stale: StaleCallback | None = None,
+) -> BaseStorage:
+    """A journal file (path; its directory is created) or an RDB storage (database URL)."""
+    if is_database_url(target):
+        return RDBStorage(
+            str(target),
+            heartbeat_interval=heartbeat_interval,
+            grace_period=grace_period,
+            heartbeat_stale_trial_callback=on_stale,
+        )
+    path = Path(target)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    return HeartbeatJournalStorage(
+        JournalFileBackend(str(path)), heartbeat_interval, grace_period, on_stale
+    )
+
+
+def describe(target: str | Path) -> str:
+    """The storage as it may be shown and tagged: absolute path, or URL without password."""
+    if not is_database_url(target):
+        return str(Path(target).resolve())
+    scheme, rest = str(target).split("://", 1)
+    userinfo, at, host = rest.rpartition("@")
+    if at and ":" in userinfo:
+        rest = f"{userinfo.split(':', 1)[0]}:***@{host}"
+    return f"{scheme}://{rest}"
