@@ -237,13 +237,10 @@ class TuneConfig(Section):
 
     @model_validator(mode="after")
     def _space(self) -> TuneConfig:
-        groups = {"log_uniform": self.log_uniform, "int_range": self.int_range}
         both = sorted(set(self.int_range.given()) & set(self.choices.given()))
         if both:
-            raise ValueError(
-                f"{', '.join(both)} given under both int_range and choices; keep one"
-            )
-        if not any(g.given() for g in (*groups.values(), self.choices)):
+            raise ValueError(f"{', '.join(both)} given under both int_range and choices; keep one")
+        if not self.space():
             raise ValueError(
                 "the search space is empty; name at least one parameter under log_uniform, "
                 "int_range or choices"
@@ -314,6 +311,10 @@ class Params(BaseModel):
                         f"{h_key} = {h} does not divide {d_key} = {d}; every head count the "
                         "sweep can sample must divide every d_model it can sample"
                     )
+
+    @property
+    def seq_len(self) -> int:
+        return round(self.simulate.duration * self.simulate.surface_rate_hz) + 1
 
 
 def _describe(err: ValidationError) -> str:
