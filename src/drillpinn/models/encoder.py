@@ -156,6 +156,7 @@ class SurfaceEncoder(nn.Module):
         Returns:
             (batch, n_special + n_patches, d_model) encoded tokens; [:, 0] is the CLS latent.
         """
+        patches = self.patches(surface)  # checks the surface shape first
         batch = surface.shape[0]
         _check_vector("scalars", scalars, batch, self.n_scalars)
         tokens = [self.cls.expand(batch, 1, -1)]
@@ -168,7 +169,7 @@ class SurfaceEncoder(nn.Module):
             tokens.append(self.context(context).unsqueeze(1))  # (batch, 1, d_model)
         elif context is not None:
             raise ValueError("context given to an encoder built with n_context = 0")
-        tokens.append(self.patches(surface))
+        tokens.append(patches)
         return self.encoder(torch.cat(tokens, dim=1))
 
 

@@ -28,10 +28,10 @@ from typing import Any
 
 import optuna
 from optuna.storages import BaseStorage, JournalStorage, RDBStorage
-from optuna.storages.journal import JournalFileBackend
 
 # Optuna's heartbeat interface; RDBStorage implements it the same way (not re-exported).
 from optuna.storages._heartbeat import BaseHeartbeat
+from optuna.storages.journal import JournalFileBackend
 from optuna.trial import FrozenTrial, TrialState
 
 HEARTBEAT_KEY = "drillpinn:heartbeat"

@@ -1,0 +1,1 @@
+"""Optuna sweeps over loss weights and architecture: search space, sampler, storage, study."""

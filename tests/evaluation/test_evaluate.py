@@ -1,0 +1,99 @@
+"""The evaluate stage on the shrunk pipeline, and the model-based baseline's exactness."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from drillpinn import tracking
+from drillpinn.data.dataset import read_dataset
+from drillpinn.data.split import read_split
+from drillpinn.evaluation.evaluate import evaluate
+from drillpinn.evaluation.predict import feasible_mu, predict_model_based
+from drillpinn.training.fit import FitBudget, fit
+
+KEYS = {
+    "dual_pinn": (
+        "mu_k_rel_err",
+        "mu_s_rel_err",
+        "mu_k_err_std",
+        "mu_s_err_std",
+        "omega_mae",
+        "tau_mae",
+        "omega_rel_l2",
+        "tau_rel_l2",
+        "latency_ms",
+        "latency_field_ms",
+        "pde_residual",
+        "bc_residual",
+        "omega_mae_bit",
+        "tau_mae_surface",
+    ),
+    "cnn": ("mu_k_rel_err", "mu_s_rel_err", "mu_k_err_std", "mu_s_err_std", "latency_ms"),
+    "model_based": (
+        "omega_mae",
+        "tau_mae",
+        "omega_rel_l2",
+        "tau_rel_l2",
+        "latency_field_ms",
+        "pde_residual",
+    ),
+}
+
+
+def test_model_based_with_true_mu_reproduces_the_labels(shrunk_params, shrunk_data):
+    data, split = shrunk_data
+    ds = read_dataset(data)
+    ids = read_split(split)[0].val
+    mu = ds.manifest.iloc[ids][["mu_k", "mu_s"]].to_numpy()
+    est = predict_model_based(shrunk_params.simulate, ds, ids, mu)
+    np.testing.assert_array_equal(est.omega, ds.omega[ids])
+    np.testing.assert_array_equal(est.tau, ds.tau[ids])
+    wrong = predict_model_based(shrunk_params.simulate, ds, ids, mu * [0.5, 1.0])
+    assert np.abs(wrong.tau - ds.tau[ids]).max() > 100.0  # N m: the baseline depends on μ
+
+
+def test_feasible_mu_clips_into_the_cone():
+    out = feasible_mu(np.array([[0.5, 0.4], [-0.1, 0.3], [0.2, -1.0]]))
+    assert np.all(out[:, 0] <= out[:, 1]) and np.all(out > 0)
+    np.testing.assert_allclose(out[0], [0.4, 0.4])
+
+
+@pytest.mark.slow
+def test_evaluate_writes_every_key_and_figure(shrunk_params, shrunk_data, tmp_path):
+    data, split = shrunk_data
+    uri = f"sqlite:///{tmp_path / 'mlflow.db'}"
+    tracking.configure(uri, tmp_path)
+    with tracking.tracked_run("train"):
+        fit(
+            shrunk_params.train,
+            shrunk_params.simulate,
+            data,
+            split,
+            tmp_path / "models",
+            uri,
+            progress=False,
+            budget=FitBudget(max_epochs=1),
+            log_model=False,
+        )
+    reports = tmp_path / "reports"
+    evaluate(shrunk_params, data, split, tmp_path / "models", reports, {"simulate": 1.0})
+    metrics = json.loads((reports / "metrics.json").read_text())
+    assert metrics["n_val"] == 2
+    for name, keys in KEYS.items():
+        for key in keys:
+            assert np.isfinite(metrics[name][key]), (name, key)
+    assert "omega_mae" not in metrics["cnn"] and "mu_k_rel_err" not in metrics["model_based"]
+    assert metrics["truth"]["pde_residual"] > 0
+    figures = sorted(p.name for p in (reports / "figures").iterdir())
+    assert {"mu_scatter.png", "surface_torque.png", "training_curves.png"} <= set(figures)
+    assert sum(f.startswith("state_well_") for f in figures) == 2
+    for f in figures:
+        assert (reports / "figures" / f).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    report = (reports / "report.md").read_text()
+    assert "| μk mean relative error |" in report and "2.30 %" in report
+    assert "simulate: 1.0 s" in report
+    rows = (reports / "plots" / "mu_estimates.csv").read_text().splitlines()
+    assert rows[0].startswith("well_id,mu_k_true,mu_s_true") and len(rows) == 3
