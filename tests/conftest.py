@@ -69,6 +69,17 @@ def shrunk_raw() -> dict:
     return raw
 
 
+@pytest.fixture
+def shrunk_mapping() -> dict:
+    """A fresh copy of the shrunk params as a plain mapping (to edit or write as YAML)."""
+    return shrunk_raw()
+
+
+@pytest.fixture(scope="session")
+def repo_root() -> Path:
+    return ROOT
+
+
 @pytest.fixture(scope="session")
 def shrunk_params() -> Params:
     return parse_params(shrunk_raw())

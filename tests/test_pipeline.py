@@ -13,7 +13,6 @@ import numpy as np
 import pytest
 import yaml
 
-from conftest import ROOT, shrunk_raw  # tests/ is on sys.path (rootdir conftest)
 from drillpinn.data.dataset import read_dataset
 from drillpinn.data.split import read_split
 from drillpinn.pipeline import run_simulate, run_split, tracked_stage
@@ -81,16 +80,16 @@ def test_interrupted_write_keeps_previous_dataset(shrunk_params, tmp_path, monke
     assert [p.name for p in data.parent.iterdir()] == ["sim"]  # no temporary left behind
 
 
-def _copy_project(dest: Path) -> None:
+def _copy_project(root: Path, dest: Path) -> None:
     files = subprocess.run(
         ["git", "ls-files", "--cached", "--others", "--exclude-standard"],
-        cwd=ROOT,
+        cwd=root,
         capture_output=True,
         text=True,
         check=True,
     ).stdout.split()
     for rel in files:
-        src = ROOT / rel
+        src = root / rel
         if src.is_file():
             (dest / rel).parent.mkdir(parents=True, exist_ok=True)
             shutil.copy2(src, dest / rel)
@@ -113,11 +112,11 @@ def _dvc(cwd: Path, env: dict, *args: str) -> str:
 
 
 @pytest.mark.slow
-def test_dvc_repro_on_shrunk_params(tmp_path):
+def test_dvc_repro_on_shrunk_params(tmp_path, repo_root, shrunk_mapping):
     proj = tmp_path / "proj"
     proj.mkdir()
-    _copy_project(proj)
-    (proj / "params.yaml").write_text(yaml.safe_dump(shrunk_raw(), sort_keys=False))
+    _copy_project(repo_root, proj)
+    (proj / "params.yaml").write_text(yaml.safe_dump(shrunk_mapping, sort_keys=False))
     env = dict(os.environ)
     env["PATH"] = f"{Path(sys.executable).parent}{os.pathsep}{env['PATH']}"
     env["MLFLOW_TRACKING_URI"] = f"sqlite:///{tmp_path / 'mlflow.db'}"

@@ -5,7 +5,6 @@ from __future__ import annotations
 import pytest
 
 from drillpinn.config import Params, parse_params
-from tests.conftest import shrunk_raw
 
 TINY_TUNE = {
     "n_trials": 3,
@@ -26,12 +25,14 @@ TINY_TUNE = {
 }
 
 
-def tiny_raw() -> dict:
-    raw = shrunk_raw()
+@pytest.fixture(scope="session")
+def tiny_raw(shrunk_params) -> dict:
+    """The shrunk params.yaml (as a mapping) with the tiny search space."""
+    raw = shrunk_params.model_dump()
     raw["tune"].update(TINY_TUNE)
     return raw
 
 
 @pytest.fixture(scope="session")
-def tiny_params() -> Params:
-    return parse_params(tiny_raw())
+def tiny_params(tiny_raw) -> Params:
+    return parse_params(tiny_raw)

@@ -13,6 +13,7 @@ from typing import Any
 
 import numpy as np
 import pandas as pd
+import torch
 
 from drillpinn import io as dio
 from drillpinn.config import Params
@@ -69,8 +70,6 @@ def evaluate(
     stage_times: dict[str, float] | None = None,
 ) -> dict[str, Any]:
     """Run the comparison and write every report file; returns metrics.json's content."""
-    import torch
-
     from drillpinn.physics.profile import StringProfile
     from drillpinn.physics.scaling import Scales
     from drillpinn.serving import load_estimator
@@ -89,7 +88,6 @@ def evaluate(
     }
     dual = load_estimator(models_dir / "dual_pinn.ckpt")
     cnn = load_estimator(models_dir / "cnn.ckpt")
-    torch.set_grad_enabled(False)
     estimates = {
         "dual_pinn": predict_dual(dual, ds, ids, cfg.latency_repeats),
         "cnn": predict_cnn(cnn, ds, ids, cfg.latency_repeats),

@@ -164,7 +164,9 @@ def _parent_run_id(study: optuna.Study, storage_label: str, params: Params, root
         },
     )
     items = list(
-        tracking.flatten({"tune": params.tune.model_dump(), "train": params.train.model_dump()})
+        tracking.flatten(
+            {"tune": params.tune.model_dump(), "train": params.train.model_dump()}
+        ).items()
     )
     for i in range(0, len(items), 100):  # MLflow's batch limit
         client.log_batch(

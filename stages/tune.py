@@ -1,0 +1,89 @@
+"""DVC stage `tune`: data/sim + data/split → reports/tuning/best_params.yaml and trials.csv.
+
+One worker of the Optuna study described by the `tune` section (docs/tuning.md). The study lives
+in `reports/tuning/study.journal` at the project root (through a `dvc exp run --queue` copy
+too): persisted and git-ignored, not a DVC out, so rerunning the stage (`dvc repro -f tune`, or
+after a params change) continues the study; `--storage URL` puts it in a database instead, and
+any number of these scripts (or `drillpinn tune`) started on one storage share the study.
+The outputs describe the whole study; train reads best_params.yaml only with `train.use_tuned`.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+from pathlib import Path
+
+from drillpinn import tracking
+from drillpinn.config import ConfigError, load_params
+from drillpinn.pipeline import DATA_DIR, SPLIT_DIR
+
+
+def _positive(kind):
+    def parse(text: str):
+        try:
+            value = kind(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
+        if not value > 0:
+            raise argparse.ArgumentTypeError(f"{text!r} must be > 0")
+        return value
+
+    return parse
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    parser.add_argument(
+        "--storage", help="journal file or database URL (default: reports/tuning/study.journal)"
+    )
+    parser.add_argument("--study-name", help="default: tune.study_name")
+    parser.add_argument(
+        "--n-trials", type=_positive(int), help="trials this worker runs (tune.n_trials)"
+    )
+    parser.add_argument("--timeout", type=_positive(float), help="start no trial after S seconds")
+    parser.add_argument(
+        "--heartbeat",
+        type=_positive(int),
+        default=60,
+        help="seconds between a trial's heartbeats; a "
+        "trial silent for 3x this long is failed (its worker died) (default: %(default)s)",
+    )
+    args = parser.parse_args(argv)
+    work = Path.cwd()
+    try:
+        params = load_params(work / "params.yaml")
+    except ConfigError as err:
+        print(f"tune: {err}", file=sys.stderr)
+        return 2
+    from drillpinn.tuning.study import STORAGE_FILE, TUNING_DIR, run_study, summary, write_results
+
+    root = tracking.project_root(work)
+    uri = tracking.tracking_uri(root, os.environ.get("MLFLOW_TRACKING_URI"))
+    try:
+        result = run_study(
+            params,
+            work / DATA_DIR,
+            work / SPLIT_DIR,
+            root,
+            uri,
+            args.storage or root / STORAGE_FILE,
+            study_name=args.study_name,
+            n_trials=args.n_trials,
+            timeout=args.timeout,
+            heartbeat_interval=args.heartbeat,
+            grace_period=3 * args.heartbeat,
+        )
+        written = write_results(result.study, work / TUNING_DIR)
+    except (ValueError, FileNotFoundError) as err:
+        print(f"tune: error: {err}", file=sys.stderr)
+        return 2
+    for key, value in summary(result.study).items():
+        print(f"  {key}: {value:.6g}")
+    print("wrote " + ", ".join(str(p.relative_to(work)) for p in written))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
