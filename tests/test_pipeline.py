@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 import os
 import shutil
 import subprocess
@@ -137,3 +138,14 @@ def test_dvc_repro_on_shrunk_params(tmp_path, repo_root, shrunk_mapping):
 
     names = sorted(r.info.run_name for r in _runs(env["MLFLOW_TRACKING_URI"]))
     assert names == ["simulate", "split", "split"]
+
+    # the rest of the DAG: train and evaluate, then nothing left to do
+    out = _dvc(proj, env, "repro", "evaluate")
+    assert "Running stage 'train'" in out and "Running stage 'evaluate'" in out
+    assert "Running stage 'simulate'" not in out
+    metrics = json.loads((proj / "reports" / "metrics.json").read_text())
+    assert set(metrics) >= {"dual_pinn", "cnn", "model_based", "n_val"}
+    assert (proj / "models" / "dual_pinn.ckpt").is_file()
+    assert "Running stage" not in _dvc(proj, env, "repro", "evaluate")
+    shown = _dvc(proj, env, "metrics", "show")
+    assert "dual_pinn.mu_k_rel_err" in shown

@@ -11,6 +11,7 @@ import optuna
 import pytest
 from optuna.trial import TrialState
 
+from drillpinn import tracking
 from drillpinn.config import apply_tuned
 from drillpinn.tuning.storage import HEARTBEAT_KEY, open_storage
 from drillpinn.tuning.study import (
@@ -29,9 +30,7 @@ def _runs(uri):
 
 def _study(params, data, tmp_path, **kw):
     uri = f"sqlite:///{tmp_path / 'mlflow.db'}"
-    result = run_study(
-        params, *data, tmp_path, uri, tmp_path / "tuning" / "study.journal", **kw
-    )
+    result = run_study(params, *data, tmp_path, uri, tmp_path / "tuning" / "study.journal", **kw)
     return result, uri
 
 
@@ -120,8 +119,7 @@ def test_fingerprint_ignores_trial_count_but_not_the_space(tiny_params, tiny_raw
 
 def test_trial_of_a_dead_worker_is_failed_after_the_grace_period(tmp_path):
     """A worker that stops stamping its RUNNING trial: the next worker fails it and its run."""
-    uri = f"sqlite:///{tmp_path / 'mlflow.db'}"
-    mlflow.set_tracking_uri(uri)
+    tracking.configure(f"sqlite:///{tmp_path / 'mlflow.db'}", tmp_path)
     with mlflow.start_run(run_name="trial-0") as run:
         pass
     path = tmp_path / "s.journal"

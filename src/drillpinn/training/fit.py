@@ -23,6 +23,9 @@ from drillpinn import tracking
 from drillpinn.config import SimulateConfig, TrainConfig
 
 ESTIMATORS = ("dual_pinn", "cnn")
+# The train stage registers the dual PINN under this name; `models:/<name>@latest` (MLflow's
+# reserved alias, always the newest version) is what `drillpinn estimate` and serving load.
+REGISTERED_MODEL = "drillpinn-dual-pinn"
 
 
 @dataclass(frozen=True)
@@ -66,11 +69,18 @@ def build_module(name: str, cfg: dict[str, Any], dm, sim_cfg: SimulateConfig):
     norm = norm_dict(dm.norm)
     if name == "cnn":
         return CNNModule(cfg, norm, seq_len)
-    module = DualPINNModule(cfg, norm, seq_len, dm.duration, dm.t_label.tolist())
-    lengths = dm.dataset.manifest["length_m"].to_numpy()
-    module.attach_physics(
-        StringProfile.from_params(sim_cfg.string_params(), lengths, resolve_well(sim_cfg.well))
+    well = resolve_well(sim_cfg.well)
+    module = DualPINNModule(
+        cfg,
+        norm,
+        seq_len,
+        dm.duration,
+        dm.t_label.tolist(),
+        length_range=[sim_cfg.length_min, sim_cfg.length_max],
+        well={"name": well.name, "md": list(well.md), "inclination_deg": list(well.inclination_deg)},
     )
+    lengths = dm.dataset.manifest["length_m"].to_numpy()
+    module.attach_physics(StringProfile.from_params(sim_cfg.string_params(), lengths, well))
     return module
 
 
@@ -103,11 +113,14 @@ def fit(
     extra_callbacks: list | None = None,
     log_model: bool = True,
     nested_run: bool = True,
+    registered_name: str | None = REGISTERED_MODEL,
 ) -> dict[str, dict[str, float]]:
     """Train each estimator; returns its final validation metrics {name: {key: value}}.
 
     Must run inside an active MLflow run (the stage's); each estimator gets a nested run, or
     with `nested_run=False` (one estimator only: an Optuna trial's run) logs into the active run.
+    With `log_model`, the dual PINN's pyfunc model is also registered as a new version of
+    `registered_name` in the MLflow model registry (None: not registered).
     """
     import lightning.pytorch as pl
     import mlflow
@@ -191,6 +204,7 @@ def fit(
             if log_model:
                 from drillpinn.serving import log_estimator
 
-                log_estimator(final, module.seq_len)
+                register = registered_name if name == "dual_pinn" else None
+                log_estimator(final, module.seq_len, registered_name=register)
         results[name] = metrics
     return results

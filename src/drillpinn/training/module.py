@@ -111,7 +111,12 @@ class _EstimatorModule(pl.LightningModule):
 
 
 class DualPINNModule(_EstimatorModule):
-    """Parameter transformer + state transformer with the physics-informed loss."""
+    """Parameter transformer + state transformer with the physics-informed loss.
+
+    `length_range` ([min, max] trained L [m]) and `well` (the training wells' survey:
+    name, md, inclination_deg) only describe where the model is valid; `drillpinn estimate`
+    reads them from the checkpoint's hyper-parameters (older checkpoints lack them).
+    """
 
     def __init__(
         self,
@@ -120,6 +125,8 @@ class DualPINNModule(_EstimatorModule):
         seq_len: int,
         duration: float,
         t_label: list[float],
+        length_range: list[float] | None = None,
+        well: dict[str, Any] | None = None,
     ):
         super().__init__(train, norm, seq_len)
         dual_cfg, _ = model_configs(train, seq_len)
