@@ -248,8 +248,179 @@ def run_simulate(args: argparse.Namespace) -> int:
 
 
 # ---------------------------------------------------------------------------------------------
+# estimate
 
-COMMANDS: tuple[Callable[[argparse._SubParsersAction], None], ...] = (_register_simulate,)
+ESTIMATE_EPILOG = """\
+input CSV (one row per sample, header names case-insensitive, no other columns):
+  time    t_s or time_s                  [s], strictly increasing
+  speed   omega_td_rad_per_s or rpm      top-drive (surface) speed
+  torque  tau_m_Nm or tau_m_kNm          motor torque
+Any sampling rate of at least 1 Hz. The last window of the model's duration (100 s by default)
+is resampled by linear interpolation onto the grid the model was trained on (2001 samples,
+20 Hz); a shorter record is refused. See docs/estimate.md.
+
+--model takes a checkpoint or an MLflow model URI: models:/drillpinn-dual-pinn@latest (the
+newest registered version) or runs:/<run id>/estimator, resolved against MLFLOW_TRACKING_URI
+or the project's sqlite:///<root>/mlflow.db.
+
+outputs: --out JSON with mu_k, mu_s, the window, resampling and model used (also printed on
+stdout); --state-out .npz with t [s], x [m], omega (t, x) [rad/s], tau (t, x) [N m],
+omega_last (x,), tau_last (x,); --plot the profiles at the last time and the surface signals.
+Every output is checked before any work and written atomically.
+"""
+
+
+def _depth_count(text: str) -> int:
+    """argparse type: an integer number of depths, 2 … 10000."""
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not an integer") from None
+    if not 2 <= value <= 10_000:
+        raise argparse.ArgumentTypeError(f"{text!r} is not allowed; must be in 2 … 10000")
+    return value
+
+
+def _register_estimate(subparsers: argparse._SubParsersAction) -> None:
+    p = subparsers.add_parser(
+        "estimate",
+        help="estimate friction (μk, μs) and the downhole state ω, τ from a surface CSV",
+        description=(
+            "Estimate the kinetic and static friction coefficients (μk, μs) and the distributed\n"
+            "state ω(t, x), τ(t, x) along the string from measured top-drive speed and motor\n"
+            "torque, with the trained dual PINN."
+        ),
+        epilog=ESTIMATE_EPILOG,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    p.add_argument(
+        "--input", "-i", type=Path, required=True, metavar="SURFACE.csv", help="surface signals"
+    )
+    p.add_argument(
+        "--length",
+        "-L",
+        type=_finite_positive,
+        required=True,
+        metavar="M",
+        help="measured depth of the string L [m], longer than the 230-m BHA and within the survey",
+    )
+    p.add_argument(
+        "--model",
+        "-m",
+        default="models/dual_pinn.ckpt",
+        metavar="CKPT|URI",
+        help="dual PINN checkpoint or MLflow model URI (default: %(default)s, from `dvc repro`)",
+    )
+    p.add_argument("--out", "-o", type=Path, metavar="EST.json", help="write the estimate (JSON)")
+    p.add_argument(
+        "--state-out", type=Path, metavar="STATE.npz", help="write ω, τ along the string (.npz)"
+    )
+    p.add_argument(
+        "--plot", type=Path, metavar="EST.png", help="draw the estimate (.png, .pdf or .svg)"
+    )
+    p.add_argument(
+        "--n-depths",
+        type=_depth_count,
+        default=100,
+        metavar="N",
+        help="depths of the state grid, 0 … L (default: %(default)s)",
+    )
+    p.set_defaults(run=run_estimate)
+
+
+def run_estimate(args: argparse.Namespace) -> int:
+    """Validate every input, estimate, then write the JSON, the npz and the plot."""
+    import json
+    import os
+
+    from drillpinn import estimate as est
+    from drillpinn import io, tracking
+
+    # --- validation, all of it before any work ----------------------------------------------
+    outputs = [(args.out, ".json", "--out"), (args.state_out, ".npz", "--state-out")]
+    for path, suffix, flag in outputs:
+        if path is not None and path.suffix.lower() != suffix:
+            raise ValueError(f"{flag} {str(path)!r} must end in {suffix}")
+    if args.plot is not None:
+        from drillpinn.plotting import check_format
+
+        check_format(args.plot)
+    given = [(p, f) for p, _, f in outputs if p is not None]
+    if args.plot is not None:
+        given.append((args.plot, "--plot"))
+    seen = {args.input.resolve(): "--input"}
+    for path, flag in given:
+        key = path.resolve()
+        if key in seen:
+            raise ValueError(f"{flag} {str(path)!r} is the same file as {seen[key]}")
+        seen[key] = flag
+        io.check_writable(path)
+    record = est.read_surface_csv(args.input)
+    uri = None
+    if est.is_model_uri(args.model):
+        uri = tracking.tracking_uri(
+            tracking.project_root(Path.cwd()), os.environ.get("MLFLOW_TRACKING_URI")
+        )
+    elif not Path(args.model).is_file():
+        raise ValueError(
+            f"model file {args.model!r} does not exist; train one with `dvc repro train` or "
+            "pass --model PATH or an MLflow URI such as models:/drillpinn-dual-pinn@latest"
+        )
+    model = est.load_model(args.model, tracking_uri=uri)
+    scope = est.model_scope(model.module)
+    warnings = est.check_length(args.length, scope)
+    window = est.select_window(record, model.module.seq_len, model.module.duration)
+    warnings += window.warnings
+
+    # --- work -------------------------------------------------------------------------------
+    result = est.estimate_window(model.module, window, args.length, args.n_depths)
+    warnings += est.result_warnings(result)
+    for message in warnings:
+        print(f"drillpinn: warning: {message}", file=sys.stderr)
+    doc = est.summary(
+        result,
+        input_file=str(args.input),
+        record=record,
+        window=window,
+        model=model,
+        length=args.length,
+        scope=scope,
+        warnings=warnings,
+        state_out=None if args.state_out is None else str(args.state_out),
+    )
+    if args.plot is not None:
+        # Render in memory first: a plotting failure must not leave outputs without the plot.
+        from drillpinn.plotting import figure_bytes, figure_estimate
+
+        image = figure_bytes(
+            figure_estimate(
+                record=record,
+                window=window,
+                estimate=result,
+                length=args.length,
+                bha_length=scope.bha_length,
+                model=Path(args.model).name if model.kind == "checkpoint" else args.model,
+            ),
+            args.plot,
+        )
+    if args.out is not None:
+        io.write_json(args.out, doc)
+    if args.state_out is not None:
+        io.save_npz(args.state_out, result.arrays())
+    if args.plot is not None:
+        io.write_bytes(args.plot, image)
+    for path, _ in given:
+        print(f"wrote {path}", file=sys.stderr)
+    print(json.dumps(doc, indent=2, sort_keys=True))
+    return 0
+
+
+# ---------------------------------------------------------------------------------------------
+
+COMMANDS: tuple[Callable[[argparse._SubParsersAction], None], ...] = (
+    _register_simulate,
+    _register_estimate,
+)
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -1,4 +1,5 @@
-"""Figures of a simulated run: surface signals and the ω(t, x) space-time map.
+"""Figures of a simulated run (surface signals and the ω(t, x) space-time map) and of an estimate
+(surface signals and the ω, τ profiles along the string).
 
 matplotlib is imported inside the functions (the CLI must start fast) and figures are built on
 the Agg canvas directly, without pyplot, so no global backend or figure registry is involved.
@@ -17,6 +18,8 @@ from drillpinn.io import write_bytes
 
 if TYPE_CHECKING:
     from matplotlib.figure import Figure
+
+    from drillpinn.estimate import Estimate, SurfaceRecord, Window
 
 RAD_S_TO_RPM = 60 / (2 * math.pi)
 SAVE_FORMATS = ("png", "pdf", "svg")
@@ -96,6 +99,98 @@ def figure_run(
     fig.suptitle(
         f"L = {length:g} m, μs = {mu_s:g}, μk = {mu_k:g}, target {rpm:g} RPM "
         f"— {variant} model, well profile {well}"
+    )
+    return fig
+
+
+def figure_estimate(
+    *,
+    record: SurfaceRecord,
+    window: Window,
+    estimate: Estimate,
+    length: float,
+    bha_length: float | None = None,
+    model: str = "",
+) -> Figure:
+    """Surface signals of the window (left) and ω(x), τ(x) at its last time (right, depth down).
+
+    Args:
+        record: the measured signals; only the samples inside the window are drawn (dots).
+        window: the model's input, drawn as a line (the resampled signal).
+        estimate: μ and the field (time, depth); the last time is drawn.
+        length: L [m]; bha_length: marks the pipe/BHA interface at L − bha_length.
+        model: name of the model, for the title.
+    """
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+
+    fig = Figure(figsize=(11, 6.5), layout="constrained")
+    FigureCanvasAgg(fig)
+    grid = fig.add_gridspec(2, 3, width_ratios=(2.3, 1, 1))
+    ax_w = fig.add_subplot(grid[0, 0])
+    ax_tau = fig.add_subplot(grid[1, 0], sharex=ax_w)
+    ax_pw = fig.add_subplot(grid[:, 1])
+    ax_pt = fig.add_subplot(grid[:, 2], sharey=ax_pw)
+
+    inside = (record.t >= window.t_start) & (record.t <= window.t_end)
+    style = (
+        {"ls": "none", "marker": ".", "ms": 3, "color": "0.35"}
+        if inside.sum() <= 400
+        else {
+            "lw": 0.6,
+            "color": "0.35",
+        }
+    )
+    rate = f"measured ({window.input_rate_hz:.3g} Hz)"
+    ax_w.plot(record.t[inside], record.omega_td[inside] * RAD_S_TO_RPM, label=rate, **style)
+    ax_w.plot(
+        window.t,
+        window.surface[:, 0] * RAD_S_TO_RPM,
+        lw=0.9,
+        color="C0",
+        label=f"model input ({window.rate_hz:.3g} Hz, linear interpolation)",
+    )
+    ax_w.legend(loc="lower right", fontsize="small")
+    ax_w.set_ylabel("top-drive speed [RPM]")
+    ax_tau.plot(record.t[inside], record.tau_m[inside] / 1e3, **style)
+    ax_tau.plot(window.t, window.surface[:, 1] / 1e3, lw=0.9, color="C3")
+    ax_tau.set_ylabel("motor torque [kN·m]")
+    ax_tau.set_xlabel("time [s]")
+    ax_w.set_xlim(window.t_start, window.t_end)
+    ax_w.tick_params(labelbottom=False)
+    for ax in (ax_w, ax_tau):
+        ax.grid(True, lw=0.4, alpha=0.5)
+
+    t_last = float(estimate.t[-1])
+    ax_pw.plot(estimate.omega[-1] * RAD_S_TO_RPM, estimate.x, color="C0")
+    ax_pw.set_xlabel("ω [RPM]")
+    ax_pw.set_ylabel("measured depth [m]")
+    ax_pt.plot(estimate.tau[-1] / 1e3, estimate.x, color="C3")
+    ax_pt.set_xlabel("τ [kN·m]")
+    ax_pt.tick_params(labelleft=False)
+    ax_pw.set_ylim(float(length), 0.0)  # depth downwards
+    for ax, what in ((ax_pw, "speed ω"), (ax_pt, "torque τ")):
+        ax.set_title(f"{what} at t = {t_last:g} s", fontsize="medium")
+        ax.axvline(0.0, color="0.6", lw=0.6)
+        ax.grid(True, lw=0.4, alpha=0.5)
+        if bha_length is not None:
+            ax.axhline(length - bha_length, color="0.4", lw=0.8, ls=":")
+    if bha_length is not None:
+        ax_pt.annotate(
+            "BHA",
+            (1.0, length - bha_length),
+            xycoords=("axes fraction", "data"),
+            xytext=(-4, 3),
+            textcoords="offset points",
+            ha="right",
+            va="bottom",
+            color="0.3",
+            fontsize="small",
+        )
+    source = f", model {model}" if model else ""
+    fig.suptitle(
+        f"Estimated μk = {estimate.mu_k:.3f}, μs = {estimate.mu_s:.3f} — L = {length:g} m, "
+        f"window {window.t_start:g}–{window.t_end:g} s{source}"
     )
     return fig
 

@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+import shutil
+from pathlib import Path
+
 import pytest
 
 from drillpinn.config import Params, parse_params
@@ -10,7 +13,7 @@ TINY_TUNE = {
     "n_trials": 3,
     "max_epochs": 2,
     "max_wells": None,
-    "pruner_startup_trials": 0,
+    "pruner_startup_trials": 10,  # the median pruner never prunes here; tests force it
     "pruner_warmup_epochs": 0,
     "log_uniform": {"lr": [1.0e-3, 1.0e-2], "w_pde": [0.01, 1.0]},
     "int_range": {"n_layers": [1, 2]},
@@ -36,3 +39,20 @@ def tiny_raw(shrunk_params) -> dict:
 @pytest.fixture(scope="session")
 def tiny_params(tiny_raw) -> Params:
     return parse_params(tiny_raw)
+
+
+@pytest.fixture(scope="session")
+def _mlflow_template(tmp_path_factory) -> Path:
+    """An initialised, empty MLflow database (creating one costs seconds of migrations)."""
+    import mlflow
+
+    path = tmp_path_factory.mktemp("mlflow") / "mlflow.db"
+    mlflow.MlflowClient(f"sqlite:///{path}").search_experiments()
+    return path
+
+
+@pytest.fixture
+def mlflow_uri(_mlflow_template, tmp_path) -> str:
+    """A fresh MLflow store in `tmp_path` (a copy of the template)."""
+    shutil.copy(_mlflow_template, tmp_path / "mlflow.db")
+    return f"sqlite:///{tmp_path / 'mlflow.db'}"

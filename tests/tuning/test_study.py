@@ -28,15 +28,16 @@ def _runs(uri):
     return mlflow.search_runs(experiment_names=["drillpinn"], output_format="list")
 
 
-def _study(params, data, tmp_path, **kw):
-    uri = f"sqlite:///{tmp_path / 'mlflow.db'}"
-    result = run_study(params, *data, tmp_path, uri, tmp_path / "tuning" / "study.journal", **kw)
-    return result, uri
+def _study(params, data, tmp_path, uri, **kw):
+    return run_study(params, *data, tmp_path, uri, tmp_path / "tuning" / "study.journal", **kw)
 
 
 @pytest.mark.slow
-def test_study_tracks_every_trial_and_a_rerun_continues(tiny_params, shrunk_data, tmp_path):
-    result, uri = _study(tiny_params, shrunk_data, tmp_path)
+def test_study_tracks_every_trial_and_a_rerun_continues(
+    tiny_params, shrunk_data, tmp_path, mlflow_uri
+):
+    uri = mlflow_uri
+    result = _study(tiny_params, shrunk_data, tmp_path, uri)
     study = result.study
     assert [t.state for t in study.trials] == [TrialState.COMPLETE] * 3
 
@@ -72,20 +73,21 @@ def test_study_tracks_every_trial_and_a_rerun_continues(tiny_params, shrunk_data
     assert float(rows[1]["value"]) == pytest.approx(study.trials[1].value)
     assert all(float(r["duration_s"]) > 0 for r in rows)
 
-    again, _ = _study(tiny_params, shrunk_data, tmp_path, n_trials=1)
+    again = _study(tiny_params, shrunk_data, tmp_path, uri, n_trials=1)
     assert [t.number for t in again.study.trials] == [0, 1, 2, 3]
     assert again.parent_run_id == parent.info.run_id
     assert len(_runs(uri)) == 5  # still one parent run
 
 
-def test_pruned_and_failed_trials_are_tagged(tiny_params, shrunk_data, tmp_path):
+def test_pruned_and_failed_trials_are_tagged(tiny_params, shrunk_data, tmp_path, mlflow_uri):
     class PruneOrExplode(optuna.pruners.BasePruner):
         def prune(self, study, trial):
             if trial.number == 0:
                 raise RuntimeError("pruner exploded")
             return True
 
-    result, uri = _study(tiny_params, shrunk_data, tmp_path, n_trials=2, pruner=PruneOrExplode())
+    uri = mlflow_uri
+    result = _study(tiny_params, shrunk_data, tmp_path, uri, n_trials=2, pruner=PruneOrExplode())
     assert [t.state for t in result.study.trials] == [TrialState.FAIL, TrialState.PRUNED]
     runs = {r.info.run_name: r for r in _runs(uri)}
     assert runs["trial-0"].data.tags["optuna.state"] == "FAIL"
@@ -103,7 +105,7 @@ def test_a_study_for_another_space_is_refused(tiny_params, tmp_path):
     storage = open_storage(tmp_path / "s.journal")
     load_study(storage, "s", tiny_params, "aaaa")
     load_study(storage, "s", tiny_params, "aaaa")  # same sweep: joins
-    with pytest.raises(ValueError, match="choose a new tune.study_name"):
+    with pytest.raises(ValueError, match=r"choose a new tune\.study_name"):
         load_study(storage, "s", tiny_params, "bbbb")
 
 
@@ -117,9 +119,10 @@ def test_fingerprint_ignores_trial_count_but_not_the_space(tiny_params, tiny_raw
     assert study_fingerprint(parse_params(wider), *shrunk_data) != fp
 
 
-def test_trial_of_a_dead_worker_is_failed_after_the_grace_period(tmp_path):
+@pytest.mark.filterwarnings("ignore:Heartbeat of storage is supposed to be used")
+def test_trial_of_a_dead_worker_is_failed_after_the_grace_period(tmp_path, mlflow_uri):
     """A worker that stops stamping its RUNNING trial: the next worker fails it and its run."""
-    tracking.configure(f"sqlite:///{tmp_path / 'mlflow.db'}", tmp_path)
+    tracking.configure(mlflow_uri, tmp_path)
     with mlflow.start_run(run_name="trial-0") as run:
         pass
     path = tmp_path / "s.journal"

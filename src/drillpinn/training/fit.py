@@ -77,7 +77,7 @@ def build_module(name: str, cfg: dict[str, Any], dm, sim_cfg: SimulateConfig):
         dm.duration,
         dm.t_label.tolist(),
         length_range=[sim_cfg.length_min, sim_cfg.length_max],
-        well={"name": well.name, "md": list(well.md), "inclination_deg": list(well.inclination_deg)},
+        well={"name": well.name, "md": [*well.md], "inclination_deg": [*well.inclination_deg]},
     )
     lengths = dm.dataset.manifest["length_m"].to_numpy()
     module.attach_physics(StringProfile.from_params(sim_cfg.string_params(), lengths, well))

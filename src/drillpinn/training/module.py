@@ -35,6 +35,7 @@ from drillpinn.training.balancing import ReLoBRaLo
 
 TERMS = ("l2", "data", "pde", "bc")
 EVAL_CHUNK = 8192  # label points evaluated at once in validation (memory bound)
+VAL_TIME_STRIDE = 5  # validation field metrics on every 5th label time (1 s): 5x cheaper
 
 
 def model_configs(train: dict[str, Any], seq_len: int) -> tuple[DualPINNConfig, CNNBaselineConfig]:
@@ -214,9 +215,10 @@ class DualPINNModule(_EstimatorModule):
     @torch.no_grad()
     def _collect_val(self, batch: dict[str, Tensor]) -> None:
         out = self.model(batch["surface"], batch["scalars"])
-        state = batch["state"]
+        # every VAL_TIME_STRIDE-th label time: monitoring only (the evaluate stage uses all)
+        state = batch["state"][:, ::VAL_TIME_STRIDE]
         b, n_t, n_x, _ = state.shape
-        t = self.t_label[:, None].expand(n_t, n_x)
+        t = self.t_label[::VAL_TIME_STRIDE, None].expand(n_t, n_x)
         x = torch.linspace(0, 1, n_x, device=state.device)[None, :].expand(n_t, n_x)
         grid = torch.stack([t, x], dim=-1).reshape(1, n_t * n_x, 2).expand(b, -1, -1)
         pred = torch.cat(

@@ -1,0 +1,131 @@
+"""Per-window latency of `drillpinn estimate` on this CPU, against the model-based baseline.
+
+Times one 100-s window of a simulated well (L = 3000 m, μs = 0.5, μk = 0.3, wellB): resampling
+the record onto the model's grid, μ only (network 1), μ + the full field on the (t, x) grid
+(both networks, the label times × `--n-depths` depths), and the model-based state estimate of
+design.md decision 7 (the simulator re-run with the estimated μ and the window's motor torque,
+interpolated to the simulator's 100 Hz), all in the same run. Medians of `--repeats` calls after
+a warm-up (the simulator's numba kernel is compiled or loaded from its cache first).
+
+Uses models/dual_pinn.ckpt (or `--model`) when it exists, else an untrained DualPINNModule of the
+default params.yaml architecture: latency does not depend on the weights.
+
+    python benchmarks/estimate.py [--model PATH|URI] [--repeats 20] [--n-depths 100] [--threads N]
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+from pathlib import Path
+
+import numpy as np
+import torch
+
+from drillpinn import estimate as est
+from drillpinn.config import load_params
+from drillpinn.data.split import Normaliser
+from drillpinn.evaluation.predict import feasible_mu
+from drillpinn.sim.simulate import simulate
+from drillpinn.sim.well import resolve_well
+from drillpinn.training.module import DualPINNModule, norm_dict
+
+ROOT = Path(__file__).resolve().parents[1]
+LENGTH, MU_S, MU_K = 3000.0, 0.5, 0.3
+
+
+def median_ms(fn, repeats: int) -> float:
+    fn()  # warm-up
+    times = []
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        fn()
+        times.append(time.perf_counter() - t0)
+    return 1e3 * float(np.median(times))
+
+
+def untrained_module(params) -> DualPINNModule:
+    """The default architecture with plausible normalisation statistics and random weights."""
+    sim = params.simulate
+    norm = Normaliser((6.3, 2e4), (1.0, 5e3), 3250.0, 430.0, (0.25, 0.5), (0.12, 0.17), 4.0, 2e4)
+    n_t = round(sim.duration / sim.label_dt) + 1
+    t_label = (np.arange(n_t) * sim.label_dt).tolist()
+    module = DualPINNModule(
+        params.train.model_dump(), norm_dict(norm), params.seq_len, sim.duration, t_label
+    )
+    return module.eval()
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    parser.add_argument("--model", default=str(ROOT / "models" / "dual_pinn.ckpt"))
+    parser.add_argument("--repeats", type=int, default=20)
+    parser.add_argument("--n-depths", type=int, default=100)
+    parser.add_argument("--threads", type=int, default=None)
+    args = parser.parse_args()
+    if args.threads:
+        torch.set_num_threads(args.threads)
+    params = load_params(ROOT / "params.yaml")
+    if est.is_model_uri(args.model) or Path(args.model).is_file():
+        module = est.load_model(args.model).module
+        which = f"trained model {args.model}"
+    else:
+        module = untrained_module(params)
+        which = "untrained DualPINNModule of the default params.yaml architecture"
+    sim_params, well = params.simulate.string_params(), resolve_well(params.simulate.well)
+    duration = float(module.duration)
+
+    # One simulated well; its surface signals at the model's rate are the "measured" record.
+    run = simulate(sim_params, well, LENGTH, MU_S, MU_K, params.simulate.rpm, duration)
+    stride = round((run.t.size - 1) / (module.seq_len - 1))
+    record = est.surface_record(
+        run.t[::stride], run.omega_td[0, ::stride], run.tau_m[0, ::stride]
+    )
+    window = est.select_window(record, module.seq_len, duration)
+    field = est.estimate_window(module, window, LENGTH, args.n_depths)
+    mu = feasible_mu(np.array([[field.mu_k, field.mu_s]]))[0]
+    t_sim = np.arange(run.t.size) * sim_params.numerics.dt_out + window.t_start
+    tau_100hz = np.interp(t_sim, window.t, window.surface[:, 1])[None]
+    t_field = np.round((field.t - window.t_start) / sim_params.numerics.dt_out)
+    t_field = t_field * sim_params.numerics.dt_out
+
+    def baseline() -> None:
+        simulate(
+            sim_params,
+            well,
+            LENGTH,
+            mu[1],
+            mu[0],
+            params.simulate.rpm,
+            duration,
+            t_field=t_field,
+            depths=field.x[None],
+            motor_torque=tau_100hz,
+        )
+
+    n = args.repeats
+    lat = {
+        "resample (CSV record -> model grid)": median_ms(
+            lambda: est.select_window(record, module.seq_len, duration), n
+        ),
+        "mu only": median_ms(lambda: est.estimate_window(module, window, LENGTH, None), n),
+        f"mu + field ({field.t.size} x {args.n_depths} grid)": median_ms(
+            lambda: est.estimate_window(module, window, LENGTH, args.n_depths), n
+        ),
+        "model-based baseline (re-simulation)": median_ms(baseline, max(3, n // 5)),
+    }
+    print(f"model: {which}")
+    print(
+        f"window: {duration:g} s, {module.seq_len} samples; torch threads "
+        f"{torch.get_num_threads()}; median of {n} calls ({max(3, n // 5)} for the baseline)"
+    )
+    width = max(map(len, lat))
+    for name, ms in lat.items():
+        print(f"  {name:<{width}}  {ms:9.2f} ms")
+    field_ms = lat[f"mu + field ({field.t.size} x {args.n_depths} grid)"]
+    base_ms = lat["model-based baseline (re-simulation)"]
+    print(f"  baseline / (mu + field) = {base_ms / field_ms:.1f}x")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,533 @@
+"""Friction (μk, μs) and the downhole state ω(t, x), τ(t, x) from measured surface signals.
+
+The library side of `drillpinn estimate`: read a CSV of top-drive speed and motor torque, bring
+its last window onto the sampling the dual PINN was trained on, run both networks, and describe
+the result. Nothing here prints or writes; the command does that.
+
+Input CSV, one row per sample (header names are matched case-insensitively):
+
+    time    t_s or time_s                       [s], strictly increasing
+    speed   omega_td_rad_per_s [rad/s] or rpm   top-drive (surface) speed
+    torque  tau_m_Nm [N m] or tau_m_kNm [kN m]  motor torque
+
+Any other column is refused (a misspelt unit must not pass silently). Any sampling rate of at
+least 1 Hz is accepted (rate = 1 / median time step). The model sees `module.seq_len` samples
+over `module.duration` seconds (2001 over 100 s = 20 Hz by default): the last `duration` seconds
+of the record are resampled onto that grid by linear interpolation. Faster records are thus
+sampled, not low-pass filtered, which is how the training data were decimated from the
+simulator's 100 Hz. A record shorter than `duration` is refused.
+"""
+
+from __future__ import annotations
+
+import math
+import re
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from drillpinn.sim.params import BHAParams
+from drillpinn.sim.well import WellProfile, wellB
+
+MIN_RATE_HZ = 1.0
+MAX_DEPTHS = 10_000
+GAP_WARN_S = 1.0  # a step longer than this (and than 2 median steps) is a gap worth a warning
+EVAL_CHUNK = 65_536  # field points evaluated at once (bounds memory for many depths)
+RPM_TO_RAD_S = 2 * math.pi / 60
+
+# role -> {accepted column name (lower case): factor to SI}
+COLUMNS: dict[str, dict[str, float]] = {
+    "time": {"t_s": 1.0, "time_s": 1.0},
+    "speed": {"omega_td_rad_per_s": 1.0, "rpm": RPM_TO_RAD_S},
+    "torque": {"tau_m_nm": 1.0, "tau_m_knm": 1e3},
+}
+COLUMN_HELP = (
+    "time t_s or time_s [s]; speed omega_td_rad_per_s [rad/s] or rpm; "
+    "torque tau_m_Nm [N m] or tau_m_kNm [kN m]"
+)
+_URI = re.compile(r"^(models|runs|file|s3|gs|wasbs|dbfs|mlflow-artifacts|https?):/", re.I)
+
+
+# ---------------------------------------------------------------------------------------------
+# surface record
+
+
+@dataclass(frozen=True)
+class SurfaceRecord:
+    """Measured surface signals in SI units.
+
+    Attributes:
+        t: (time,) [s], strictly increasing. omega_td: (time,) [rad/s]. tau_m: (time,) [N m].
+        columns: role ("time", "speed", "torque") -> the column name it came from.
+    """
+
+    t: np.ndarray
+    omega_td: np.ndarray
+    tau_m: np.ndarray
+    columns: dict[str, str] = field(default_factory=dict)
+
+    @property
+    def rate_hz(self) -> float:
+        """1 / median time step."""
+        return 1.0 / float(np.median(np.diff(self.t)))
+
+    @property
+    def span_s(self) -> float:
+        return float(self.t[-1] - self.t[0])
+
+
+def read_surface_csv(path: str | Path) -> SurfaceRecord:
+    """Read and validate a surface CSV (columns: see the module docstring).
+
+    Raises:
+        ValueError: naming the file, column and row for missing, unknown or ambiguous columns,
+            non-numeric or missing values, and time that does not strictly increase, or a
+            sampling rate below 1 Hz.
+    """
+    import pandas as pd
+
+    path = Path(path)
+    shown = str(path)
+    if not path.is_file():
+        raise ValueError(f"input file {shown!r} does not exist")
+    try:
+        table = pd.read_csv(path, skipinitialspace=True)
+    except Exception as err:  # pandas raises several parser error types
+        raise ValueError(f"input file {shown!r} is not a readable CSV: {err}") from err
+    chosen = _match_columns(shown, [str(c) for c in table.columns])
+    values = {}
+    for role, (column, factor) in chosen.items():
+        values[role] = _numeric(shown, column, table[column]) * factor
+    return surface_record(
+        values["time"],
+        values["speed"],
+        values["torque"],
+        columns={role: column for role, (column, _) in chosen.items()},
+        source=shown,
+    )
+
+
+def _match_columns(shown: str, names: list[str]) -> dict[str, tuple[str, float]]:
+    """role -> (column, factor to SI); every column must be recognised, every role present."""
+    chosen: dict[str, list[tuple[str, float]]] = {role: [] for role in COLUMNS}
+    unknown = []
+    for name in names:
+        key = name.strip().lower()
+        role = next((r for r, accepted in COLUMNS.items() if key in accepted), None)
+        if role is None:
+            unknown.append(name)
+        else:
+            chosen[role].append((name, COLUMNS[role][key]))
+    if unknown:
+        raise ValueError(
+            f"input file {shown!r} has unknown column(s) {unknown}; accepted columns: "
+            f"{COLUMN_HELP} (drop or rename the others)"
+        )
+    for role, found in chosen.items():
+        if not found:
+            raise ValueError(
+                f"input file {shown!r} has no {role} column (columns: {names}); "
+                f"accepted columns: {COLUMN_HELP}"
+            )
+        if len(found) > 1:
+            raise ValueError(
+                f"input file {shown!r} has more than one {role} column "
+                f"({', '.join(n for n, _ in found)}); keep one"
+            )
+    return {role: found[0] for role, found in chosen.items()}
+
+
+def _numeric(shown: str, column: str, series) -> np.ndarray:
+    """A column as float64; the first bad row is named by its line in the file."""
+    import pandas as pd
+
+    numbers = pd.to_numeric(series, errors="coerce").to_numpy(dtype=float, na_value=np.nan)
+    bad = ~np.isfinite(numbers)
+    if np.any(bad):
+        row = int(np.argmax(bad))
+        raw = series.iloc[row]
+        what = "is missing" if pd.isna(raw) else f"is {str(raw)!r}, not a finite number"
+        raise ValueError(
+            f"input file {shown!r}, column {column!r}, line {row + 2}: the value {what}"
+        )
+    return numbers
+
+
+def surface_record(
+    t: np.ndarray,
+    omega_td: np.ndarray,
+    tau_m: np.ndarray,
+    columns: dict[str, str] | None = None,
+    source: str = "input",
+) -> SurfaceRecord:
+    """Validate SI arrays (time,) into a `SurfaceRecord` (same checks as `read_surface_csv`)."""
+    t, omega_td, tau_m = (np.asarray(a, dtype=float) for a in (t, omega_td, tau_m))
+    if not (t.ndim == omega_td.ndim == tau_m.ndim == 1 and t.size == omega_td.size == tau_m.size):
+        raise ValueError(f"{source}: time, speed and torque must be 1-D of the same length")
+    if t.size < 2:
+        raise ValueError(f"{source}: needs at least 2 samples, got {t.size}")
+    for name, arr in (("time", t), ("speed", omega_td), ("torque", tau_m)):
+        if not np.all(np.isfinite(arr)):
+            raise ValueError(f"{source}: {name} has non-finite values")
+    steps = np.diff(t)
+    if np.any(steps <= 0):
+        i = int(np.argmax(steps <= 0))
+        what = (
+            f"repeats t = {t[i]:g} s"
+            if steps[i] == 0
+            else f"goes back to {t[i + 1]:g} s after {t[i]:g} s"
+        )
+        raise ValueError(
+            f"{source}: time must strictly increase, but sample {i + 2} (CSV line {i + 3}) {what}"
+        )
+    record = SurfaceRecord(t, omega_td, tau_m, dict(columns or {}))
+    if record.rate_hz < MIN_RATE_HZ * (1 - 1e-9):
+        raise ValueError(
+            f"{source}: sampling rate {record.rate_hz:.3g} Hz (median step "
+            f"{1 / record.rate_hz:.3g} s) is below the {MIN_RATE_HZ:g} Hz minimum"
+        )
+    return record
+
+
+# ---------------------------------------------------------------------------------------------
+# window
+
+
+@dataclass(frozen=True)
+class Window:
+    """The model's input: the record's last window on the training grid.
+
+    Attributes:
+        t: (seq_len,) [s] on the record's clock, from t_end − duration to t_end.
+        surface: (seq_len, 2) ω_TD [rad/s], τ_m [N m].
+        input_rate_hz: the record's rate; rate_hz: the model's; n_input: record samples used.
+        warnings: e.g. gaps the interpolation bridged.
+    """
+
+    t: np.ndarray
+    surface: np.ndarray
+    input_rate_hz: float
+    rate_hz: float
+    n_input: int
+    warnings: tuple[str, ...] = ()
+
+    @property
+    def t_start(self) -> float:
+        return float(self.t[0])
+
+    @property
+    def t_end(self) -> float:
+        return float(self.t[-1])
+
+    @property
+    def resampling(self) -> str:
+        return f"linear interpolation from {self.input_rate_hz:.4g} Hz to {self.rate_hz:.4g} Hz"
+
+
+def select_window(record: SurfaceRecord, seq_len: int, duration: float) -> Window:
+    """The last `duration` seconds of `record`, resampled linearly onto `seq_len` samples.
+
+    Raises:
+        ValueError: if the record is shorter than `duration`.
+    """
+    rate = (seq_len - 1) / duration
+    # Half a model sample of slack: a record of 0 … 99.99 s still fills a 100-s window.
+    if record.span_s < duration - 0.5 / rate:
+        need = math.ceil(duration * record.rate_hz - 1e-9) + 1
+        raise ValueError(
+            f"the record spans {record.span_s:g} s ({record.t.size} samples at "
+            f"{record.rate_hz:.4g} Hz) but the model needs a window of at least {duration:g} s "
+            f"(e.g. {need} samples at {record.rate_hz:.4g} Hz)"
+        )
+    t_end = float(record.t[-1])
+    t = t_end - duration + np.arange(seq_len) * (duration / (seq_len - 1))
+    t[-1] = t_end
+    t[0] = max(t[0], float(record.t[0]))  # within the half-sample slack
+    surface = np.stack(
+        [np.interp(t, record.t, record.omega_td), np.interp(t, record.t, record.tau_m)], axis=-1
+    )
+    first = max(int(np.searchsorted(record.t, t[0], side="right")) - 1, 0)
+    used = record.t[first:]
+    warnings = []
+    if used.size > 1:
+        steps = np.diff(used)
+        limit = max(GAP_WARN_S, 2 / record.rate_hz)
+        if np.any(steps > limit):
+            i = int(np.argmax(steps))
+            warnings.append(
+                f"the record has a gap of {steps[i]:g} s after t = {used[i]:g} s inside the "
+                "window; it was bridged by linear interpolation"
+            )
+    return Window(t, surface, record.rate_hz, rate, int(used.size), tuple(warnings))
+
+
+# ---------------------------------------------------------------------------------------------
+# model
+
+
+@dataclass(frozen=True)
+class LoadedModel:
+    """A dual PINN ready to estimate, and where it came from."""
+
+    module: Any  # DualPINNModule in eval mode
+    source: str
+    kind: str  # "checkpoint" or "mlflow"
+    run_id: str | None = None
+
+
+def is_model_uri(spec: str) -> bool:
+    """`models:/…`, `runs:/…` and other MLflow artifact URIs (anything else is a path)."""
+    return bool(_URI.match(spec))
+
+
+def load_model(spec: str | Path, tracking_uri: str | None = None) -> LoadedModel:
+    """A dual PINN from a checkpoint path or an MLflow model URI.
+
+    A URI is loaded with `mlflow.pyfunc.load_model` (against `tracking_uri` when given, which
+    also serves as the registry) and the checkpoint module it wraps is used directly.
+
+    Raises:
+        ValueError: missing file, not a drillpinn model, the CNN baseline (no state field),
+            or an MLflow URI that cannot be resolved.
+    """
+    from drillpinn.serving import EstimatorModel, load_estimator
+    from drillpinn.training.module import DualPINNModule
+
+    spec = str(spec)
+    if is_model_uri(spec):
+        import mlflow.pyfunc
+        from mlflow.exceptions import MlflowException
+
+        if tracking_uri:
+            mlflow.set_tracking_uri(tracking_uri)
+        try:
+            pyfunc = mlflow.pyfunc.load_model(spec)
+        except (MlflowException, OSError) as err:
+            raise ValueError(f"cannot load MLflow model {spec!r}: {err}") from err
+        inner = pyfunc.unwrap_python_model()
+        if not isinstance(inner, EstimatorModel):
+            raise ValueError(f"MLflow model {spec!r} is not a drillpinn estimator")
+        module, kind, run_id = inner.module, "mlflow", pyfunc.metadata.run_id
+    else:
+        module, kind, run_id = load_estimator(spec), "checkpoint", None
+    if not isinstance(module, DualPINNModule):
+        raise ValueError(
+            f"model {spec!r} is the CNN baseline, which estimates μ only; `estimate` needs the "
+            "dual PINN (models/dual_pinn.ckpt)"
+        )
+    return LoadedModel(module.eval(), spec, kind, run_id)
+
+
+@dataclass(frozen=True)
+class ModelScope:
+    """What the model was trained on, as far as the checkpoint tells.
+
+    Attributes:
+        length_range: (min, max) trained L [m]; length_source says how it was found.
+        well: the inclination profile of the training wells; well_source likewise.
+        bha_length: [m]; a string must be longer.
+    """
+
+    length_range: tuple[float, float]
+    length_source: str
+    well: WellProfile
+    well_source: str
+    bha_length: float = BHAParams().length
+
+
+def model_scope(module) -> ModelScope:
+    """Trained length range and survey from the checkpoint's hyper-parameters.
+
+    Checkpoints written before these were stored fall back on the normaliser (L uniform on
+    [a, b] has mean (a + b)/2 and std (b − a)/√12) and on the default profile `wellB`.
+    """
+    hp = module.hparams
+    if hp.get("length_range"):
+        lo, hi = (float(v) for v in hp["length_range"])
+        length_source = "checkpoint"
+    else:
+        half = math.sqrt(3) * module.norm.length_std
+        lo, hi = module.norm.length_mean - half, module.norm.length_mean + half
+        length_source = "normaliser (mean ± √3·std of the training lengths)"
+    survey = hp.get("well")
+    if survey:
+        well = WellProfile(survey["name"], tuple(survey["md"]), tuple(survey["inclination_deg"]))
+        well_source = "checkpoint"
+    else:
+        well, well_source = wellB(), "default (wellB; not stored in the checkpoint)"
+    return ModelScope((lo, hi), length_source, well, well_source)
+
+
+def check_length(length: float, scope: ModelScope) -> list[str]:
+    """Warnings for L outside the trained range.
+
+    Raises:
+        ValueError: L not longer than the BHA, or beyond the survey.
+    """
+    if not (math.isfinite(length) and length > scope.bha_length):
+        raise ValueError(f"length L = {length:g} m must exceed the {scope.bha_length:g}-m BHA")
+    if length > scope.well.max_depth:
+        raise ValueError(
+            f"length L = {length:g} m is beyond the survey {scope.well.name!r}, which covers "
+            f"0–{scope.well.max_depth:g} m"
+        )
+    lo, hi = scope.length_range
+    if not lo <= length <= hi:
+        return [
+            f"length L = {length:g} m is outside the trained range {lo:.0f}–{hi:.0f} m; the "
+            "estimate is an extrapolation"
+        ]
+    return []
+
+
+# ---------------------------------------------------------------------------------------------
+# estimate
+
+
+@dataclass(frozen=True)
+class Estimate:
+    """Friction and state of one well.
+
+    Attributes:
+        mu_k, mu_s: friction coefficients.
+        t: (time,) [s] on the record's clock; x: (depth,) [m] from the top drive (0) to the bit.
+        omega: (time, depth) [rad/s]; tau: (time, depth) [N m]; None when not asked for.
+    """
+
+    mu_k: float
+    mu_s: float
+    t: np.ndarray | None = None
+    x: np.ndarray | None = None
+    omega: np.ndarray | None = None
+    tau: np.ndarray | None = None
+
+    def arrays(self) -> dict[str, np.ndarray]:
+        """The npz entries: t, x, omega, tau, omega_last, tau_last, mu_k, mu_s."""
+        if self.omega is None or self.tau is None:
+            raise ValueError("this estimate holds no state field")
+        return {
+            "t": self.t,
+            "x": self.x,
+            "omega": self.omega,
+            "tau": self.tau,
+            "omega_last": self.omega[-1],
+            "tau_last": self.tau[-1],
+            "mu_k": np.float64(self.mu_k),
+            "mu_s": np.float64(self.mu_s),
+        }
+
+
+def field_times(module) -> np.ndarray:
+    """Normalised times t/T of the field: the training label times, ending exactly at 1."""
+    t_hat = np.asarray(module.t_label.cpu(), dtype=np.float64)
+    if t_hat.size == 0 or t_hat[-1] < 1.0 - 1e-6:
+        t_hat = np.append(t_hat, 1.0)
+    t_hat[-1] = 1.0
+    return t_hat
+
+
+def estimate_window(module, window: Window, length: float, n_depths: int | None = 100) -> Estimate:
+    """(μk, μs), and with `n_depths` the field on (label times × n_depths depths from 0 to L).
+
+    Args:
+        module: a DualPINNModule in eval mode.
+        window: the model's input (`select_window`); length: L [m].
+        n_depths: depths of the field grid (2 … MAX_DEPTHS), or None for μ only.
+    """
+    import torch
+
+    if window.surface.shape != (module.seq_len, 2):
+        raise ValueError(
+            f"window must hold ({module.seq_len}, 2) samples, got {window.surface.shape}"
+        )
+    norm = module.norm
+    surface = torch.as_tensor(norm.surface(window.surface[None]), dtype=torch.float32)
+    scalars = torch.as_tensor(norm.length(np.array([[float(length)]])), dtype=torch.float32)
+    if n_depths is not None and not 2 <= n_depths <= MAX_DEPTHS:
+        raise ValueError(f"the field needs 2 … {MAX_DEPTHS} depths, got {n_depths}")
+    with torch.inference_mode():
+        if n_depths is None:
+            mu = norm.mu_inverse(module.model.parameter(surface, scalars).double())[0]
+            return Estimate(float(mu[0]), float(mu[1]))
+        out = module.model(surface, scalars)
+        mu = norm.mu_inverse(out.mu_hat.double())[0]
+        t_hat = field_times(module)
+        n_t = t_hat.size
+        # (n_t, n_depths, 2) time-major grid of normalised (t/T, x/L) -> (1, points, 2)
+        coords = torch.stack(
+            torch.meshgrid(
+                torch.as_tensor(t_hat, dtype=torch.float32),
+                torch.linspace(0.0, 1.0, n_depths),
+                indexing="ij",
+            ),
+            dim=-1,
+        ).reshape(1, n_t * n_depths, 2)
+        chunks = range(0, coords.shape[1], EVAL_CHUNK)
+        values = torch.cat([out.state(coords[:, i : i + EVAL_CHUNK]) for i in chunks], dim=1)
+        state = norm.state_inverse(values.double())[0].reshape(n_t, n_depths, 2).numpy()
+    t = window.t_start + t_hat * (window.t_end - window.t_start)
+    x = np.linspace(0.0, float(length), n_depths)
+    return Estimate(float(mu[0]), float(mu[1]), t, x, state[..., 0], state[..., 1])
+
+
+def result_warnings(est: Estimate) -> list[str]:
+    """Warnings about an estimate that is physically doubtful."""
+    if est.mu_k > est.mu_s or est.mu_k <= 0:
+        return [
+            f"the estimate μk = {est.mu_k:.4g}, μs = {est.mu_s:.4g} violates 0 < μk ≤ μs; the "
+            "record may be unlike the training data"
+        ]
+    return []
+
+
+def summary(
+    est: Estimate,
+    *,
+    input_file: str,
+    record: SurfaceRecord,
+    window: Window,
+    model: LoadedModel,
+    length: float,
+    scope: ModelScope,
+    warnings: list[str],
+    state_out: str | None = None,
+) -> dict[str, Any]:
+    """The JSON document of one estimate."""
+    from drillpinn import __version__
+
+    return {
+        "mu_k": est.mu_k,
+        "mu_s": est.mu_s,
+        "length_m": float(length),
+        "input": {
+            "file": input_file,
+            "columns": record.columns,
+            "n_samples": int(record.t.size),
+            "rate_hz": record.rate_hz,
+            "t_start_s": float(record.t[0]),
+            "t_end_s": float(record.t[-1]),
+        },
+        "window": {
+            "t_start_s": window.t_start,
+            "t_end_s": window.t_end,
+            "duration_s": window.t_end - window.t_start,
+            "n_samples": int(window.t.size),
+            "n_input_samples": window.n_input,
+            "resample_rate_hz": window.rate_hz,
+            "resampling": window.resampling,
+        },
+        "model": {
+            "source": model.source,
+            "kind": model.kind,
+            "run_id": model.run_id,
+            "trained_length_range_m": list(scope.length_range),
+            "trained_length_range_source": scope.length_source,
+            "well": scope.well.name,
+            "well_source": scope.well_source,
+        },
+        "state_out": state_out,
+        "warnings": list(warnings),
+        "drillpinn_version": __version__,
+    }

@@ -1,0 +1,388 @@
+"""`drillpinn estimate`: round trips in every unit set, every bad input refused, the registry model.
+
+One tiny dual PINN is trained once for the module on the shrunk dataset (4-s windows at 20 Hz),
+with MLflow in a temporary store where `fit` registers it as `drillpinn-dual-pinn`.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import signal
+import socket
+import subprocess
+import sys
+import time
+import urllib.request
+from pathlib import Path
+from types import SimpleNamespace
+
+import mlflow
+import numpy as np
+import pandas as pd
+import pytest
+
+from drillpinn import cli, tracking
+from drillpinn import estimate as est
+from drillpinn.data.dataset import read_dataset
+from drillpinn.serving import estimate_mu, load_estimator
+from drillpinn.training.fit import REGISTERED_MODEL, FitBudget, fit
+
+RPM = 60 / (2 * math.pi)
+LATEST = f"models:/{REGISTERED_MODEL}@latest"
+
+
+@pytest.fixture(scope="module")
+def trained(shrunk_params, shrunk_data, tmp_path_factory) -> SimpleNamespace:
+    """A 1-epoch dual PINN: its checkpoint, the MLflow store it is registered in, one well."""
+    data, split = shrunk_data
+    base = tmp_path_factory.mktemp("estimate")
+    uri = f"sqlite:///{base / 'mlflow.db'}"
+    tracking.configure(uri, base)
+    with tracking.tracked_run("train"):
+        fit(
+            shrunk_params.train,
+            shrunk_params.simulate,
+            data,
+            split,
+            base / "models",
+            uri,
+            progress=False,
+            budget=FitBudget(max_epochs=1),
+            estimators=("dual_pinn",),
+        )
+    ckpt = base / "models" / "dual_pinn.ckpt"
+    ds = read_dataset(data)
+    well = 1
+    return SimpleNamespace(
+        ckpt=ckpt,
+        uri=uri,
+        module=load_estimator(ckpt),
+        t=np.asarray(ds.t_surface, dtype=float),
+        surface=np.asarray(ds.surface[well], dtype=float),
+        length=float(ds.manifest["length_m"].iloc[well]),
+    )
+
+
+def run_cli(argv: list[str]) -> int:
+    try:
+        return cli.main([str(a) for a in argv])
+    except SystemExit as done:
+        return int(done.code or 0)
+
+
+def write_csv(path: Path, columns: dict[str, np.ndarray]) -> Path:
+    pd.DataFrame(columns).to_csv(path, index=False)
+    return path
+
+
+def si_columns(w: SimpleNamespace) -> dict[str, np.ndarray]:
+    return {"t_s": w.t, "omega_td_rad_per_s": w.surface[:, 0], "tau_m_Nm": w.surface[:, 1]}
+
+
+def direct_mu(w: SimpleNamespace) -> np.ndarray:
+    return estimate_mu(w.module, w.surface[None], np.array([w.length]))[0]
+
+
+# ---------------------------------------------------------------------------------------------
+# round trips
+
+
+UNIT_SETS = {
+    "si": lambda w: si_columns(w),
+    "rpm_kNm": lambda w: {
+        "time_s": w.t,
+        "rpm": w.surface[:, 0] * RPM,
+        "tau_m_kNm": w.surface[:, 1] / 1e3,
+    },
+    "reordered_case": lambda w: {
+        "TAU_M_KNM": w.surface[:, 1] / 1e3,
+        "Time_S": w.t,
+        "RPM": w.surface[:, 0] * RPM,
+    },
+}
+
+
+@pytest.mark.parametrize("units", sorted(UNIT_SETS))
+def test_round_trip_in_each_unit_set(trained, tmp_path, units, capsys):
+    csv = write_csv(tmp_path / "surface.csv", UNIT_SETS[units](trained))
+    out = tmp_path / "est.json"
+    argv = ["estimate", "--input", csv, "--length", trained.length, "--model", trained.ckpt]
+    assert run_cli([*argv, "--out", out]) == 0
+    doc = json.loads(out.read_text())
+    np.testing.assert_allclose([doc["mu_k"], doc["mu_s"]], direct_mu(trained), rtol=1e-6, atol=1e-9)
+    assert json.loads(capsys.readouterr().out) == doc
+    assert doc["window"]["n_samples"] == trained.module.seq_len
+    assert doc["window"]["resample_rate_hz"] == pytest.approx(20.0)
+    assert doc["window"]["resampling"].startswith("linear interpolation from 20 Hz")
+    assert doc["model"]["trained_length_range_m"] == [2500.0, 4000.0]
+    assert doc["model"]["well"] == "wellB" and doc["warnings"] == []
+
+
+def test_outputs_state_and_plot(trained, tmp_path):
+    csv = write_csv(tmp_path / "surface.csv", si_columns(trained))
+    out, state, png = tmp_path / "est.json", tmp_path / "state.npz", tmp_path / "est.png"
+    argv = ["estimate", "-i", csv, "-L", trained.length, "-m", trained.ckpt, "--n-depths", 7]
+    assert run_cli([*argv, "-o", out, "--state-out", state, "--plot", png]) == 0
+    doc = json.loads(out.read_text())
+    assert doc["state_out"] == str(state)
+    assert doc["input"]["columns"]["speed"] == "omega_td_rad_per_s"
+    with np.load(state) as z:
+        n_t = trained.module.t_label.numel()
+        assert z["omega"].shape == z["tau"].shape == (n_t, 7)
+        np.testing.assert_allclose(z["x"], np.linspace(0, trained.length, 7))
+        assert z["t"][0] == pytest.approx(0.0) and z["t"][-1] == pytest.approx(4.0)
+        np.testing.assert_array_equal(z["omega_last"], z["omega"][-1])
+        np.testing.assert_array_equal(z["tau_last"], z["tau"][-1])
+        assert float(z["mu_k"]) == doc["mu_k"]
+    assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_longer_record_uses_its_last_window(trained):
+    # 3 s of a different signal before the window, on the same 20-Hz clock
+    n_pre = 60
+    t = np.concatenate([trained.t[0] - 0.05 * np.arange(n_pre, 0, -1), trained.t]) + 1000.0
+    pre = np.column_stack([np.full(n_pre, 9.0), np.full(n_pre, 3e4)])
+    surface = np.concatenate([pre, trained.surface])
+    record = est.surface_record(t, surface[:, 0], surface[:, 1])
+    window = est.select_window(record, trained.module.seq_len, trained.module.duration)
+    assert window.t_start == pytest.approx(1000.0) and window.t_end == pytest.approx(1004.0)
+    mu = est.estimate_window(trained.module, window, trained.length, n_depths=None)
+    np.testing.assert_allclose([mu.mu_k, mu.mu_s], direct_mu(trained), rtol=1e-6, atol=1e-9)
+
+
+def test_low_rate_record_is_resampled(trained):
+    keep = slice(None, None, 20)  # 1 Hz: 5 samples over the 4-s window
+    record = est.surface_record(trained.t[keep], trained.surface[keep, 0], trained.surface[keep, 1])
+    assert record.rate_hz == pytest.approx(1.0)
+    window = est.select_window(record, trained.module.seq_len, trained.module.duration)
+    assert window.n_input == 5 and "from 1 Hz to 20 Hz" in window.resampling
+    expected = np.interp(window.t, trained.t[keep], trained.surface[keep, 1])
+    np.testing.assert_allclose(window.surface[:, 1], expected)
+
+
+def test_length_outside_the_trained_range_warns(trained, tmp_path, capsys):
+    csv = write_csv(tmp_path / "surface.csv", si_columns(trained))
+    out = tmp_path / "est.json"
+    argv = ["estimate", "--input", csv, "--length", 2000, "--model", trained.ckpt, "--out", out]
+    assert run_cli(argv) == 0
+    err = capsys.readouterr().err
+    assert "warning: length L = 2000 m is outside the trained range 2500–4000 m" in err
+    assert "outside the trained range" in json.loads(out.read_text())["warnings"][0]
+
+
+def test_old_checkpoint_takes_the_range_from_the_normaliser(trained):
+    module = load_estimator(trained.ckpt)
+    for key in ("length_range", "well"):
+        module.hparams.pop(key)
+    scope = est.model_scope(module)
+    assert scope.length_source.startswith("normaliser") and scope.well.name == "wellB"
+    lo, hi = scope.length_range
+    assert lo < module.norm.length_mean < hi
+
+
+# ---------------------------------------------------------------------------------------------
+# bad input: a clear message, exit status 2, nothing written
+
+
+def _bad_tables() -> dict[str, tuple[str, str]]:
+    """name -> (CSV text, expected part of the message)."""
+    n = 12
+    t = np.arange(n) * 0.05
+    rows = [f"{a:.2f},{6.0},{2e4}" for a in t]
+
+    def csv(header: str, body: list[str]) -> str:
+        return "\n".join([header, *body]) + "\n"
+
+    header = "t_s,omega_td_rad_per_s,tau_m_Nm"
+    back = [*rows[:5], rows[3], *rows[6:]]
+    return {
+        "missing_column": (csv("t_s,rpm", [r.rsplit(",", 1)[0] for r in rows]), "no torque column"),
+        "unknown_column": (
+            csv(header + ",wob_kN", [r + ",10" for r in rows]),
+            "unknown column(s) ['wob_kN']",
+        ),
+        "two_speed_columns": (
+            csv(header + ",rpm", [r + ",57" for r in rows]),
+            "more than one speed column",
+        ),
+        "non_numeric": (csv(header, [*rows[:4], "0.20,fast,2e4", *rows[5:]]), "line 6"),
+        "nan": (csv(header, [*rows[:3], "0.15,nan,2e4", *rows[4:]]), "line 5"),
+        "empty_cell": (csv(header, [*rows[:3], "0.15,,2e4", *rows[4:]]), "is missing"),
+        "duplicated_time": (csv(header, [*rows[:3], rows[2], *rows[4:]]), "repeats t = 0.1 s"),
+        "non_monotonic_time": (csv(header, back), "goes back to 0.15 s"),
+        "below_1_hz": (
+            csv(header, [f"{2.0 * i},6.0,2e4" for i in range(10)]),
+            "0.5 Hz (median step 2 s) is below the 1 Hz minimum",
+        ),
+        "too_short": (csv(header, rows), "needs a window of at least 4 s"),
+        "empty": (header + "\n", "needs at least 2 samples"),
+    }
+
+
+BAD_TABLES = sorted(_bad_tables())
+
+
+def _refused(argv: list, capsys, folder: Path, expected: str) -> None:
+    before = sorted(p.name for p in folder.iterdir())
+    assert run_cli(argv) == cli.EXIT_INPUT
+    err = capsys.readouterr().err
+    # our own checks say "drillpinn: error:", argparse's "drillpinn estimate: error:"
+    assert err.startswith("drillpinn") and ": error: " in err and "Traceback" not in err, err
+    assert expected in err, err
+    assert sorted(p.name for p in folder.iterdir()) == before
+
+
+@pytest.mark.parametrize("case", BAD_TABLES)
+def test_bad_csv_is_refused(trained, tmp_path, capsys, case):
+    text, expected = _bad_tables()[case]
+    (tmp_path / "bad.csv").write_text(text)
+    argv = ["estimate", "-i", tmp_path / "bad.csv", "-L", 3000, "-m", trained.ckpt]
+    outs = ["-o", tmp_path / "e.json", "--state-out", tmp_path / "s.npz"]
+    _refused([*argv, *outs, "--plot", tmp_path / "e.png"], capsys, tmp_path, expected)
+
+
+@pytest.mark.parametrize(
+    ("length", "expected"),
+    [
+        (5000, "beyond the survey 'wellB', which covers 0–4000 m"),
+        (200, "must exceed the 230-m BHA"),
+        (230, "must exceed the 230-m BHA"),
+        (-5, "must be a finite number > 0"),
+        ("nan", "must be a finite number > 0"),
+    ],
+)
+def test_depth_outside_the_survey_is_refused(trained, tmp_path, capsys, length, expected):
+    csv = write_csv(tmp_path / "surface.csv", si_columns(trained))
+    argv = ["estimate", "-i", csv, "-L", length, "-m", trained.ckpt, "-o", tmp_path / "e.json"]
+    _refused(argv, capsys, tmp_path, expected)
+
+
+def _model_files(folder: Path) -> dict[str, tuple[Path, str]]:
+    (folder / "random.ckpt").write_bytes(np.random.default_rng(0).bytes(4096))
+    (folder / "empty.ckpt").write_bytes(b"")
+    (folder / "text.ckpt").write_text("not a model\n")
+    import torch
+
+    torch.save({"state_dict": {}}, folder / "other.ckpt")
+    return {
+        "missing": (folder / "nope.ckpt", "does not exist; train one with `dvc repro train`"),
+        "random": (folder / "random.ckpt", "is not a drillpinn model checkpoint"),
+        "empty": (folder / "empty.ckpt", "is not a drillpinn model checkpoint"),
+        "text": (folder / "text.ckpt", "is not a drillpinn model checkpoint"),
+        "other_torch": (folder / "other.ckpt", "is not a drillpinn model checkpoint"),
+    }
+
+
+@pytest.mark.parametrize("case", ["missing", "random", "empty", "text", "other_torch"])
+def test_bad_model_file_is_refused(trained, tmp_path, capsys, case):
+    csv = write_csv(tmp_path / "surface.csv", si_columns(trained))
+    models = tmp_path / "m"
+    models.mkdir()
+    model, expected = _model_files(models)[case]
+    argv = ["estimate", "-i", csv, "-L", 3000, "-m", model, "-o", tmp_path / "e.json"]
+    _refused(argv, capsys, tmp_path, expected)
+
+
+def test_unknown_registered_model_is_refused(trained, tmp_path, capsys, monkeypatch):
+    monkeypatch.setenv("MLFLOW_TRACKING_URI", trained.uri)
+    csv = write_csv(tmp_path / "surface.csv", si_columns(trained))
+    argv = ["estimate", "-i", csv, "-L", 3000, "-m", "models:/no-such-model@latest"]
+    _refused([*argv, "-o", tmp_path / "e.json"], capsys, tmp_path, "cannot load MLflow model")
+
+
+@pytest.mark.parametrize(
+    ("flag", "name", "expected"),
+    [
+        ("--out", "missing/e.json", "directory"),
+        ("--out", "adir.json", "is a directory"),
+        ("--out", "e.txt", "must end in .json"),
+        ("--state-out", "missing/s.npz", "does not exist"),
+        ("--state-out", "s.npy", "must end in .npz"),
+        ("--plot", "missing/e.png", "does not exist"),
+        ("--plot", "e.gif", "must end in one of .png, .pdf, .svg"),
+        ("--out", "surface.csv", "must end in .json"),
+    ],
+)
+def test_unwritable_output_is_refused(trained, tmp_path, capsys, flag, name, expected):
+    csv = write_csv(tmp_path / "surface.csv", si_columns(trained))
+    (tmp_path / "adir.json").mkdir()
+    argv = ["estimate", "-i", csv, "-L", 3000, "-m", trained.ckpt, flag, tmp_path / name]
+    _refused(argv, capsys, tmp_path, expected)
+
+
+def test_output_equal_to_input_is_refused(trained, tmp_path, capsys):
+    csv = write_csv(tmp_path / "surface.json", si_columns(trained))
+    argv = ["estimate", "-i", csv, "-L", 3000, "-m", trained.ckpt, "--out", csv]
+    _refused(argv, capsys, tmp_path, "is the same file as --input")
+
+
+# ---------------------------------------------------------------------------------------------
+# registry
+
+
+def test_registered_pyfunc_predicts_like_the_checkpoint(trained, tmp_path, capsys, monkeypatch):
+    mlflow.set_tracking_uri(trained.uri)
+    model = mlflow.pyfunc.load_model(LATEST)
+    pred = model.predict({"surface": trained.surface[None], "length_m": np.array([trained.length])})
+    mu = pred[["mu_k", "mu_s"]].to_numpy()[0]
+    np.testing.assert_allclose(mu, direct_mu(trained), rtol=1e-6, atol=1e-9)
+
+    monkeypatch.setenv("MLFLOW_TRACKING_URI", trained.uri)
+    csv = write_csv(tmp_path / "surface.csv", si_columns(trained))
+    assert run_cli(["estimate", "-i", csv, "-L", trained.length, "-m", LATEST]) == 0
+    doc = json.loads(capsys.readouterr().out)
+    np.testing.assert_allclose([doc["mu_k"], doc["mu_s"]], direct_mu(trained), rtol=1e-6, atol=1e-9)
+    assert doc["model"]["kind"] == "mlflow" and doc["model"]["run_id"]
+
+
+def _free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+@pytest.mark.slow
+def test_mlflow_models_serve_answers_the_documented_request(trained, tmp_path):
+    port = _free_port()
+    bin_dir = Path(sys.executable).parent  # mlflow starts `uvicorn` from PATH
+    env = dict(os.environ, MLFLOW_TRACKING_URI=trained.uri)
+    env["PATH"] = f"{bin_dir}{os.pathsep}{env['PATH']}"
+    cmd = [bin_dir / "mlflow", "models", "serve", "-m", LATEST, "--env-manager", "local", "-p", port]
+    # its own session, so that the uvicorn worker it starts is stopped with it
+    with subprocess.Popen(
+        [str(c) for c in cmd],
+        env=env,
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+        start_new_session=True,
+    ) as server:
+        try:
+            deadline = time.monotonic() + 90
+            while True:
+                try:
+                    urllib.request.urlopen(f"http://127.0.0.1:{port}/ping", timeout=1)
+                    break
+                except OSError:
+                    if time.monotonic() > deadline or server.poll() is not None:
+                        pytest.fail("mlflow models serve did not come up")
+                    time.sleep(0.5)
+            body = {
+                "inputs": {
+                    "surface": trained.surface[None].tolist(),
+                    "length_m": [trained.length],
+                }
+            }
+            request = urllib.request.Request(
+                f"http://127.0.0.1:{port}/invocations",
+                data=json.dumps(body).encode(),
+                headers={"Content-Type": "application/json"},
+            )
+            with urllib.request.urlopen(request, timeout=30) as response:
+                answer = json.loads(response.read())
+        finally:
+            os.killpg(server.pid, signal.SIGTERM)
+            server.wait(timeout=30)
+    row = answer["predictions"][0]
+    np.testing.assert_allclose([row["mu_k"], row["mu_s"]], direct_mu(trained), rtol=1e-6, atol=1e-9)
