@@ -39,6 +39,29 @@ stages:
       - split.val_fraction
     outs:
       - data/split
+  tune:
+    # Optional side branch (design.md): `dvc repro tune` runs one worker of the Optuna study,
+    # which lives in reports/tuning/study.journal: persisted and git-ignored, deliberately not
+    # an out (DVC deletes outs before a run), so every rerun continues the study. train never
+    # depends on this stage; it reads best_params.yaml only with train.use_tuned: true.
+    cmd: python stages/tune.py
+    deps:
+      - stages/tune.py
+      - data/sim
+      - data/split
+      - src/drillpinn/tuning
+      - src/drillpinn/training
+      - src/drillpinn/models
+      - src/drillpinn/physics
+      - src/drillpinn/data/datamodule.py
+    params:
+      - tune
+      - train
+    outs:
+      - reports/tuning/best_params.yaml:
+          cache: false
+      - reports/tuning/trials.csv:
+          cache: false
   train:
     cmd: python stages/train.py
     deps:

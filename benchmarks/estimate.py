@@ -63,8 +63,7 @@ def main() -> None:
     parser.add_argument("--n-depths", type=int, default=100)
     parser.add_argument("--threads", type=int, default=None)
     args = parser.parse_args()
-    if args.threads:
-        torch.set_num_threads(args.threads)
+    threads = args.threads or torch.get_num_threads()
     params = load_params(ROOT / "params.yaml")
     if est.is_model_uri(args.model) or Path(args.model).is_file():
         module = est.load_model(args.model).module
@@ -104,6 +103,8 @@ def main() -> None:
         )
 
     n = args.repeats
+    # numba's parallel kernel resets the OpenMP thread count that torch shares: set it after
+    torch.set_num_threads(threads)
     lat = {
         "resample (CSV record -> model grid)": median_ms(
             lambda: est.select_window(record, module.seq_len, duration), n
@@ -116,8 +117,8 @@ def main() -> None:
     }
     print(f"model: {which}")
     print(
-        f"window: {duration:g} s, {module.seq_len} samples; torch threads "
-        f"{torch.get_num_threads()}; median of {n} calls ({max(3, n // 5)} for the baseline)"
+        f"window: {duration:g} s, {module.seq_len} samples; torch threads {threads}; "
+        f"median of {n} calls ({max(3, n // 5)} for the baseline)"
     )
     width = max(map(len, lat))
     for name, ms in lat.items():

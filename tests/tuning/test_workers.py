@@ -16,8 +16,8 @@ import pytest
 import yaml
 from optuna.trial import TrialState
 
-from drillpinn.tuning.storage import open_storage
 from drillpinn.config import parse_params
+from drillpinn.tuning.storage import open_storage
 from drillpinn.tuning.study import MLFLOW_RUN_KEY, run_study
 
 ROOT = Path(__file__).resolve().parents[2]

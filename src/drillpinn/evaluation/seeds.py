@@ -1,0 +1,71 @@
+"""Headline metrics as mean ± std over training seeds (`drillpinn evaluate --seeds N`).
+
+Trains both estimators N times on the same dataset and split with `train.seed + i`, evaluates
+each run with the evaluate stage's code, and aggregates. Each seed's models and reports live in
+`<work_dir>/seed_<s>/`; the summary is written to `<work_dir>/seeds.json`.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from drillpinn import io as dio
+from drillpinn import tracking
+from drillpinn.config import Params
+
+HEADLINE = {
+    "dual_pinn": ("mu_k_rel_err", "mu_s_rel_err", "mu_k_err_std", "mu_s_err_std",
+                  "omega_rel_l2", "tau_rel_l2", "omega_mae", "tau_mae"),
+    "cnn": ("mu_k_rel_err", "mu_s_rel_err", "mu_k_err_std", "mu_s_err_std"),
+    "model_based": ("omega_rel_l2", "tau_rel_l2"),
+}
+
+
+def aggregate(runs: list[dict[str, Any]]) -> dict[str, dict[str, dict[str, float]]]:
+    """{estimator: {key: {"mean", "std", "n"}}} over per-seed metrics.json contents."""
+    out: dict[str, dict[str, dict[str, float]]] = {}
+    for name, keys in HEADLINE.items():
+        out[name] = {}
+        for key in keys:
+            values = np.array([r[name][key] for r in runs if key in r.get(name, {})])
+            if values.size:
+                out[name][key] = {"mean": float(values.mean()), "std": float(values.std()),
+                                  "n": int(values.size)}
+    return out
+
+
+def evaluate_seeds(params: Params, n_seeds: int, data_dir: Path, split_dir: Path,
+                   work_dir: Path, uri: str, progress: bool = True) -> dict[str, Any]:
+    """Train and evaluate `n_seeds` times; returns and writes the aggregate."""
+    from drillpinn.evaluation.evaluate import evaluate
+    from drillpinn.training.fit import fit
+
+    if n_seeds < 1:
+        raise ValueError(f"--seeds {n_seeds} must be at least 1")
+    runs = []
+    for i in range(n_seeds):
+        seed = params.train.seed + i
+        p = params.model_copy(update={"train": params.train.model_copy(update={"seed": seed})})
+        out = work_dir / f"seed_{seed}"
+        (out / "models").mkdir(parents=True, exist_ok=True)
+        with tracking.tracked_run(f"seeds/seed-{seed}", params={"train": p.train.model_dump()},
+                                  nested=True):
+            fit(p.train, p.simulate, data_dir, split_dir, out / "models", uri,
+                progress=progress, log_model=False)
+            runs.append(evaluate(p, data_dir, split_dir, out / "models", out / "reports"))
+    summary = {"seeds": [params.train.seed + i for i in range(n_seeds)],
+               "metrics": aggregate(runs)}
+    dio.write_json(work_dir / "seeds.json", summary)
+    return summary
+
+
+def format_summary(summary: dict[str, Any]) -> str:
+    """A plain-text table: estimator, metric, mean ± std."""
+    lines = [f"seeds: {summary['seeds']}"]
+    for name, block in summary["metrics"].items():
+        for key, s in block.items():
+            lines.append(f"{name:12s} {key:14s} {s['mean']:.4g} ± {s['std']:.2g}  (n={s['n']})")
+    return "\n".join(lines)
