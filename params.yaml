@@ -31,8 +31,8 @@ train:
   grad_clip: 1.0        # max gradient norm, 0 = off
   w_l2: 1.0             # L = w_l2 L_L2 + w_data L_D + w_pde L_PDE + w_bc L_BC
   w_data: 1.0
-  w_pde: 0.1
-  w_bc: 0.1
+  w_pde: 0.001         # the raw PDE residual of an untrained field is O(1e3-1e4) (wave fronts
+  w_bc: 0.01           # in a 100-s window): small weights keep it from drowning L_L2 and L_D
   balancing: none       # none | relobralo (adaptive weights on top of w_*)
   physics_to_param_net: true  # do state/physics losses back-propagate into network 1?
   n_data_points: 1024   # label points per well per step

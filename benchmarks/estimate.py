@@ -1,11 +1,11 @@
 """Per-window latency of `drillpinn estimate` on this CPU, against the model-based baseline.
 
 Times one 100-s window of a simulated well (L = 3000 m, μs = 0.5, μk = 0.3, wellB): resampling
-the record onto the model's grid, μ only (network 1), μ + the full field on the (t, x) grid
-(both networks, the label times × `--n-depths` depths), and the model-based state estimate of
-design.md decision 7 (the simulator re-run with the estimated μ and the window's motor torque,
-interpolated to the simulator's 100 Hz), all in the same run. Medians of `--repeats` calls after
-a warm-up (the simulator's numba kernel is compiled or loaded from its cache first).
+the record onto the model's grid; μ only (network 1); μ + the full field (both networks) on the
+label times × `--n-depths` depths and on a 1-s × `--n-depths` grid; and the model-based state
+estimate of design.md decision 7 (the simulator re-run with the estimated μ and the window's
+motor torque, interpolated to the simulator's 100 Hz, on the label grid), all in the same run.
+Medians of `--repeats` calls after a warm-up (the numba kernel is compiled or loaded first).
 
 Uses models/dual_pinn.ckpt (or `--model`) when it exists, else an untrained DualPINNModule of the
 default params.yaml architecture: latency does not depend on the weights.
@@ -77,9 +77,7 @@ def main() -> None:
     # One simulated well; its surface signals at the model's rate are the "measured" record.
     run = simulate(sim_params, well, LENGTH, MU_S, MU_K, params.simulate.rpm, duration)
     stride = round((run.t.size - 1) / (module.seq_len - 1))
-    record = est.surface_record(
-        run.t[::stride], run.omega_td[0, ::stride], run.tau_m[0, ::stride]
-    )
+    record = est.surface_record(run.t[::stride], run.omega_td[0, ::stride], run.tau_m[0, ::stride])
     window = est.select_window(record, module.seq_len, duration)
     field = est.estimate_window(module, window, LENGTH, args.n_depths)
     mu = feasible_mu(np.array([[field.mu_k, field.mu_s]]))[0]
@@ -103,6 +101,7 @@ def main() -> None:
         )
 
     n = args.repeats
+    coarse = round(duration) + 1
     # numba's parallel kernel resets the OpenMP thread count that torch shares: set it after
     torch.set_num_threads(threads)
     lat = {
@@ -110,8 +109,11 @@ def main() -> None:
             lambda: est.select_window(record, module.seq_len, duration), n
         ),
         "mu only": median_ms(lambda: est.estimate_window(module, window, LENGTH, None), n),
-        f"mu + field ({field.t.size} x {args.n_depths} grid)": median_ms(
+        f"mu + field ({field.t.size} x {args.n_depths} grid, label times)": median_ms(
             lambda: est.estimate_window(module, window, LENGTH, args.n_depths), n
+        ),
+        f"mu + field ({coarse} x {args.n_depths} grid, every 1 s)": median_ms(
+            lambda: est.estimate_window(module, window, LENGTH, args.n_depths, coarse), n
         ),
         "model-based baseline (re-simulation)": median_ms(baseline, max(3, n // 5)),
     }
@@ -123,9 +125,10 @@ def main() -> None:
     width = max(map(len, lat))
     for name, ms in lat.items():
         print(f"  {name:<{width}}  {ms:9.2f} ms")
-    field_ms = lat[f"mu + field ({field.t.size} x {args.n_depths} grid)"]
     base_ms = lat["model-based baseline (re-simulation)"]
-    print(f"  baseline / (mu + field) = {base_ms / field_ms:.1f}x")
+    for name, ms in lat.items():
+        if name.startswith("mu + field"):
+            print(f"  baseline / {name} = {base_ms / ms:.1f}x")
 
 
 if __name__ == "__main__":

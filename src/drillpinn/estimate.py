@@ -120,6 +120,11 @@ def _match_columns(shown: str, names: list[str]) -> dict[str, tuple[str, float]]
             unknown.append(name)
         else:
             chosen[role].append((name, COLUMNS[role][key]))
+    if len(names) == 1 and ";" in names[0]:
+        raise ValueError(
+            f"input file {shown!r} has a single column {names[0]!r}; separate the columns "
+            "with commas (and use a decimal point)"
+        )
     if unknown:
         raise ValueError(
             f"input file {shown!r} has unknown column(s) {unknown}; accepted columns: "
@@ -419,8 +424,13 @@ class Estimate:
         }
 
 
-def field_times(module) -> np.ndarray:
-    """Normalised times t/T of the field: the training label times, ending exactly at 1."""
+def field_times(module, n_times: int | None = None) -> np.ndarray:
+    """Normalised times t/T of the field: `n_times` even steps over the window, by default the
+    training label times; the last is exactly 1 (the end of the window)."""
+    if n_times is not None:
+        if n_times < 2:
+            raise ValueError(f"the field needs at least 2 times, got {n_times}")
+        return np.linspace(0.0, 1.0, n_times)
     t_hat = np.asarray(module.t_label.cpu(), dtype=np.float64)
     if t_hat.size == 0 or t_hat[-1] < 1.0 - 1e-6:
         t_hat = np.append(t_hat, 1.0)
@@ -428,13 +438,17 @@ def field_times(module) -> np.ndarray:
     return t_hat
 
 
-def estimate_window(module, window: Window, length: float, n_depths: int | None = 100) -> Estimate:
-    """(μk, μs), and with `n_depths` the field on (label times × n_depths depths from 0 to L).
+def estimate_window(
+    module, window: Window, length: float, n_depths: int | None = 100, n_times: int | None = None
+) -> Estimate:
+    """(μk, μs), and with `n_depths` the field on (times × n_depths depths from 0 to L).
 
     Args:
         module: a DualPINNModule in eval mode.
         window: the model's input (`select_window`); length: L [m].
         n_depths: depths of the field grid (2 … MAX_DEPTHS), or None for μ only.
+        n_times: times of the field grid over the window (default: the training label times,
+            every 0.2 s with the default params); evaluation cost is linear in the grid size.
     """
     import torch
 
@@ -453,7 +467,7 @@ def estimate_window(module, window: Window, length: float, n_depths: int | None 
             return Estimate(float(mu[0]), float(mu[1]))
         out = module.model(surface, scalars)
         mu = norm.mu_inverse(out.mu_hat.double())[0]
-        t_hat = field_times(module)
+        t_hat = field_times(module, n_times)
         n_t = t_hat.size
         # (n_t, n_depths, 2) time-major grid of normalised (t/T, x/L) -> (1, points, 2)
         coords = torch.stack(

@@ -291,6 +291,9 @@ def run_study(
     """
     import mlflow
 
+    for directory in (data_dir, split_dir):
+        if not Path(directory).is_dir():
+            raise FileNotFoundError(f"{directory} not found; run `dvc repro split` first")
     name = study_name or params.tune.study_name
     tracking.configure(uri, root)
     store = open_storage(storage, heartbeat_interval, grace_period, on_stale=close_stale_run)
@@ -305,8 +308,9 @@ def run_study(
             catch=_TRIAL_ERRORS,
             gc_after_trial=True,
         )
-        mlflow.log_metrics(summary(study))
-        if summary(study)["tune/n_complete"]:
+        counts = summary(study)
+        mlflow.log_metrics(counts)
+        if counts["tune/n_complete"]:
             mlflow.set_tag("best_trial", str(study.best_trial.number))
     return StudyResult(study, parent)
 
