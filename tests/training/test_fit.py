@@ -116,3 +116,25 @@ def test_resumed_run_matches_uninterrupted(shrunk_params, shrunk_data, tmp_path)
         for r in mlflow.search_runs(experiment_names=["drillpinn"], output_format="list")
     )
     assert statuses.count("FAILED") == 2 and statuses.count("FINISHED") == 2
+
+
+def test_relobralo_training_runs_and_reweights(shrunk_params, shrunk_data, tmp_path):
+    data, split = shrunk_data
+    cfg = shrunk_params.train.model_copy(update={"balancing": "relobralo"})
+    params = shrunk_params.model_copy(update={"train": cfg})
+    results, _ = _fit(
+        params,
+        data,
+        split,
+        tmp_path,
+        budget=FitBudget(max_epochs=2),
+        estimators=("dual_pinn",),
+        log_model=False,
+    )
+    assert np.isfinite(results["dual_pinn"]["val/score"])
+    history = pd.read_csv(tmp_path / "models" / "dual_pinn" / "history.csv")
+    train = history.dropna(subset=["train/loss_pde"])
+    # with fixed weights weighted/raw is w_pde at every step; ReLoBRaLo moves it
+    ratio = train["train/weighted_pde"] / train["train/loss_pde"]
+    assert ratio.iloc[0] == pytest.approx(cfg.w_pde)
+    assert not np.allclose(ratio.to_numpy(), cfg.w_pde)
