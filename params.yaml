@@ -67,8 +67,8 @@ tune:                   # Optuna sweep over train keys (docs/tuning.md); writes 
     lr: [1.0e-4, 3.0e-3]
     w_l2: [0.1, 10.0]   # the w_* are sampled only in trials with balancing = none
     w_data: [0.1, 10.0]
-    w_pde: [0.01, 1.0]
-    w_bc: [0.01, 1.0]
+    w_pde: [1.0e-4, 0.1]  # around the train defaults (the raw residuals are large)
+    w_bc: [1.0e-3, 1.0]
   int_range:            # [low, high], uniform integers
     n_layers: [1, 4]
   choices:              # categorical

@@ -5,7 +5,8 @@ the record onto the model's grid; μ only (network 1); μ + the full field (both
 label times × `--n-depths` depths and on a 1-s × `--n-depths` grid; and the model-based state
 estimate of design.md decision 7 (the simulator re-run with the estimated μ and the window's
 motor torque, interpolated to the simulator's 100 Hz, on the label grid), all in the same run.
-Medians of `--repeats` calls after a warm-up (the numba kernel is compiled or loaded first).
+Median and minimum of `--repeats` calls after a warm-up (the numba kernel is compiled or loaded
+first).
 
 Uses models/dual_pinn.ckpt (or `--model`) when it exists, else an untrained DualPINNModule of the
 default params.yaml architecture: latency does not depend on the weights.
@@ -16,6 +17,7 @@ default params.yaml architecture: latency does not depend on the weights.
 from __future__ import annotations
 
 import argparse
+import os
 import time
 from pathlib import Path
 
@@ -34,14 +36,21 @@ ROOT = Path(__file__).resolve().parents[1]
 LENGTH, MU_S, MU_K = 3000.0, 0.5, 0.3
 
 
-def median_ms(fn, repeats: int) -> float:
-    fn()  # warm-up
-    times = []
+def time_ms(fn, repeats: int) -> tuple[float, float, float]:
+    """(median wall, min wall, median CPU of this thread) of `fn` [ms] after one warm-up call.
+
+    On a shared machine the minimum wall time and the calling thread's CPU time are the better
+    estimates of the uncontended time; the CPU time counts all the work only with one torch
+    thread (the simulator's single-well run stays on the calling thread too).
+    """
+    fn()
+    wall, cpu = [], []
     for _ in range(repeats):
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.thread_time()
         fn()
-        times.append(time.perf_counter() - t0)
-    return 1e3 * float(np.median(times))
+        wall.append(time.perf_counter() - t0)
+        cpu.append(time.thread_time() - c0)
+    return 1e3 * float(np.median(wall)), 1e3 * float(np.min(wall)), 1e3 * float(np.median(cpu))
 
 
 def untrained_module(params) -> DualPINNModule:
@@ -105,17 +114,17 @@ def main() -> None:
     # numba's parallel kernel resets the OpenMP thread count that torch shares: set it after
     torch.set_num_threads(threads)
     lat = {
-        "resample (CSV record -> model grid)": median_ms(
+        "resample (CSV record -> model grid)": time_ms(
             lambda: est.select_window(record, module.seq_len, duration), n
         ),
-        "mu only": median_ms(lambda: est.estimate_window(module, window, LENGTH, None), n),
-        f"mu + field ({field.t.size} x {args.n_depths} grid, label times)": median_ms(
+        "mu only": time_ms(lambda: est.estimate_window(module, window, LENGTH, None), n),
+        f"mu + field ({field.t.size} x {args.n_depths} grid, label times)": time_ms(
             lambda: est.estimate_window(module, window, LENGTH, args.n_depths), n
         ),
-        f"mu + field ({coarse} x {args.n_depths} grid, every 1 s)": median_ms(
+        f"mu + field ({coarse} x {args.n_depths} grid, every 1 s)": time_ms(
             lambda: est.estimate_window(module, window, LENGTH, args.n_depths, coarse), n
         ),
-        "model-based baseline (re-simulation)": median_ms(baseline, max(3, n // 5)),
+        "model-based baseline (re-simulation)": time_ms(baseline, max(3, n // 5)),
     }
     print(f"model: {which}")
     print(
@@ -123,12 +132,15 @@ def main() -> None:
         f"median of {n} calls ({max(3, n // 5)} for the baseline)"
     )
     width = max(map(len, lat))
-    for name, ms in lat.items():
-        print(f"  {name:<{width}}  {ms:9.2f} ms")
-    base_ms = lat["model-based baseline (re-simulation)"]
-    for name, ms in lat.items():
+    print(f"  {'':<{width}}  {'median':>9}     {'min':>9}     {'CPU':>9}")
+    for name, (med, low, cpu) in lat.items():
+        print(f"  {name:<{width}}  {med:9.2f} ms  {low:9.2f} ms  {cpu:9.2f} ms")
+    base = lat["model-based baseline (re-simulation)"]
+    for name, value in lat.items():
         if name.startswith("mu + field"):
-            print(f"  baseline / {name} = {base_ms / ms:.1f}x")
+            ratios = ", ".join(f"{b / v:.1f}x" for b, v in zip(base, value, strict=True))
+            print(f"  baseline / {name}: {ratios} (median, min, CPU)")
+    print(f"  load average while measuring: {', '.join(f'{v:.2f}' for v in os.getloadavg())}")
 
 
 if __name__ == "__main__":

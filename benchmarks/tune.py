@@ -11,7 +11,10 @@ each running --trials trials, and prints the mean trial duration and the through
 (worker start-up excluded). Trials are not pruned here (the median pruner waits for
 tune.pruner_startup_trials finished trials), so a long sweep that prunes runs faster.
 
-    python benchmarks/tune.py [--trials 3] [--workers 1 2] [--work DIR]
+    python benchmarks/tune.py [--trials 3] [--workers 1 2] [--threads N] [--work DIR]
+
+Oversubscribed OpenMP threads spin: on a machine shared with other jobs, 2 threads a worker can
+be 10x slower than 1 (compare --threads 1).
 """
 
 from __future__ import annotations
@@ -63,7 +66,9 @@ def worker(args: argparse.Namespace) -> None:
     )
 
 
-def measure(work: Path, data: Path, split: Path, n_workers: int, trials: int) -> None:
+def measure(
+    work: Path, data: Path, split: Path, n_workers: int, trials: int, threads: int | None
+) -> None:
     import optuna
 
     from drillpinn.tuning.storage import open_storage
@@ -72,7 +77,7 @@ def measure(work: Path, data: Path, split: Path, n_workers: int, trials: int) ->
     run_dir.mkdir(parents=True, exist_ok=True)
     for stale in ("study.journal", "mlflow.db"):
         (run_dir / stale).unlink(missing_ok=True)
-    threads = max(1, (os.cpu_count() or 1) // n_workers)
+    threads = threads or max(1, (os.cpu_count() or 1) // n_workers)
     env = {**os.environ, "OMP_NUM_THREADS": str(threads)}
     cmd = [sys.executable, __file__, "--worker", "--trials", str(trials)]
     cmd += ["--data", str(data), "--split", str(split), "--run-dir", str(run_dir)]
@@ -85,6 +90,7 @@ def measure(work: Path, data: Path, split: Path, n_workers: int, trials: int) ->
     ]
     if any(p.wait() for p in procs):
         sys.exit(f"a worker failed; see {run_dir / 'workers.log'}")
+    load = os.getloadavg()[1]  # 5-min average: other jobs on this machine slow the trials
     study = optuna.load_study(
         study_name="benchmark", storage=open_storage(run_dir / "study.journal")
     )
@@ -95,7 +101,8 @@ def measure(work: Path, data: Path, split: Path, n_workers: int, trials: int) ->
     states = sorted({t.state.name for t in done})
     print(
         f"{n_workers} worker(s) x {threads} thread(s): {len(done)} trials ({', '.join(states)}), "
-        f"mean {statistics.mean(durations):.0f} s/trial, {rate:.0f} trials/hour"
+        f"mean {statistics.mean(durations):.0f} s/trial, {rate:.0f} trials/hour "
+        f"(load average {load:.1f})"
     )
 
 
@@ -103,6 +110,7 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--trials", type=int, default=3, help="trials per worker")
     parser.add_argument("--workers", type=int, nargs="+", default=[1, 2])
+    parser.add_argument("--threads", type=int, help="torch threads a worker (cores / workers)")
     parser.add_argument("--work", type=Path, help="dataset and stores (default: a temp dir)")
     parser.add_argument("--worker", action="store_true", help=argparse.SUPPRESS)
     for hidden in ("--data", "--split", "--run-dir"):
@@ -124,7 +132,7 @@ def main() -> None:
         work = args.work or Path(tmp)
         data, split = dataset(work, params)
         for n in args.workers:
-            measure(work, data, split, n, args.trials)
+            measure(work, data, split, n, args.trials, args.threads)
 
 
 if __name__ == "__main__":

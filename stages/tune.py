@@ -15,9 +15,7 @@ import os
 import sys
 from pathlib import Path
 
-from drillpinn import tracking
 from drillpinn.config import ConfigError, load_params
-from drillpinn.pipeline import DATA_DIR, SPLIT_DIR
 
 
 def _positive(kind):
@@ -57,28 +55,25 @@ def main(argv: list[str] | None = None) -> int:
     except ConfigError as err:
         print(f"tune: {err}", file=sys.stderr)
         return 2
-    from drillpinn.tuning.study import STORAGE_FILE, TUNING_DIR, run_study, summary, write_results
+    from drillpinn.tuning.study import NoCompletedTrial, summary, tune_project
 
-    root = tracking.project_root(work)
-    uri = tracking.tracking_uri(root, os.environ.get("MLFLOW_TRACKING_URI"))
     try:
-        result = run_study(
+        result, written = tune_project(
+            work,
             params,
-            work / DATA_DIR,
-            work / SPLIT_DIR,
-            root,
-            uri,
-            args.storage or root / STORAGE_FILE,
-            study_name=args.study_name,
-            n_trials=args.n_trials,
-            timeout=args.timeout,
-            heartbeat_interval=args.heartbeat,
-            grace_period=3 * args.heartbeat,
+            os.environ.get("MLFLOW_TRACKING_URI"),
+            args.storage,
+            args.study_name,
+            args.n_trials,
+            args.timeout,
+            args.heartbeat,
         )
-        written = write_results(result.study, work / TUNING_DIR)
     except (ValueError, FileNotFoundError) as err:
         print(f"tune: error: {err}", file=sys.stderr)
         return 2
+    except NoCompletedTrial as err:  # every trial so far was pruned or failed
+        print(f"tune: error: {err}", file=sys.stderr)
+        return 1
     for key, value in summary(result.study).items():
         print(f"  {key}: {value:.6g}")
     print("wrote " + ", ".join(str(p.relative_to(work)) for p in written))

@@ -285,6 +285,28 @@ def test_bad_model_file_is_refused(trained, tmp_path, capsys, case):
     _refused(argv, capsys, tmp_path, expected)
 
 
+def test_cnn_checkpoint_is_refused(trained, tmp_path, capsys):
+    import lightning
+    import torch
+
+    from drillpinn.training.module import CNNModule
+
+    hp = trained.module.hparams
+    cnn = CNNModule(hp["train"], hp["norm"], hp["seq_len"])
+    ckpt = tmp_path / "cnn.ckpt"
+    torch.save(
+        {
+            "state_dict": cnn.state_dict(),
+            "hyper_parameters": dict(cnn.hparams),
+            "pytorch-lightning_version": lightning.__version__,
+        },
+        ckpt,
+    )
+    csv = write_csv(tmp_path / "surface.csv", si_columns(trained))
+    argv = ["estimate", "-i", csv, "-L", 3000, "-m", ckpt, "-o", tmp_path / "e.json"]
+    _refused(argv, capsys, tmp_path, "is the CNN baseline, which estimates μ only")
+
+
 def test_unknown_registered_model_is_refused(trained, tmp_path, capsys, monkeypatch):
     monkeypatch.setenv("MLFLOW_TRACKING_URI", trained.uri)
     csv = write_csv(tmp_path / "surface.csv", si_columns(trained))
@@ -349,7 +371,8 @@ def test_mlflow_models_serve_answers_the_documented_request(trained, tmp_path):
     bin_dir = Path(sys.executable).parent  # mlflow starts `uvicorn` from PATH
     env = dict(os.environ, MLFLOW_TRACKING_URI=trained.uri)
     env["PATH"] = f"{bin_dir}{os.pathsep}{env['PATH']}"
-    cmd = [bin_dir / "mlflow", "models", "serve", "-m", LATEST, "--env-manager", "local", "-p", port]
+    cmd = [bin_dir / "mlflow", "models", "serve", "-m", LATEST, "--env-manager", "local"]
+    cmd += ["-p", port]
     # its own session, so that the uvicorn worker it starts is stopped with it
     with subprocess.Popen(
         [str(c) for c in cmd],

@@ -13,9 +13,10 @@ Exit status: 0 success, 2 invalid input (nothing written), 1 the computation its
 from __future__ import annotations
 
 import argparse
+import contextlib
 import math
 import sys
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterator, Sequence
 from pathlib import Path
 
 from drillpinn import __version__
@@ -330,6 +331,34 @@ def _register_estimate(subparsers: argparse._SubParsersAction) -> None:
 
 def run_estimate(args: argparse.Namespace) -> int:
     """Validate every input, estimate, then write the JSON, the npz and the plot."""
+    with _without_mlflow_type_hint_advice():
+        return _estimate(args)
+
+
+@contextlib.contextmanager
+def _without_mlflow_type_hint_advice() -> Iterator[None]:
+    """Drop MLflow's advice to type-hint `predict`, shown when serving.py is imported.
+
+    serving.EstimatorModel.predict has no type hints on purpose (see serving.py). MLflow emits
+    the advice under its own "once" filter, which no `warnings.filterwarnings` can override, so
+    the display hook skips that one message instead.
+    """
+    import warnings
+
+    show = warnings.showwarning
+
+    def filtered(message, *args, **kwargs):
+        if "Add type hints to the `predict` method" not in str(message):
+            show(message, *args, **kwargs)
+
+    warnings.showwarning = filtered
+    try:
+        yield
+    finally:
+        warnings.showwarning = show
+
+
+def _estimate(args: argparse.Namespace) -> int:
     import json
     import os
 
@@ -416,10 +445,96 @@ def run_estimate(args: argparse.Namespace) -> int:
 
 
 # ---------------------------------------------------------------------------------------------
+# tune
+
+
+def _positive_int(text: str) -> int:
+    """argparse type: a whole number >= 1."""
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a whole number") from None
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"{text!r} is not allowed; must be >= 1")
+    return value
+
+
+def _register_tune(subparsers: argparse._SubParsersAction) -> None:
+    p = subparsers.add_parser(
+        "tune",
+        help="run one worker of the Optuna sweep over loss weights and architecture",
+        description=(
+            "Run trials of the Optuna study that the `tune` section of params.yaml describes, "
+            "on data/sim and data/split of the current directory, each trial a nested MLflow "
+            "run; then write reports/tuning/best_params.yaml and trials.csv for the whole "
+            "study. Workers started on one storage share the study and a rerun continues it. "
+            "See docs/tuning.md."
+        ),
+    )
+    p.add_argument(
+        "--n-trials",
+        type=_positive_int,
+        metavar="N",
+        help="trials this worker runs (default: tune.n_trials)",
+    )
+    p.add_argument(
+        "--storage",
+        metavar="FILE|URL",
+        help="journal file, or a database URL such as sqlite:///optuna.db or "
+        "postgresql://user:pw@host/db (default: reports/tuning/study.journal at the project root)",
+    )
+    p.add_argument("--study-name", metavar="NAME", help="default: tune.study_name")
+    p.add_argument(
+        "--timeout", type=_finite_positive, metavar="S", help="start no trial after S seconds"
+    )
+    p.add_argument(
+        "--heartbeat",
+        type=_positive_int,
+        default=60,
+        metavar="S",
+        help="seconds between a running trial's heartbeats; a trial silent for 3 x S is "
+        "failed as its worker's (default: %(default)s)",
+    )
+    p.add_argument("--params", type=Path, default=Path("params.yaml"), help="default: %(default)s")
+    p.set_defaults(run=run_tune)
+
+
+def run_tune(args: argparse.Namespace) -> int:
+    """Load and validate params.yaml, run the worker, write the results."""
+    import os
+
+    from drillpinn.config import load_params
+    from drillpinn.tuning.study import NoCompletedTrial, summary, tune_project
+
+    params = load_params(args.params)
+    try:
+        result, written = tune_project(
+            Path.cwd(),
+            params,
+            os.environ.get("MLFLOW_TRACKING_URI"),
+            args.storage,
+            args.study_name,
+            args.n_trials,
+            args.timeout,
+            args.heartbeat,
+        )
+    except FileNotFoundError as err:
+        raise ValueError(str(err)) from None
+    except NoCompletedTrial as err:
+        raise CommandFailed(str(err)) from err
+    for key, value in summary(result.study).items():
+        print(f"  {key}: {value:.6g}")
+    for path in written:
+        print(f"wrote {path}", file=sys.stderr)
+    return 0
+
+
+# ---------------------------------------------------------------------------------------------
 
 COMMANDS: tuple[Callable[[argparse._SubParsersAction], None], ...] = (
     _register_simulate,
     _register_estimate,
+    _register_tune,
 )
 
 

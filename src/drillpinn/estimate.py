@@ -34,7 +34,10 @@ from drillpinn.sim.well import WellProfile, wellB
 MIN_RATE_HZ = 1.0
 MAX_DEPTHS = 10_000
 GAP_WARN_S = 1.0  # a step longer than this (and than 2 median steps) is a gap worth a warning
-EVAL_CHUNK = 65_536  # field points evaluated at once (bounds memory for many depths)
+# Field points evaluated at once. Small enough that the intermediates (points × 64 floats) are
+# recycled by the allocator: one 50 100-point call page-faults ~80 MB of fresh memory and took
+# 27 ms of CPU against 18 ms in chunks of 8192 (1 thread, 501 × 100 grid).
+EVAL_CHUNK = 8192
 RPM_TO_RAD_S = 2 * math.pi / 60
 
 # role -> {accepted column name (lower case): factor to SI}
@@ -105,7 +108,7 @@ def read_surface_csv(path: str | Path) -> SurfaceRecord:
         values["speed"],
         values["torque"],
         columns={role: column for role, (column, _) in chosen.items()},
-        source=shown,
+        source=f"input file {shown!r}",
     )
 
 

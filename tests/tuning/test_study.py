@@ -15,6 +15,7 @@ from drillpinn import tracking
 from drillpinn.config import apply_tuned
 from drillpinn.tuning.storage import HEARTBEAT_KEY, open_storage
 from drillpinn.tuning.study import (
+    NoCompletedTrial,
     close_stale_run,
     load_study,
     run_study,
@@ -97,7 +98,7 @@ def test_pruned_and_failed_trials_are_tagged(tiny_params, shrunk_data, tmp_path,
     assert "tune/score" not in runs["trial-1"].data.metrics
     assert runs["tune/drillpinn"].info.status == "FINISHED"
     assert mlflow.active_run() is None
-    with pytest.raises(ValueError, match="no trial of study 'drillpinn' has completed"):
+    with pytest.raises(NoCompletedTrial, match="no trial of study 'drillpinn' has completed"):
         write_results(result.study, tmp_path / "reports")
 
 

@@ -78,6 +78,10 @@ _OPERATIONAL = {
 _TRIAL_ERRORS = (ArithmeticError, RuntimeError, ValueError)
 
 
+class NoCompletedTrial(RuntimeError):
+    """The study has no COMPLETE trial yet: there is no best configuration to write."""
+
+
 @dataclass(frozen=True)
 class StudyResult:
     study: optuna.Study
@@ -353,13 +357,13 @@ def write_results(study: optuna.Study, out_dir: Path) -> tuple[Path, Path]:
     """best_params.yaml (a `train:` mapping for `config.apply_tuned`) and trials.csv.
 
     Raises:
-        ValueError: no trial of the study has completed yet (nothing to promote).
+        NoCompletedTrial: no trial of the study has completed yet (nothing to promote).
     """
     import yaml
 
     done = [t for t in study.get_trials(deepcopy=False) if t.state == TrialState.COMPLETE]
     if not done:
-        raise ValueError(f"no trial of study {study.study_name!r} has completed yet")
+        raise NoCompletedTrial(f"no trial of study {study.study_name!r} has completed yet")
     best = study.best_trial
     out_dir.mkdir(parents=True, exist_ok=True)
     best_path, trials_path = out_dir / BEST_FILE.name, out_dir / TRIALS_FILE.name
@@ -385,3 +389,38 @@ def write_results(study: optuna.Study, out_dir: Path) -> tuple[Path, Path]:
     writer.writerows(rows)
     dio.write_text(trials_path, buf.getvalue())
     return best_path, trials_path
+
+
+def tune_project(
+    work: Path,
+    params: Params,
+    uri_override: str | None = None,
+    storage: str | Path | None = None,
+    study_name: str | None = None,
+    n_trials: int | None = None,
+    timeout: float | None = None,
+    heartbeat_interval: int = HEARTBEAT_INTERVAL_S,
+) -> tuple[StudyResult, tuple[Path, Path]]:
+    """One worker in project directory `work` (the tune stage and `drillpinn tune`).
+
+    Data from `work/data/{sim,split}`; study in `storage` or `<project root>/STORAGE_FILE`;
+    MLflow at `uri_override` or the project's store; results written to `work/TUNING_DIR`.
+    The grace period for dead workers' trials is 3 × `heartbeat_interval`.
+    """
+    from drillpinn.pipeline import DATA_DIR, SPLIT_DIR
+
+    root = tracking.project_root(work)
+    result = run_study(
+        params,
+        work / DATA_DIR,
+        work / SPLIT_DIR,
+        root,
+        tracking.tracking_uri(root, uri_override),
+        storage or root / STORAGE_FILE,
+        study_name=study_name,
+        n_trials=n_trials,
+        timeout=timeout,
+        heartbeat_interval=heartbeat_interval,
+        grace_period=3 * heartbeat_interval,
+    )
+    return result, write_results(result.study, work / TUNING_DIR)

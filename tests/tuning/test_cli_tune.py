@@ -1,0 +1,72 @@
+"""`drillpinn tune`: one worker of the study from the command line."""
+
+from __future__ import annotations
+
+import csv
+
+import pytest
+import yaml
+
+from drillpinn.cli import main
+
+
+@pytest.mark.parametrize(
+    ("argv", "expected"),
+    [
+        (["--n-trials", "0"], "--n-trials: '0' is not allowed"),
+        (["--n-trials", "x"], "--n-trials: 'x' is not a whole number"),
+        (["--timeout", "-5"], "--timeout: '-5' is not allowed"),
+        (["--heartbeat", "0"], "--heartbeat: '0' is not allowed"),
+    ],
+)
+def test_bad_arguments_exit_2(argv, expected, capsys):
+    with pytest.raises(SystemExit) as err:
+        main(["tune", *argv])
+    assert err.value.code == 2
+    assert expected in capsys.readouterr().err
+
+
+def test_bad_params_exit_2(tiny_raw, tmp_path, monkeypatch, capsys):
+    raw = {**tiny_raw, "tune": {**tiny_raw["tune"], "log_uniform": {"lr": [1e-2, 1e-3]}}}
+    (tmp_path / "params.yaml").write_text(yaml.safe_dump(raw))
+    monkeypatch.chdir(tmp_path)
+    assert main(["tune"]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("drillpinn: error: ") and "tune.log_uniform.lr: low = 0.01" in err
+
+
+def test_missing_data_exit_2(tiny_raw, tmp_path, monkeypatch, capsys):
+    (tmp_path / "params.yaml").write_text(yaml.safe_dump(tiny_raw))
+    (tmp_path / "dvc.yaml").write_text("stages: {}\n")
+    monkeypatch.chdir(tmp_path)
+    assert main(["tune", "--storage", str(tmp_path / "s.journal")]) == 2
+    assert "data/sim not found; run `dvc repro split` first" in capsys.readouterr().err
+
+
+@pytest.mark.slow
+def test_tune_runs_a_trial_and_writes_results(
+    tiny_raw, shrunk_data, tmp_path, monkeypatch, mlflow_uri, capsys
+):
+    (tmp_path / "params.yaml").write_text(yaml.safe_dump(tiny_raw))
+    (tmp_path / "dvc.yaml").write_text("stages: {}\n")
+    (tmp_path / "data").symlink_to(shrunk_data[0].parent)
+    monkeypatch.chdir(tmp_path)
+    monkeypatch.setenv("MLFLOW_TRACKING_URI", mlflow_uri)
+    storage = f"sqlite:///{tmp_path / 'optuna.db'}"  # any database URL Optuna supports
+    argv = [
+        "tune",
+        "--n-trials",
+        "1",
+        "--storage",
+        storage,
+        "--study-name",
+        "cli",
+        "--timeout",
+        "600",
+    ]
+    assert main(argv) == 0
+    assert "tune/n_complete: 1" in capsys.readouterr().out
+    best = yaml.safe_load((tmp_path / "reports" / "tuning" / "best_params.yaml").read_text())
+    assert best["study"]["name"] == "cli" and set(best["train"]) <= set(tiny_raw["train"])
+    rows = list(csv.DictReader((tmp_path / "reports" / "tuning" / "trials.csv").open()))
+    assert [(r["number"], r["state"]) for r in rows] == [("0", "COMPLETE")]
