@@ -530,9 +530,79 @@ def run_tune(args: argparse.Namespace) -> int:
 
 
 # ---------------------------------------------------------------------------------------------
+# pipeline stages outside DVC: split, train, evaluate (same code as stages/*.py)
+
+
+def _register_stages(subparsers: argparse._SubParsersAction) -> None:
+    p = subparsers.add_parser(
+        "split", help="split data/sim into train/validation wells (the `split` stage, no DVC)"
+    )
+    p.set_defaults(run=lambda args: _run_stage("split"))
+    p = subparsers.add_parser(
+        "train",
+        help="train the dual PINN and the CNN (the `train` stage, no DVC)",
+        description="Train both estimators on data/sim + data/split of the current directory "
+        "with params.yaml. An interrupted run continues from models/<estimator>/last.ckpt.",
+    )
+    p.add_argument(
+        "--resume",
+        action=argparse.BooleanOptionalAction,
+        default=True,
+        help="continue an interrupted run from its last checkpoint (default: yes)",
+    )
+    p.set_defaults(run=lambda args: _run_stage("train", resume=args.resume))
+    p = subparsers.add_parser(
+        "evaluate",
+        help="compare the estimators on the validation wells (the `evaluate` stage, no DVC)",
+        description="Without --seeds: evaluate models/ into reports/. With --seeds N: train "
+        "both estimators N times (seeds train.seed … train.seed+N−1) and report the headline "
+        "metrics as mean ± std in reports/seeds/seeds.json.",
+    )
+    p.add_argument(
+        "--seeds", type=_positive_int, metavar="N", help="train and evaluate N times and aggregate"
+    )
+    p.set_defaults(run=run_evaluate_cmd)
+
+
+def _run_stage(stage: str, resume: bool = True) -> int:
+    import os
+
+    from drillpinn.pipeline import run_stage
+
+    metrics = run_stage(stage, Path.cwd(), os.environ.get("MLFLOW_TRACKING_URI"), resume=resume)
+    for key, value in sorted(metrics.items()):
+        print(f"  {key}: {value}")
+    return 0
+
+
+def run_evaluate_cmd(args: argparse.Namespace) -> int:
+    if args.seeds is None:
+        return _run_stage("evaluate")
+    import os
+
+    from drillpinn import tracking
+    from drillpinn.config import load_params
+    from drillpinn.evaluation.seeds import evaluate_seeds, format_summary
+    from drillpinn.pipeline import DATA_DIR, REPORTS_DIR, SPLIT_DIR
+
+    work = Path.cwd()
+    params = load_params(work / "params.yaml")
+    root = tracking.project_root(work)
+    uri = tracking.tracking_uri(root, os.environ.get("MLFLOW_TRACKING_URI"))
+    tracking.configure(uri, root)
+    with tracking.tracked_run("evaluate/seeds", params={"seeds": args.seeds}):
+        summary = evaluate_seeds(
+            params, args.seeds, work / DATA_DIR, work / SPLIT_DIR, work / REPORTS_DIR / "seeds", uri
+        )
+    print(format_summary(summary))
+    return 0
+
+
+# ---------------------------------------------------------------------------------------------
 
 COMMANDS: tuple[Callable[[argparse._SubParsersAction], None], ...] = (
     _register_simulate,
+    _register_stages,
     _register_estimate,
     _register_tune,
 )

@@ -157,3 +157,71 @@ def run_evaluate(
     flat["n_val"] = metrics["n_val"]
     flat["evaluate_s"] = round(time.perf_counter() - t0, 3)
     return flat
+
+
+MODELS_DIR = Path("models")
+MAIN_STAGES = ("simulate", "split", "train", "evaluate")
+
+
+def run_stage(
+    stage: str, work: Path, uri_override: str | None = None, resume: bool = True
+) -> dict[str, float]:
+    """Run one DVC stage of the project at `work` (its params.yaml, its data/models/reports),
+    tracked in MLflow; what `stages/<stage>.py` and `drillpinn <stage>` both call.
+
+    Raises ConfigError for invalid params (before any work) and ValueError/FileNotFoundError
+    for missing or bad inputs.
+    """
+    from drillpinn.config import load_params
+
+    if stage not in MAIN_STAGES:
+        raise ValueError(f"unknown stage {stage!r}; allowed: {', '.join(MAIN_STAGES)}")
+    params = load_params(work / "params.yaml")
+    root = tracking.project_root(work)
+    uri = tracking.tracking_uri(root, uri_override)
+    data, split = work / DATA_DIR, work / SPLIT_DIR
+    section = getattr(params, stage).model_dump()
+    with tracked_stage(stage, section, root, uri, data) as metrics:
+        if stage == "simulate":
+            metrics.update(run_simulate(params.simulate, data))
+        elif stage == "split":
+            metrics.update(run_split(params.split, data, split))
+        elif stage == "train":
+            metrics.update(run_train(params, data, split, work / MODELS_DIR, uri, resume=resume))
+        else:
+            metrics.update(run_evaluate(params, data, split, work / MODELS_DIR, work / REPORTS_DIR))
+    return metrics
+
+
+def stage_script(stage: str, argv: list[str] | None = None) -> int:
+    """`main()` of stages/<stage>.py: run it in the current directory, print its figures."""
+    import argparse
+    import os
+    import sys
+
+    from drillpinn.config import ConfigError
+
+    parser = argparse.ArgumentParser(
+        prog=f"stages/{stage}.py", description=f"DVC stage `{stage}` (see dvc.yaml)"
+    )
+    if stage == "train":
+        parser.add_argument(
+            "--no-resume", action="store_true", help="ignore the checkpoints of an interrupted run"
+        )
+    args = parser.parse_args(argv)
+    try:
+        metrics = run_stage(
+            stage,
+            Path.cwd(),
+            os.environ.get("MLFLOW_TRACKING_URI"),
+            resume=not getattr(args, "no_resume", False),
+        )
+    except (ConfigError, ValueError, FileNotFoundError) as err:
+        print(f"{stage}: error: {err}", file=sys.stderr)
+        return 2
+    if stage == "evaluate":
+        print((Path.cwd() / REPORTS_DIR / "report.md").read_text().split("## Figures")[0])
+    else:
+        for key, value in sorted(metrics.items()):
+            print(f"  {key}: {value:.6g}" if isinstance(value, float) else f"  {key}: {value}")
+    return 0
