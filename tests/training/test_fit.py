@@ -138,3 +138,30 @@ def test_relobralo_training_runs_and_reweights(shrunk_params, shrunk_data, tmp_p
     ratio = train["train/weighted_pde"] / train["train/loss_pde"]
     assert ratio.iloc[0] == pytest.approx(cfg.w_pde)
     assert not np.allclose(ratio.to_numpy(), cfg.w_pde)
+
+
+def test_cosine_schedule_decays_the_learning_rate(shrunk_params, shrunk_data, tmp_path):
+    data, split = shrunk_data
+    cfg = shrunk_params.train.model_copy(update={"lr_schedule": "cosine"})
+    params = shrunk_params.model_copy(update={"train": cfg})
+    _, uri = _fit(
+        params,
+        data,
+        split,
+        tmp_path,
+        budget=FitBudget(max_epochs=2),
+        estimators=("cnn",),
+        log_model=False,
+    )
+    mlflow.set_tracking_uri(uri)
+    (run,) = mlflow.search_runs(
+        experiment_names=["drillpinn"],
+        output_format="list",
+        filter_string="attributes.run_name = 'train/cnn'",
+    )
+    lrs = [
+        m.value for m in mlflow.MlflowClient(uri).get_metric_history(run.info.run_id, "lr-AdamW")
+    ]
+    assert lrs[0] == pytest.approx(cfg.lr) and len(lrs) >= 3
+    assert all(b < a for a, b in zip(lrs, lrs[1:], strict=False))
+    assert lrs[-1] >= cfg.lr / 100

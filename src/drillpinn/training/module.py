@@ -80,7 +80,15 @@ class _EstimatorModule(pl.LightningModule):
     def configure_optimizers(self):
         cfg = self.train_cfg
         cls = torch.optim.AdamW if cfg["optimizer"] == "adamw" else torch.optim.Adam
-        return cls(self.parameters(), lr=cfg["lr"], weight_decay=cfg["weight_decay"])
+        opt = cls(self.parameters(), lr=cfg["lr"], weight_decay=cfg["weight_decay"])
+        if cfg.get("lr_schedule", "constant") == "constant":
+            return opt
+        # The paper gives an *initial* learning rate; a cosine decay to lr/100 over the run
+        # (per step) settles the estimates instead of leaving them at a noisy last step.
+        steps = max(1, int(self.trainer.estimated_stepping_batches))
+        sched = torch.optim.lr_scheduler.CosineAnnealingLR(opt, T_max=steps,
+                                                           eta_min=cfg["lr"] / 100)
+        return {"optimizer": opt, "lr_scheduler": {"scheduler": sched, "interval": "step"}}
 
     def predict_mu(self, surface: Tensor, scalars: Tensor) -> Tensor:
         """Physical (μk, μs) (batch, 2) from normalised inputs."""
