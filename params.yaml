@@ -28,6 +28,7 @@ train:
   lr: 0.001
   weight_decay: 0.01
   optimizer: adamw      # adamw | adam
+  lr_schedule: cosine   # constant | cosine (decay to lr/100; the paper gives an initial lr)
   grad_clip: 1.0        # max gradient norm, 0 = off
   w_l2: 1.0             # L = w_l2 L_L2 + w_data L_D + w_pde L_PDE + w_bc L_BC
   w_data: 1.0

@@ -1,6 +1,6 @@
 """DVC stage `train`: data/sim + data/split → models/ (dual PINN and CNN checkpoints).
 
-A killed run is resumed from models/<estimator>/last.ckpt by the next `dvc repro` (the outs are
+A killed run is resumed from models/<estimator>/latest.ckpt by the next `dvc repro` (the outs are
 `persist: true`); `--no-resume` starts afresh."""
 
 import sys

@@ -542,7 +542,7 @@ def _register_stages(subparsers: argparse._SubParsersAction) -> None:
         "train",
         help="train the dual PINN and the CNN (the `train` stage, no DVC)",
         description="Train both estimators on data/sim + data/split of the current directory "
-        "with params.yaml. An interrupted run continues from models/<estimator>/last.ckpt.",
+        "with params.yaml. An interrupted run continues from models/<estimator>/latest.ckpt.",
     )
     p.add_argument(
         "--resume",

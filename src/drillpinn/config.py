@@ -119,7 +119,7 @@ class TrainConfig(Section):
     lr: PositiveFloat
     weight_decay: float = Field(ge=0)
     optimizer: Literal["adamw", "adam"]
-    lr_schedule: Literal["constant", "cosine"] = "constant"
+    lr_schedule: Literal["constant", "cosine"]
     grad_clip: float = Field(ge=0, description="0 disables clipping")
     # loss weights L = w_l2·L_L2 + w_data·L_D + w_pde·L_PDE + w_bc·L_BC
     w_l2: float = Field(ge=0)

@@ -6,6 +6,7 @@ import mlflow
 import numpy as np
 import pandas as pd
 import pytest
+import torch
 from lightning.pytorch.callbacks import Callback
 
 from drillpinn import tracking
@@ -103,10 +104,14 @@ def test_resumed_run_matches_uninterrupted(shrunk_params, shrunk_data, tmp_path)
     full, _ = _fit(shrunk_params, data, split, tmp_path / "a", **kw)
     with pytest.raises(RuntimeError, match="killed"):
         _fit(shrunk_params, data, split, tmp_path / "b", extra_callbacks=[_Crash()], **kw)
-    assert (tmp_path / "b" / "models" / "dual_pinn" / "last.ckpt").is_file()
+    assert (tmp_path / "b" / "models" / "dual_pinn" / "latest.ckpt").is_file()
     assert not (tmp_path / "b" / "models" / "dual_pinn.ckpt").exists()
     resumed, uri = _fit(shrunk_params, data, split, tmp_path / "b", **kw)
     assert resumed["dual_pinn"] == full["dual_pinn"]
+    # the final weights are the last epoch's, not the best-scoring epoch's
+    for run in ("a", "b"):
+        final = torch.load(tmp_path / run / "models" / "dual_pinn.ckpt", weights_only=False)
+        assert (final["epoch"], final["global_step"]) == (2, 6)
     h_full = pd.read_csv(tmp_path / "a" / "models" / "dual_pinn" / "history.csv")
     h_resumed = pd.read_csv(tmp_path / "b" / "models" / "dual_pinn" / "history.csv")
     pd.testing.assert_frame_equal(h_resumed[h_full.columns], h_full)

@@ -2,7 +2,7 @@
 
 Each estimator trains in its own nested MLflow run (`train/dual_pinn`, `train/cnn`) under the
 stage's run, with a checkpoint every epoch in `models/<name>/`. A run that was killed is
-resumed from `models/<name>/last.ckpt` when the fingerprint of its config and data matches
+resumed from `models/<name>/latest.ckpt` when the fingerprint of its config and data matches
 (`models/<name>/state.json`); a changed config starts afresh. The final weights are copied
 atomically to `models/<name>.ckpt` only when training completes.
 """
@@ -23,6 +23,7 @@ from drillpinn import tracking
 from drillpinn.config import SimulateConfig, TrainConfig
 
 ESTIMATORS = ("dual_pinn", "cnn")
+LATEST = "latest"  # models/<name>/latest.ckpt: the end of the last completed epoch
 # The train stage registers the dual PINN under this name; `models:/<name>@latest` (MLflow's
 # reserved alias, always the newest version) is what `drillpinn estimate` and serving load.
 REGISTERED_MODEL = "drillpinn-dual-pinn"
@@ -46,12 +47,12 @@ def fingerprint(cfg: dict[str, Any], data_hash: str, budget: FitBudget) -> str:
 
 
 def _resume_path(ckpt_dir: Path, fp: str, resume: bool) -> Path | None:
-    """last.ckpt of an unfinished run with the same fingerprint, else None (dir cleared)."""
+    """latest.ckpt of an unfinished run with the same fingerprint, else None (dir cleared)."""
     state_file = ckpt_dir / "state.json"
-    if resume and state_file.is_file() and (ckpt_dir / "last.ckpt").is_file():
+    if resume and state_file.is_file() and (ckpt_dir / f"{LATEST}.ckpt").is_file():
         state = json.loads(state_file.read_text())
         if state.get("fingerprint") == fp and not state.get("complete"):
-            return ckpt_dir / "last.ckpt"
+            return ckpt_dir / f"{LATEST}.ckpt"
     if ckpt_dir.exists():
         shutil.rmtree(ckpt_dir)
     ckpt_dir.mkdir(parents=True)
@@ -158,15 +159,15 @@ def fit(
             else _active_run(*run_args)
         ) as run:
             logger = MLFlowLogger(tracking_uri=uri, run_id=run.info.run_id)
-            ckpt = ModelCheckpoint(
-                dirpath=ckpt_dir,
-                filename="best",
-                monitor="val/score",
-                mode="min",
-                save_top_k=1,
-                save_last=True,
-                every_n_epochs=1,
-            )
+            # Two checkpoints: `latest` after every epoch (resume point and final weights) and
+            # `best` by val/score (logged for inspection only: the final model is never picked
+            # on the validation wells). ModelCheckpoint's own save_last only copies the
+            # checkpoint when the monitored score improves, which would resume from the best
+            # epoch instead of the latest.
+            latest = ModelCheckpoint(dirpath=ckpt_dir, filename=LATEST, save_top_k=1,
+                                     every_n_epochs=1, enable_version_counter=False)
+            ckpt = ModelCheckpoint(dirpath=ckpt_dir, filename="best", monitor="val/score",
+                                   mode="min", save_top_k=1, enable_version_counter=False)
             trainer = pl.Trainer(
                 max_epochs=budget.max_epochs or cfg.epochs,
                 limit_train_batches=budget.limit_train_batches,
@@ -178,6 +179,7 @@ def fit(
                 deterministic=True,
                 logger=logger,
                 callbacks=[
+                    latest,
                     ckpt,
                     LearningRateMonitor(),
                     LossHistory(ckpt_dir / "history.csv"),
@@ -196,7 +198,7 @@ def fit(
             }
             final = models_dir / f"{name}.ckpt"
             with dio.atomic_open(final) as fh:
-                fh.write((ckpt_dir / "last.ckpt").read_bytes())
+                fh.write((ckpt_dir / f"{LATEST}.ckpt").read_bytes())
             dio.write_json(ckpt_dir / "state.json", {"fingerprint": fp, "complete": True})
             if ckpt.best_model_path:
                 mlflow.log_artifact(ckpt.best_model_path, artifact_path="checkpoints")
