@@ -3,15 +3,18 @@
 Uses the real params.yaml (its `train` base and `tune` space and budget: tune.max_epochs epochs
 on tune.max_wells train wells) on a dataset of the default shape with just the wells a trial
 touches (simulated once into --work, ~2 min). For each worker count W it starts W worker
-processes on one fresh journal storage and MLflow store, each with OMP_NUM_THREADS = cores / W,
-each running --trials trials, and prints the mean trial duration and the throughput
+processes on one fresh journal storage and MLflow store, each with OMP_NUM_THREADS = cores / W
+(or --threads), that together run --trials trials, and prints the mean trial duration and the
+throughput
 
     trials/hour = finished trials / (last trial end − first trial start) × 3600
 
-(worker start-up excluded). Trials are not pruned here (the median pruner waits for
-tune.pruner_startup_trials finished trials), so a long sweep that prunes runs faster.
+(worker start-up excluded). Every measurement runs the same configurations: a trial's draw
+depends only on the seed and its number while TPE is in its random start-up phase. Trials are
+not pruned here (the median pruner waits for tune.pruner_startup_trials finished trials), so a
+long sweep that prunes runs faster.
 
-    python benchmarks/tune.py [--trials 3] [--workers 1 2] [--threads N] [--work DIR]
+    python benchmarks/tune.py [--trials 4] [--workers 1 2] [--threads N] [--work DIR]
 
 Oversubscribed OpenMP threads spin: on a machine shared with other jobs, 2 threads a worker can
 be 10x slower than 1 (compare --threads 1).
@@ -79,7 +82,9 @@ def measure(
         (run_dir / stale).unlink(missing_ok=True)
     threads = threads or max(1, (os.cpu_count() or 1) // n_workers)
     env = {**os.environ, "OMP_NUM_THREADS": str(threads)}
-    cmd = [sys.executable, __file__, "--worker", "--trials", str(trials)]
+    if trials % n_workers:
+        sys.exit(f"--trials {trials} must be a multiple of every worker count ({n_workers})")
+    cmd = [sys.executable, __file__, "--worker", "--trials", str(trials // n_workers)]
     cmd += ["--data", str(data), "--split", str(split), "--run-dir", str(run_dir)]
     log = (run_dir / "workers.log").open("w")
     procs = [subprocess.Popen(cmd, env=env, stdout=log, stderr=subprocess.STDOUT)]
@@ -108,7 +113,7 @@ def measure(
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    parser.add_argument("--trials", type=int, default=3, help="trials per worker")
+    parser.add_argument("--trials", type=int, default=4, help="trials per measurement")
     parser.add_argument("--workers", type=int, nargs="+", default=[1, 2])
     parser.add_argument("--threads", type=int, help="torch threads a worker (cores / workers)")
     parser.add_argument("--work", type=Path, help="dataset and stores (default: a temp dir)")

@@ -80,6 +80,7 @@ def test_study_tracks_every_trial_and_a_rerun_continues(
     assert len(_runs(uri)) == 5  # still one parent run
 
 
+@pytest.mark.slow
 def test_pruned_and_failed_trials_are_tagged(tiny_params, shrunk_data, tmp_path, mlflow_uri):
     class PruneOrExplode(optuna.pruners.BasePruner):
         def prune(self, study, trial):

@@ -36,7 +36,9 @@ def project(tiny_raw, shrunk_data, tmp_path, mlflow_uri) -> Path:
 
 
 def _worker(project: Path, uri: str, *args: str) -> subprocess.Popen:
-    env = {**os.environ, "MLFLOW_TRACKING_URI": uri, "OMP_NUM_THREADS": "1"}
+    scratch = project.parent / "scratch"  # a killed worker's trial directory stays here
+    scratch.mkdir(exist_ok=True)
+    env = {**os.environ, "MLFLOW_TRACKING_URI": uri, "OMP_NUM_THREADS": "1", "TMPDIR": str(scratch)}
     return subprocess.Popen(
         [sys.executable, str(ROOT / "stages" / "tune.py"), *args],
         cwd=project,
