@@ -102,8 +102,10 @@ def test_evaluate_writes_every_key_and_figure(shrunk_params, shrunk_data, tmp_pa
 def test_seed_aggregate_by_hand():
     from drillpinn.evaluation.seeds import aggregate
 
-    runs = [{"dual_pinn": {"mu_k_rel_err": 0.02}, "cnn": {"mu_k_rel_err": 0.05}},
-            {"dual_pinn": {"mu_k_rel_err": 0.04}, "cnn": {"mu_k_rel_err": 0.07}}]
+    runs = [
+        {"dual_pinn": {"mu_k_rel_err": 0.02}, "cnn": {"mu_k_rel_err": 0.05}},
+        {"dual_pinn": {"mu_k_rel_err": 0.04}, "cnn": {"mu_k_rel_err": 0.07}},
+    ]
     out = aggregate(runs)
     assert out["dual_pinn"]["mu_k_rel_err"] == pytest.approx({"mean": 0.03, "std": 0.01, "n": 2})
     assert "mu_s_rel_err" not in out["dual_pinn"] and out["model_based"] == {}
@@ -117,8 +119,9 @@ def test_evaluate_two_seeds_on_shrunk_pipeline(shrunk_params, shrunk_data, tmp_p
     uri = f"sqlite:///{tmp_path / 'mlflow.db'}"
     tracking.configure(uri, tmp_path)
     with tracking.tracked_run("seeds"):
-        summary = evaluate_seeds(shrunk_params, 2, data, split, tmp_path / "seeds", uri,
-                                 progress=False)
+        summary = evaluate_seeds(
+            shrunk_params, 2, data, split, tmp_path / "seeds", uri, progress=False
+        )
     assert summary["seeds"] == [shrunk_params.train.seed, shrunk_params.train.seed + 1]
     stat = summary["metrics"]["dual_pinn"]["mu_k_rel_err"]
     assert stat["n"] == 2 and stat["std"] > 0  # two seeds, two different models

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import itertools
+
 import mlflow
 import numpy as np
 import pandas as pd
@@ -168,5 +170,5 @@ def test_cosine_schedule_decays_the_learning_rate(shrunk_params, shrunk_data, tm
         m.value for m in mlflow.MlflowClient(uri).get_metric_history(run.info.run_id, "lr-AdamW")
     ]
     assert lrs[0] == pytest.approx(cfg.lr) and len(lrs) >= 3
-    assert all(b < a for a, b in zip(lrs, lrs[1:], strict=False))
+    assert all(b < a for a, b in itertools.pairwise(lrs))
     assert lrs[-1] >= cfg.lr / 100

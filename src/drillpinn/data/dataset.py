@@ -129,8 +129,15 @@ def generate(
         "channels": ["omega_td_rad_per_s", "tau_m_Nm"],
     }
     return Dataset(
-        manifest, surface, res.t[::stride].copy(), res.tau_m, t_label, depths, res.omega,
-        res.tau, meta
+        manifest,
+        surface,
+        res.t[::stride].copy(),
+        res.tau_m,
+        t_label,
+        depths,
+        res.omega,
+        res.tau,
+        meta,
     )
 
 

@@ -61,6 +61,7 @@ def example_wells(val: list[int], stuck: np.ndarray, n: int) -> list[int]:
     return sorted(set(picks))
 
 
+@torch.no_grad()
 def evaluate(
     params: Params,
     data_dir: Path,

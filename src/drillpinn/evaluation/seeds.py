@@ -17,8 +17,16 @@ from drillpinn import tracking
 from drillpinn.config import Params
 
 HEADLINE = {
-    "dual_pinn": ("mu_k_rel_err", "mu_s_rel_err", "mu_k_err_std", "mu_s_err_std",
-                  "omega_rel_l2", "tau_rel_l2", "omega_mae", "tau_mae"),
+    "dual_pinn": (
+        "mu_k_rel_err",
+        "mu_s_rel_err",
+        "mu_k_err_std",
+        "mu_s_err_std",
+        "omega_rel_l2",
+        "tau_rel_l2",
+        "omega_mae",
+        "tau_mae",
+    ),
     "cnn": ("mu_k_rel_err", "mu_s_rel_err", "mu_k_err_std", "mu_s_err_std"),
     "model_based": ("omega_rel_l2", "tau_rel_l2"),
 }
@@ -32,13 +40,23 @@ def aggregate(runs: list[dict[str, Any]]) -> dict[str, dict[str, dict[str, float
         for key in keys:
             values = np.array([r[name][key] for r in runs if key in r.get(name, {})])
             if values.size:
-                out[name][key] = {"mean": float(values.mean()), "std": float(values.std()),
-                                  "n": int(values.size)}
+                out[name][key] = {
+                    "mean": float(values.mean()),
+                    "std": float(values.std()),
+                    "n": int(values.size),
+                }
     return out
 
 
-def evaluate_seeds(params: Params, n_seeds: int, data_dir: Path, split_dir: Path,
-                   work_dir: Path, uri: str, progress: bool = True) -> dict[str, Any]:
+def evaluate_seeds(
+    params: Params,
+    n_seeds: int,
+    data_dir: Path,
+    split_dir: Path,
+    work_dir: Path,
+    uri: str,
+    progress: bool = True,
+) -> dict[str, Any]:
     """Train and evaluate `n_seeds` times; returns and writes the aggregate."""
     from drillpinn.evaluation.evaluate import evaluate
     from drillpinn.training.fit import fit
@@ -51,13 +69,21 @@ def evaluate_seeds(params: Params, n_seeds: int, data_dir: Path, split_dir: Path
         p = params.model_copy(update={"train": params.train.model_copy(update={"seed": seed})})
         out = work_dir / f"seed_{seed}"
         (out / "models").mkdir(parents=True, exist_ok=True)
-        with tracking.tracked_run(f"seeds/seed-{seed}", params={"train": p.train.model_dump()},
-                                  nested=True):
-            fit(p.train, p.simulate, data_dir, split_dir, out / "models", uri,
-                progress=progress, log_model=False)
+        with tracking.tracked_run(
+            f"seeds/seed-{seed}", params={"train": p.train.model_dump()}, nested=True
+        ):
+            fit(
+                p.train,
+                p.simulate,
+                data_dir,
+                split_dir,
+                out / "models",
+                uri,
+                progress=progress,
+                log_model=False,
+            )
             runs.append(evaluate(p, data_dir, split_dir, out / "models", out / "reports"))
-    summary = {"seeds": [params.train.seed + i for i in range(n_seeds)],
-               "metrics": aggregate(runs)}
+    summary = {"seeds": [params.train.seed + i for i in range(n_seeds)], "metrics": aggregate(runs)}
     dio.write_json(work_dir / "seeds.json", summary)
     return summary
 

@@ -164,10 +164,21 @@ def fit(
             # on the validation wells). ModelCheckpoint's own save_last only copies the
             # checkpoint when the monitored score improves, which would resume from the best
             # epoch instead of the latest.
-            latest = ModelCheckpoint(dirpath=ckpt_dir, filename=LATEST, save_top_k=1,
-                                     every_n_epochs=1, enable_version_counter=False)
-            ckpt = ModelCheckpoint(dirpath=ckpt_dir, filename="best", monitor="val/score",
-                                   mode="min", save_top_k=1, enable_version_counter=False)
+            latest = ModelCheckpoint(
+                dirpath=ckpt_dir,
+                filename=LATEST,
+                save_top_k=1,
+                every_n_epochs=1,
+                enable_version_counter=False,
+            )
+            ckpt = ModelCheckpoint(
+                dirpath=ckpt_dir,
+                filename="best",
+                monitor="val/score",
+                mode="min",
+                save_top_k=1,
+                enable_version_counter=False,
+            )
             trainer = pl.Trainer(
                 max_epochs=budget.max_epochs or cfg.epochs,
                 limit_train_batches=budget.limit_train_batches,

@@ -86,8 +86,9 @@ class _EstimatorModule(pl.LightningModule):
         # The paper gives an *initial* learning rate; a cosine decay to lr/100 over the run
         # (per step) settles the estimates instead of leaving them at a noisy last step.
         steps = max(1, int(self.trainer.estimated_stepping_batches))
-        sched = torch.optim.lr_scheduler.CosineAnnealingLR(opt, T_max=steps,
-                                                           eta_min=cfg["lr"] / 100)
+        sched = torch.optim.lr_scheduler.CosineAnnealingLR(
+            opt, T_max=steps, eta_min=cfg["lr"] / 100
+        )
         return {"optimizer": opt, "lr_scheduler": {"scheduler": sched, "interval": "step"}}
 
     def predict_mu(self, surface: Tensor, scalars: Tensor) -> Tensor:
