@@ -95,3 +95,28 @@ def shrunk_data(shrunk_params, tmp_path_factory) -> tuple[Path, Path]:
     run_simulate(shrunk_params.simulate, data, progress=False)
     run_split(shrunk_params.split, data, split)
     return data, split
+
+
+@pytest.fixture(scope="session")
+def shrunk_models(shrunk_params, shrunk_data, tmp_path_factory) -> tuple[Path, str]:
+    """Both estimators trained 1 epoch on the shrunk data, the dual PINN registered in MLflow:
+    (models_dir, tracking_uri)."""
+    from drillpinn import tracking
+    from drillpinn.training.fit import FitBudget, fit
+
+    data, split = shrunk_data
+    base = tmp_path_factory.mktemp("trained")
+    uri = f"sqlite:///{base / 'mlflow.db'}"
+    tracking.configure(uri, base)
+    with tracking.tracked_run("train"):
+        fit(
+            shrunk_params.train,
+            shrunk_params.simulate,
+            data,
+            split,
+            base / "models",
+            uri,
+            progress=False,
+            budget=FitBudget(max_epochs=1),
+        )
+    return base / "models", uri

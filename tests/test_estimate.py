@@ -23,36 +23,22 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from drillpinn import cli, tracking
+from drillpinn import cli
 from drillpinn import estimate as est
 from drillpinn.data.dataset import read_dataset
 from drillpinn.serving import estimate_mu, load_estimator
-from drillpinn.training.fit import REGISTERED_MODEL, FitBudget, fit
+from drillpinn.training.fit import REGISTERED_MODEL
 
 RPM = 60 / (2 * math.pi)
 LATEST = f"models:/{REGISTERED_MODEL}@latest"
 
 
 @pytest.fixture(scope="module")
-def trained(shrunk_params, shrunk_data, tmp_path_factory) -> SimpleNamespace:
+def trained(shrunk_models, shrunk_data) -> SimpleNamespace:
     """A 1-epoch dual PINN: its checkpoint, the MLflow store it is registered in, one well."""
-    data, split = shrunk_data
-    base = tmp_path_factory.mktemp("estimate")
-    uri = f"sqlite:///{base / 'mlflow.db'}"
-    tracking.configure(uri, base)
-    with tracking.tracked_run("train"):
-        fit(
-            shrunk_params.train,
-            shrunk_params.simulate,
-            data,
-            split,
-            base / "models",
-            uri,
-            progress=False,
-            budget=FitBudget(max_epochs=1),
-            estimators=("dual_pinn",),
-        )
-    ckpt = base / "models" / "dual_pinn.ckpt"
+    data, _ = shrunk_data
+    models, uri = shrunk_models
+    ckpt = models / "dual_pinn.ckpt"
     ds = read_dataset(data)
     well = 1
     return SimpleNamespace(

@@ -12,7 +12,6 @@ from drillpinn.data.dataset import read_dataset
 from drillpinn.data.split import read_split
 from drillpinn.evaluation.evaluate import evaluate
 from drillpinn.evaluation.predict import feasible_mu, predict_model_based
-from drillpinn.training.fit import FitBudget, fit
 
 KEYS = {
     "dual_pinn": (
@@ -62,24 +61,11 @@ def test_feasible_mu_clips_into_the_cone():
 
 
 @pytest.mark.slow
-def test_evaluate_writes_every_key_and_figure(shrunk_params, shrunk_data, tmp_path):
+def test_evaluate_writes_every_key_and_figure(shrunk_params, shrunk_data, shrunk_models, tmp_path):
     data, split = shrunk_data
-    uri = f"sqlite:///{tmp_path / 'mlflow.db'}"
-    tracking.configure(uri, tmp_path)
-    with tracking.tracked_run("train"):
-        fit(
-            shrunk_params.train,
-            shrunk_params.simulate,
-            data,
-            split,
-            tmp_path / "models",
-            uri,
-            progress=False,
-            budget=FitBudget(max_epochs=1),
-            log_model=False,
-        )
+    models, _ = shrunk_models
     reports = tmp_path / "reports"
-    evaluate(shrunk_params, data, split, tmp_path / "models", reports, {"simulate": 1.0})
+    evaluate(shrunk_params, data, split, models, reports, {"simulate": 1.0})
     metrics = json.loads((reports / "metrics.json").read_text())
     assert metrics["n_val"] == 2
     for name, keys in KEYS.items():
