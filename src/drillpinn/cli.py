@@ -49,6 +49,26 @@ def _finite_positive(text: str) -> float:
     return value
 
 
+def _whole_number(low: int, high: int | None = None) -> Callable[[str], int]:
+    """argparse type: an integer in [low, high] (no upper bound when high is None)."""
+    allowed = f">= {low}" if high is None else f"in {low} … {high}"
+
+    def parse(text: str) -> int:
+        try:
+            value = int(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{text!r} is not a whole number") from None
+        if value < low or (high is not None and value > high):
+            raise argparse.ArgumentTypeError(f"{text!r} is not allowed; must be {allowed}")
+        return value
+
+    return parse
+
+
+_positive_int = _whole_number(1)
+_depth_count = _whole_number(2, 10_000)
+
+
 # ---------------------------------------------------------------------------------------------
 # simulate
 
@@ -271,17 +291,6 @@ Every output is checked before any work and written atomically.
 """
 
 
-def _depth_count(text: str) -> int:
-    """argparse type: an integer number of depths, 2 … 10000."""
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is not an integer") from None
-    if not 2 <= value <= 10_000:
-        raise argparse.ArgumentTypeError(f"{text!r} is not allowed; must be in 2 … 10000")
-    return value
-
-
 def _register_estimate(subparsers: argparse._SubParsersAction) -> None:
     p = subparsers.add_parser(
         "estimate",
@@ -446,17 +455,6 @@ def _estimate(args: argparse.Namespace) -> int:
 
 # ---------------------------------------------------------------------------------------------
 # tune
-
-
-def _positive_int(text: str) -> int:
-    """argparse type: a whole number >= 1."""
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is not a whole number") from None
-    if value < 1:
-        raise argparse.ArgumentTypeError(f"{text!r} is not allowed; must be >= 1")
-    return value
 
 
 def _register_tune(subparsers: argparse._SubParsersAction) -> None:
