@@ -2,7 +2,8 @@
 
 Times one 100-s window of a simulated well (L = 3000 m, μs = 0.5, μk = 0.3, wellB): resampling
 the record onto the model's grid; μ only (network 1); μ + the full field (both networks) on the
-label times × `--n-depths` depths and on a 1-s × `--n-depths` grid; and the model-based state
+label times × `--n-depths` depths (also through the point-wise path, for the gain of the
+separable grid evaluation) and on a 1-s × `--n-depths` grid; and the model-based state
 estimate of design.md decision 7 (the simulator re-run with the estimated μ and the window's
 motor torque, interpolated to the simulator's 100 Hz, on the label grid), all in the same run.
 Median and minimum of `--repeats` calls after a warm-up (the numba kernel is compiled or loaded
@@ -109,6 +110,17 @@ def main() -> None:
             motor_torque=tau_100hz,
         )
 
+    def field_by_points() -> None:
+        # The same field through the point-wise path (`StateField.__call__` on the flattened
+        # grid), which `estimate_window` used before the separable grid evaluation.
+        surface = torch.as_tensor(module.norm.surface(window.surface[None]), dtype=torch.float32)
+        scalars = torch.as_tensor(module.norm.length(np.array([[LENGTH]])), dtype=torch.float32)
+        with torch.inference_mode():
+            out = module.model(surface, scalars)
+            t = torch.as_tensor(est.field_times(module, None), dtype=torch.float32)
+            grid = torch.meshgrid(t, torch.linspace(0.0, 1.0, args.n_depths), indexing="ij")
+            out.state(torch.stack(grid, dim=-1).reshape(1, -1, 2))
+
     n = args.repeats
     coarse = round(duration) + 1
     # numba's parallel kernel resets the OpenMP thread count that torch shares: set it after
@@ -120,6 +132,9 @@ def main() -> None:
         "mu only": time_ms(lambda: est.estimate_window(module, window, LENGTH, None), n),
         f"mu + field ({field.t.size} x {args.n_depths} grid, label times)": time_ms(
             lambda: est.estimate_window(module, window, LENGTH, args.n_depths), n
+        ),
+        f"mu + field ({field.t.size} x {args.n_depths}), point-wise path": time_ms(
+            field_by_points, n
         ),
         f"mu + field ({coarse} x {args.n_depths} grid, every 1 s)": time_ms(
             lambda: est.estimate_window(module, window, LENGTH, args.n_depths, coarse), n

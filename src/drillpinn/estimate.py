@@ -34,10 +34,6 @@ from drillpinn.sim.well import WellProfile, wellB
 MIN_RATE_HZ = 1.0
 MAX_DEPTHS = 10_000
 GAP_WARN_S = 1.0  # a step longer than this (and than 2 median steps) is a gap worth a warning
-# Field points evaluated at once. Small enough that the intermediates (points × 64 floats) are
-# recycled by the allocator: one 50 100-point call page-faults ~80 MB of fresh memory and took
-# 27 ms of CPU against 18 ms in chunks of 8192 (1 thread, 501 × 100 grid).
-EVAL_CHUNK = 8192
 RPM_TO_RAD_S = 2 * math.pi / 60
 
 # role -> {accepted column name (lower case): factor to SI}
@@ -471,19 +467,10 @@ def estimate_window(
         out = module.model(surface, scalars)
         mu = norm.mu_inverse(out.mu_hat.double())[0]
         t_hat = field_times(module, n_times)
-        n_t = t_hat.size
-        # (n_t, n_depths, 2) time-major grid of normalised (t/T, x/L) -> (1, points, 2)
-        coords = torch.stack(
-            torch.meshgrid(
-                torch.as_tensor(t_hat, dtype=torch.float32),
-                torch.linspace(0.0, 1.0, n_depths),
-                indexing="ij",
-            ),
-            dim=-1,
-        ).reshape(1, n_t * n_depths, 2)
-        chunks = range(0, coords.shape[1], EVAL_CHUNK)
-        values = torch.cat([out.state(coords[:, i : i + EVAL_CHUNK]) for i in chunks], dim=1)
-        state = norm.state_inverse(values.double())[0].reshape(n_t, n_depths, 2).numpy()
+        values = out.state.on_grid(
+            torch.as_tensor(t_hat, dtype=torch.float32), torch.linspace(0.0, 1.0, n_depths)
+        )  # (1, n_t, n_depths, 2)
+        state = norm.state_inverse(values.double())[0].numpy()
     t = window.t_start + t_hat * (window.t_end - window.t_start)
     x = np.linspace(0.0, float(length), n_depths)
     return Estimate(float(mu[0]), float(mu[1]), t, x, state[..., 0], state[..., 1])

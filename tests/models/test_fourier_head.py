@@ -95,3 +95,102 @@ def test_initial_time_frequencies_cover_the_band():
     # Around the grid on average (14 cycles/window, a 7 s period, is covered), spread per well.
     assert (k.mean(0) - grid).abs().max() < 1.0
     assert 0.1 < k.std(0).mean() < 3.0
+
+
+def _meshgrid_values(head, coef, t, x):
+    coords = torch.stack(torch.meshgrid(t, x, indexing="ij"), dim=-1).reshape(1, -1, 2)
+    return head.evaluate(coef, coords).reshape(coef.bias.shape[0], t.numel(), x.numel(), 2)
+
+
+def test_grid_evaluation_equals_pointwise_evaluation(head_and_coefficients):
+    # The separable path (shared first-layer rows, cos(α + β) expanded) is the same function.
+    head, coef = head_and_coefficients
+    t = torch.rand(13, dtype=torch.float64)
+    x = torch.rand(4, dtype=torch.float64)
+    with torch.no_grad():
+        grid = head.evaluate_grid(coef, t, x)
+        expected = _meshgrid_values(head, coef, t, x)
+    assert grid.shape == (3, 13, 4, 2)
+    torch.testing.assert_close(grid, expected, rtol=1e-12, atol=1e-12)
+
+
+def test_grid_evaluation_passes_gradients_like_pointwise(head_and_coefficients):
+    head, _ = head_and_coefficients
+    latent = torch.randn(2, 8, dtype=torch.float64, requires_grad=True)
+    t, x = torch.rand(5, dtype=torch.float64), torch.rand(3, dtype=torch.float64)
+    (g_grid,) = torch.autograd.grad(
+        head.evaluate_grid(head.coefficients(latent), t, x).square().sum(), latent
+    )
+    (g_point,) = torch.autograd.grad(
+        _meshgrid_values(head, head.coefficients(latent), t, x).square().sum(), latent
+    )
+    torch.testing.assert_close(g_grid, g_point, rtol=1e-10, atol=1e-12)
+
+
+@pytest.mark.parametrize("max_points", [1, 7, 24, 10_000])
+def test_state_field_on_grid_in_blocks_of_times(head_and_coefficients, max_points):
+    from drillpinn.models.fourier import StateField
+
+    head, coef = head_and_coefficients
+    field = StateField(head, coef)
+    t, x = torch.rand(9, dtype=torch.float64), torch.rand(4, dtype=torch.float64)
+    with torch.no_grad():
+        torch.testing.assert_close(
+            field.on_grid(t, x, max_points=max_points), head.evaluate_grid(coef, t, x)
+        )
+
+
+@pytest.mark.parametrize(
+    "t_shape, x_shape, max_points, match",
+    [((3, 1), (4,), None, "1-D"), ((3,), (2, 2), None, "1-D"), ((3,), (4,), 0, "max_points")],
+)
+def test_state_field_on_grid_rejects_bad_arguments(
+    head_and_coefficients, t_shape, x_shape, max_points, match
+):
+    from drillpinn.models.fourier import StateField
+
+    head, coef = head_and_coefficients
+    field = StateField(head, coef)
+    with pytest.raises(ValueError, match=match):
+        field.on_grid(torch.rand(t_shape), torch.rand(x_shape), max_points=max_points)
+
+
+def test_grid_results_do_not_alias_the_scratch_buffers(head_and_coefficients):
+    # Inference reuses per-thread buffers: an earlier result must survive a later call.
+    head, coef = head_and_coefficients
+    t, x = torch.rand(6, dtype=torch.float64), torch.rand(5, dtype=torch.float64)
+    with torch.no_grad():
+        first = head.evaluate_grid(coef, t, x)
+        kept = first.clone()
+        head.evaluate_grid(coef, torch.rand(9, dtype=torch.float64), x)  # larger: buffers grow
+        head.evaluate_grid(coef, t[:2], x)  # smaller: views of the grown buffers
+    torch.testing.assert_close(first, kept, rtol=0, atol=0)
+
+
+def test_grid_evaluation_in_another_thread_gives_the_same_values(head_and_coefficients):
+    from concurrent.futures import ThreadPoolExecutor
+
+    head, coef = head_and_coefficients
+    t, x = torch.rand(7, dtype=torch.float64), torch.rand(3, dtype=torch.float64)
+
+    def run():
+        with torch.no_grad():
+            return head.evaluate_grid(coef, t, x)
+
+    with ThreadPoolExecutor(2) as pool:
+        results = [f.result() for f in [pool.submit(run) for _ in range(4)]]
+    for r in results:
+        torch.testing.assert_close(r, run(), rtol=0, atol=0)
+
+
+def test_scratch_buffers_serve_both_inference_and_no_grad_mode(head_and_coefficients):
+    head, coef = head_and_coefficients
+    t, x = torch.rand(6, dtype=torch.float64), torch.rand(5, dtype=torch.float64)
+    with torch.inference_mode():
+        in_inference = head.evaluate_grid(coef, t, x)
+    with torch.no_grad():
+        in_no_grad = head.evaluate_grid(coef, t, x)
+    with torch.inference_mode():
+        again = head.evaluate_grid(coef, t, x)
+    torch.testing.assert_close(in_inference, in_no_grad, rtol=0, atol=0)
+    torch.testing.assert_close(again, in_no_grad, rtol=0, atol=0)

@@ -50,13 +50,6 @@ def _inputs(module, ds: Dataset, ids: list[int]) -> tuple[torch.Tensor, torch.Te
     return surface, torch.as_tensor(norm.length(length)[:, None], dtype=torch.float32)
 
 
-def _grid(n_t: int, n_x: int, t_hat: torch.Tensor) -> torch.Tensor:
-    """(1, n_t·n_x, 2) normalised (t/T, x/L) label grid, time-major."""
-    t = t_hat[:, None].expand(n_t, n_x)
-    x = torch.linspace(0, 1, n_x)[None, :].expand(n_t, n_x)
-    return torch.stack([t, x], dim=-1).reshape(1, n_t * n_x, 2)
-
-
 def _median_ms(fn, repeats: int) -> float:
     fn()  # warm-up
     times = []
@@ -73,18 +66,17 @@ def predict_dual(
 ) -> Estimate:
     """μ and the field of every validation well from the dual PINN."""
     surface, scalars = _inputs(module, ds, ids)
-    n_t, n_x = ds.omega.shape[1], ds.omega.shape[2]
-    grid = _grid(n_t, n_x, module.t_label.cpu())
+    t_hat, x_hat = module.t_label.cpu(), torch.linspace(0, 1, ds.omega.shape[2])
     mus, fields = [], []
     for i in range(0, len(ids), chunk):
         out = module.model(surface[i : i + chunk], scalars[i : i + chunk])
         mus.append(module.norm.mu_inverse(out.mu_hat.double()))
-        fields.append(module.norm.state_inverse(out.state(grid).double()))
-    field = torch.cat(fields).reshape(len(ids), n_t, n_x, 2).numpy()
+        fields.append(module.norm.state_inverse(out.state.on_grid(t_hat, x_hat).double()))
+    field = torch.cat(fields).numpy()  # (wells, n_t, n_x, 2)
 
     one_s, one_l = surface[:1], scalars[:1]
     lat_mu = _median_ms(lambda: module.model.parameter(one_s, one_l), repeats)
-    lat_field = _median_ms(lambda: module.model(one_s, one_l).state(grid), repeats)
+    lat_field = _median_ms(lambda: module.model(one_s, one_l).state.on_grid(t_hat, x_hat), repeats)
     return Estimate(torch.cat(mus).numpy(), field[..., 0], field[..., 1], lat_mu, lat_field)
 
 

@@ -42,6 +42,7 @@ O(batch · P · M · coord_hidden) and touches no transformer. Mode sums are bat
 from __future__ import annotations
 
 import math
+import threading
 from dataclasses import dataclass
 
 import torch
@@ -49,6 +50,12 @@ from torch import Tensor, nn
 from torch.nn import functional as F
 
 N_STATE = 2  # output channels (ω, τ), in this order
+# Grid points (wells × times × depths) evaluated at once by `StateField.on_grid`, in blocks of
+# times: bounds the scratch memory to 2^16 × (2 hidden + 2 M) floats (25 MB at the default
+# widths) and holds one well's 501 × 100 label grid in one block. With the scratch buffers the
+# block size hardly matters for speed (1 thread, trained default head, 501 × 100: 12.0 ms in one
+# block, 12.9 ms in blocks of 2^15, 15.4 ms in blocks of 2^13; 22 ms without the buffers).
+GRID_BLOCK = 2**16
 
 
 class CoordinateBranch(nn.Module):
@@ -207,6 +214,62 @@ class FourierHead(nn.Module):
         values = torch.bmm(env * theta.cos(), a) + torch.bmm(env * theta.sin(), b)
         return values + coef.bias.unsqueeze(1)
 
+    def evaluate_grid(self, coef: FourierCoefficients, t: Tensor, x: Tensor) -> Tensor:
+        """S on the tensor grid t × x: the values of ``evaluate`` on its points, 2–3× faster.
+
+        A grid makes two parts of the work separable: the coordinate branch's first
+        pre-activation is (W_t t_i + b + shift) + W_x x_j, one row per time plus one per depth,
+        and the phase is θ_m = α_mi + β_mj, so with cos θ = cos α cos β − sin α sin β (the sine
+        likewise) each mode's term is
+
+            A cos θ + B sin θ = cos α (A cos β + B sin β) + sin α (B cos β − A sin β)
+
+        i.e. trigonometry on n_t + n_x rows instead of n_t · n_x points, and per depth one
+        (n_t × M) @ (M × C) product. Only the branch's hidden and output layers still cost per
+        point. Without autograd the per-point tensors are written into reusable per-thread
+        buffers (``_Scratch``): on a CPU the page faults of freshly allocated multi-MB tensors
+        cost about half as much as the arithmetic (see ``GRID_BLOCK``; `benchmarks/estimate.py`
+        measures the whole estimate).
+
+        Args:
+            coef: coefficients of ``batch`` wells.
+            t: (n_t,) normalised times t/T; x: (n_x,) normalised depths x/L.
+
+        Returns:
+            (batch, n_t, n_x, 2) values (channels ω, τ).
+        """
+        branch = self.coords
+        w_t, w_x = branch.inp.weight.T  # (hidden,) each
+        pre_t = (t[:, None] * w_t + branch.inp.bias) + coef.shift[:, None]  # (batch, n_t, hidden)
+        pre_x = x[:, None] * w_x  # (n_x, hidden)
+        alpha = 2 * math.pi * coef.freq_t[:, None] * t[None, :, None]  # (batch, n_t, M)
+        beta = 2 * math.pi * coef.freq_x[:, None] * x[None, :, None]  # (batch, n_x, M)
+        cos_b, sin_b = beta.cos()[..., None], beta.sin()[..., None]  # (batch, n_x, M, 1)
+        a, b = (q[:, None] for q in coef.quadrature())  # (batch, 1, M, C)
+        n_b, n_x, n_t, m = pre_t.shape[0], x.numel(), t.numel(), self.n_modes
+        by_cos = (a * cos_b + b * sin_b).reshape(n_b * n_x, m, N_STATE)
+        by_sin = (b * cos_b - a * sin_b).reshape(n_b * n_x, m, N_STATE)
+        # Per-point tensors, depth-major (batch, n_x, n_t, ·) so that the mode sum is one batched
+        # product per depth. Without autograd they live in this thread's scratch buffers.
+        scratch = _Scratch(pre_t, enabled=not (torch.is_grad_enabled() and pre_t.requires_grad))
+        hidden = pre_t.shape[-1]
+        h = scratch.add("h", pre_t[:, None], pre_x[None, :, None]).tanh_()
+        rows = n_b * n_x * n_t
+        for i, layer in enumerate(branch.hidden):
+            h2d = h.reshape(rows, hidden)
+            h = scratch.addmm(f"h{i % 2}", layer.bias, h2d, layer.weight.T).tanh_()
+        env = scratch.addmm(
+            "env", branch.out.bias + 1, h.reshape(rows, hidden), branch.out.weight.T
+        )
+        env = env.reshape(n_b * n_x, n_t, m)  # e = 1 + g
+        cos_a, sin_a = (f(alpha)[:, None].expand(n_b, n_x, n_t, m) for f in (torch.cos, torch.sin))
+        wave = scratch.mul("wave", env, cos_a.reshape(n_b * n_x, n_t, m))
+        values = torch.bmm(wave, by_cos)
+        wave = scratch.mul("wave", env, sin_a.reshape(n_b * n_x, n_t, m))
+        values = values.baddbmm(wave, by_sin)
+        values = values.reshape(n_b, n_x, n_t, N_STATE).transpose(1, 2)
+        return values + coef.bias[:, None, None]
+
     def evaluate_with_derivatives(
         self, coef: FourierCoefficients, coords: Tensor
     ) -> tuple[Tensor, Tensor, Tensor]:
@@ -234,6 +297,55 @@ class FourierHead(nn.Module):
         d_dt = d_dt + torch.bmm(g_t * cos, a) + torch.bmm(g_t * sin, b)
         d_dx = d_dx + torch.bmm(g_x * cos, a) + torch.bmm(g_x * sin, b)
         return values + coef.bias.unsqueeze(1), d_dt, d_dx
+
+
+_SCRATCH = threading.local()  # per thread: {name: flat tensor} reused by grid evaluations
+
+
+class _Scratch:
+    """Element-wise ops and products written into this thread's reusable flat buffers.
+
+    On a CPU, the first touch of a freshly allocated multi-MB tensor page-faults; reusing the
+    memory of the previous call takes that cost off every real-time estimate. A buffer grows
+    when a larger one is needed; each thread has its own, so concurrent callers never share.
+    Disabled (plain, autograd-friendly ops) when gradients flow: autograd keeps intermediates
+    alive for the backward pass, so they cannot be overwritten.
+    """
+
+    def __init__(self, like: Tensor, enabled: bool) -> None:
+        self.like, self.enabled = like, enabled
+
+    def _out(self, name: str, shape: torch.Size) -> Tensor:
+        pool = _SCRATCH.__dict__
+        numel = math.prod(shape)
+        buf = pool.get(name)
+        if (
+            buf is None
+            or buf.numel() < numel
+            or buf.dtype != self.like.dtype
+            or buf.device != self.like.device
+        ):
+            # A normal (not inference) tensor: usable in place both inside and outside
+            # torch.inference_mode.
+            with torch.inference_mode(False):
+                buf = torch.empty(numel, dtype=self.like.dtype, device=self.like.device)
+            pool[name] = buf
+        return buf[:numel].view(shape)
+
+    def add(self, name: str, a: Tensor, b: Tensor) -> Tensor:
+        if not self.enabled:
+            return a + b
+        return torch.add(a, b, out=self._out(name, torch.broadcast_shapes(a.shape, b.shape)))
+
+    def mul(self, name: str, a: Tensor, b: Tensor) -> Tensor:
+        if not self.enabled:
+            return a * b
+        return torch.mul(a, b, out=self._out(name, torch.broadcast_shapes(a.shape, b.shape)))
+
+    def addmm(self, name: str, bias: Tensor, a: Tensor, b: Tensor) -> Tensor:
+        if not self.enabled:
+            return torch.addmm(bias, a, b)
+        return torch.addmm(bias, a, b, out=self._out(name, torch.Size((a.shape[0], b.shape[1]))))
 
 
 def _phase(coef: FourierCoefficients, coords: Tensor) -> Tensor:
@@ -265,6 +377,33 @@ class StateField:
             (batch, points, 2) normalised (ω̂, τ̂).
         """
         return self.head.evaluate(self.coefficients, self._checked(coords))
+
+    def on_grid(self, t: Tensor, x: Tensor, max_points: int | None = GRID_BLOCK) -> Tensor:
+        """The field on the tensor grid t × x (``FourierHead.evaluate_grid``).
+
+        Args:
+            t: (n_t,) normalised times t/T; x: (n_x,) normalised depths x/L.
+            max_points: evaluate at most this many points (wells × times × depths) at once, in
+                blocks of times (at least one time per block), to bound memory; None: all
+                at once.
+
+        Returns:
+            (batch, n_t, n_x, 2) normalised (ω̂, τ̂).
+        """
+        if t.ndim != 1 or x.ndim != 1:
+            raise ValueError(
+                f"t and x must be 1-D, got shapes {tuple(t.shape)} and {tuple(x.shape)}"
+            )
+        if max_points is not None and max_points < 1:
+            raise ValueError(f"max_points must be at least 1, got {max_points}")
+        rows = (
+            t.numel() if max_points is None else max(1, max_points // (self.batch_size * x.numel()))
+        )
+        blocks = [
+            self.head.evaluate_grid(self.coefficients, t[i : i + rows], x)
+            for i in range(0, t.numel(), rows)
+        ]
+        return blocks[0] if len(blocks) == 1 else torch.cat(blocks, dim=1)
 
     def with_derivatives(self, coords: Tensor) -> tuple[Tensor, Tensor, Tensor]:
         """Args: coords (batch or 1, points, 2) normalised (t/T, x/L).

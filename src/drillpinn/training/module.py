@@ -34,7 +34,6 @@ from drillpinn.physics.scaling import Scales
 from drillpinn.training.balancing import ReLoBRaLo
 
 TERMS = ("l2", "data", "pde", "bc")
-EVAL_CHUNK = 8192  # label points evaluated at once in validation (memory bound)
 VAL_TIME_STRIDE = 5  # validation field metrics on every 5th label time (1 s): 5x cheaper
 
 
@@ -227,12 +226,9 @@ class DualPINNModule(_EstimatorModule):
         # every VAL_TIME_STRIDE-th label time: monitoring only (the evaluate stage uses all)
         state = batch["state"][:, ::VAL_TIME_STRIDE]
         b, n_t, n_x, _ = state.shape
-        t = self.t_label[::VAL_TIME_STRIDE, None].expand(n_t, n_x)
-        x = torch.linspace(0, 1, n_x, device=state.device)[None, :].expand(n_t, n_x)
-        grid = torch.stack([t, x], dim=-1).reshape(1, n_t * n_x, 2).expand(b, -1, -1)
-        pred = torch.cat(
-            [out.state(grid[:, i : i + EVAL_CHUNK]) for i in range(0, n_t * n_x, EVAL_CHUNK)], dim=1
-        )
+        x = torch.linspace(0, 1, n_x, device=state.device)
+        pred = out.state.on_grid(self.t_label[::VAL_TIME_STRIDE], x)
+        pred = pred.reshape(b, n_t * n_x, 2)
         pred = self.norm.state_inverse(pred.double())
         true = self.norm.state_inverse(state.reshape(b, -1, 2).double())
         row = {
