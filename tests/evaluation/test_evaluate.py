@@ -98,7 +98,7 @@ def test_seed_aggregate_by_hand():
 
 
 @pytest.mark.slow
-def test_evaluate_two_seeds_on_shrunk_pipeline(shrunk_params, shrunk_data, tmp_path):
+def test_evaluate_two_seeds_on_shrunk_pipeline(shrunk_params, shrunk_data, tmp_path, monkeypatch):
     from drillpinn.evaluation.seeds import evaluate_seeds, format_summary
 
     data, split = shrunk_data
@@ -113,3 +113,30 @@ def test_evaluate_two_seeds_on_shrunk_pipeline(shrunk_params, shrunk_data, tmp_p
     assert stat["n"] == 2 and stat["std"] > 0  # two seeds, two different models
     assert json.loads((tmp_path / "seeds" / "seeds.json").read_text()) == summary
     assert "dual_pinn" in format_summary(summary)
+    per_seed = [r["dual_pinn"]["mu_k_rel_err"] for r in summary["per_seed"]]
+    assert stat["mean"] == pytest.approx(sum(per_seed) / 2)
+    table = (tmp_path / "seeds" / "seeds.md").read_text()
+    row = next(
+        line for line in table.splitlines() if "| dual_pinn | μk mean relative error" in line
+    )
+    assert f"{100 * per_seed[0]:.2f} %" in row and f"{100 * per_seed[1]:.2f} %" in row
+    assert row.rstrip().endswith("| 2.30 % |")  # the paper's value
+    assert (tmp_path / "seeds" / "seeds.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+    # A repeated (or interrupted and restarted) run re-evaluates the finished seeds without
+    # training them again, and a changed training config is not mistaken for a finished one.
+    from drillpinn.training import fit as fit_module
+
+    def no_training(*args, **kwargs):
+        raise AssertionError("a finished seed was trained again")
+
+    monkeypatch.setattr(fit_module, "fit", no_training)
+    with tracking.tracked_run("seeds again"):
+        again = evaluate_seeds(
+            shrunk_params, 2, data, split, tmp_path / "seeds", uri, progress=False
+        )
+    assert again == summary
+    seed_dir = tmp_path / "seeds" / f"seed_{shrunk_params.train.seed}" / "models"
+    changed = shrunk_params.train.model_copy(update={"lr": shrunk_params.train.lr / 2})
+    assert fit_module.is_trained(shrunk_params.train, data, seed_dir)
+    assert not fit_module.is_trained(changed, data, seed_dir)

@@ -139,6 +139,33 @@ def training_curves(histories: dict[str, pd.DataFrame]):
     return fig
 
 
+def seed_errors(summary: dict, paper: dict):
+    """Per-seed μk and μs mean relative errors of both networks, with mean ± std and the paper."""
+    fig, axes = plt.subplots(1, 2, figsize=(10, 4.2))
+    seeds = summary["seeds"]
+    for ax, key, symbol in zip(axes, ("mu_k_rel_err", "mu_s_rel_err"), ("μk", "μs"), strict=True):
+        for i, name in enumerate(("dual_pinn", "cnn")):
+            values = [100 * r[name][key] for r in summary["per_seed"] if key in r.get(name, {})]
+            if not values:
+                continue
+            ax.plot(np.full(len(values), i), values, "o", alpha=0.6, label=f"{name} (per seed)")
+            stat = summary["metrics"][name][key]
+            ax.errorbar(
+                i + 0.15, 100 * stat["mean"], yerr=100 * stat["std"], fmt="s", color="k", capsize=4
+            )
+        if key in paper:
+            ax.axhline(100 * paper[key], color="C3", ls="--", label="paper (dual PINN)")
+        ax.set_xticks([0, 1], ["dual PINN", "CNN"])
+        ax.set_xlim(-0.5, 1.5)
+        ax.set_ylim(bottom=0)
+        ax.set_ylabel(f"{symbol} mean relative error [%]")
+        ax.set_title(f"{symbol}: seeds {', '.join(map(str, seeds))} (black: mean ± std)")
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=8)
+    fig.tight_layout()
+    return fig
+
+
 def save(fig, path) -> None:
     """Render to PNG in memory, then write atomically."""
     import io

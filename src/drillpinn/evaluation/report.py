@@ -49,7 +49,7 @@ ROWS = (
 ESTIMATORS = ("dual_pinn", "cnn", "model_based", "model_based_cnn")
 
 
-def _fmt(value: Any, kind: str) -> str:
+def fmt_value(value: Any, kind: str) -> str:
     if value is None:
         return "–"
     if kind == "pct":
@@ -64,10 +64,12 @@ def headline_table(metrics: dict[str, Any]) -> str:
     head = "| metric | " + " | ".join(ESTIMATORS) + " | paper (dual PINN) |"
     lines = [head, "|" + "---|" * (len(ESTIMATORS) + 2)]
     for key, label, kind in ROWS:
-        cells = [_fmt(metrics.get(e, {}).get(key), kind) for e in ESTIMATORS]
+        cells = [fmt_value(metrics.get(e, {}).get(key), kind) for e in ESTIMATORS]
         if all(c == "–" for c in cells):
             continue
-        lines.append(f"| {label} | " + " | ".join(cells) + f" | {_fmt(PAPER.get(key), kind)} |")
+        lines.append(
+            f"| {label} | " + " | ".join(cells) + f" | {fmt_value(PAPER.get(key), kind)} |"
+        )
     truth = metrics.get("truth", {})
     if truth:
         lines.append(
@@ -83,14 +85,16 @@ def goal_lines(metrics: dict[str, Any]) -> list[str]:
     for key, bound, text in GOALS:
         if key in d:
             ok = d[key] <= bound
-            out.append(f"- {text}: {_fmt(d[key], 'pct')} — {'reached' if ok else 'NOT reached'}")
+            out.append(
+                f"- {text}: {fmt_value(d[key], 'pct')} — {'reached' if ok else 'NOT reached'}"
+            )
     for key in ("mu_k_rel_err", "mu_s_rel_err"):
         beats_paper = d[key] < PAPER[key]
         beats_cnn = d[key] < c[key]
         out.append(
-            f"- {key}: dual PINN {_fmt(d[key], 'pct')} vs paper {_fmt(PAPER[key], 'pct')}"
+            f"- {key}: dual PINN {fmt_value(d[key], 'pct')} vs paper {fmt_value(PAPER[key], 'pct')}"
             f" ({'better' if beats_paper else 'NOT better'}) and vs CNN "
-            f"{_fmt(c[key], 'pct')} ({'better' if beats_cnn else 'NOT better'})"
+            f"{fmt_value(c[key], 'pct')} ({'better' if beats_cnn else 'NOT better'})"
         )
     return out
 

@@ -2,7 +2,10 @@
 
 Trains both estimators N times on the same dataset and split with `train.seed + i`, evaluates
 each run with the evaluate stage's code, and aggregates. Each seed's models and reports live in
-`<work_dir>/seed_<s>/`; the summary is written to `<work_dir>/seeds.json`.
+`<work_dir>/seed_<s>/`; the summary is written to `<work_dir>/seeds.json` (mean, std and the
+per-seed values), `seeds.md` (a table) and `seeds.png` (per-seed μ errors against the paper).
+A seed whose models already finished training with the same config and data (an interrupted or
+repeated run) is not retrained, only re-evaluated; delete its directory to retrain it.
 """
 
 from __future__ import annotations
@@ -15,6 +18,7 @@ import numpy as np
 from drillpinn import io as dio
 from drillpinn import tracking
 from drillpinn.config import Params
+from drillpinn.evaluation.report import PAPER, ROWS, fmt_value
 
 HEADLINE = {
     "dual_pinn": (
@@ -59,33 +63,80 @@ def evaluate_seeds(
 ) -> dict[str, Any]:
     """Train and evaluate `n_seeds` times; returns and writes the aggregate."""
     from drillpinn.evaluation.evaluate import evaluate
-    from drillpinn.training.fit import fit
+    from drillpinn.training.fit import fit, is_trained
 
     if n_seeds < 1:
         raise ValueError(f"--seeds {n_seeds} must be at least 1")
     runs = []
-    for i in range(n_seeds):
-        seed = params.train.seed + i
+    seeds = [params.train.seed + i for i in range(n_seeds)]
+    for seed in seeds:
         p = params.model_copy(update={"train": params.train.model_copy(update={"seed": seed})})
         out = work_dir / f"seed_{seed}"
         (out / "models").mkdir(parents=True, exist_ok=True)
+        reuse = is_trained(p.train, data_dir, out / "models")
         with tracking.tracked_run(
-            f"seeds/seed-{seed}", params={"train": p.train.model_dump()}, nested=True
+            f"seeds/seed-{seed}",
+            params={"train": p.train.model_dump()},
+            tags={"reused_models": str(reuse)},
+            nested=True,
         ):
-            fit(
-                p.train,
-                p.simulate,
-                data_dir,
-                split_dir,
-                out / "models",
-                uri,
-                progress=progress,
-                log_model=False,
-            )
+            if not reuse:
+                fit(
+                    p.train,
+                    p.simulate,
+                    data_dir,
+                    split_dir,
+                    out / "models",
+                    uri,
+                    progress=progress,
+                    log_model=False,
+                )
             runs.append(evaluate(p, data_dir, split_dir, out / "models", out / "reports"))
-    summary = {"seeds": [params.train.seed + i for i in range(n_seeds)], "metrics": aggregate(runs)}
+    summary = {
+        "seeds": seeds,
+        "metrics": aggregate(runs),
+        "per_seed": [
+            {
+                name: {k: r[name][k] for k in keys if k in r.get(name, {})}
+                for name, keys in HEADLINE.items()
+            }
+            for r in runs
+        ],
+    }
     dio.write_json(work_dir / "seeds.json", summary)
+    dio.write_text(work_dir / "seeds.md", summary_markdown(summary))
+    from drillpinn.evaluation import plots
+
+    plots.save(plots.seed_errors(summary, PAPER), work_dir / "seeds.png")
     return summary
+
+
+LABELS = {key: (label, kind) for key, label, kind in ROWS}
+
+
+def summary_markdown(summary: dict[str, Any]) -> str:
+    """seeds.md: mean ± std and the per-seed values of every headline metric."""
+    seeds = summary["seeds"]
+    lines = [
+        "# Headline metrics over training seeds",
+        "",
+        f"Written by `drillpinn evaluate --seeds {len(seeds)}`: both estimators trained with "
+        f"train.seed = {', '.join(map(str, seeds))} on the same data and split as the pipeline, "
+        "each evaluated like the `evaluate` stage. std is the population standard deviation "
+        "over the seeds.",
+        "",
+        f"| estimator | metric | mean ± std | {' | '.join(f'seed {s}' for s in seeds)} | paper |",
+        "|---|---|---|" + "---|" * len(seeds) + "---|",
+    ]
+    for name, block in summary["metrics"].items():
+        for key, stat in block.items():
+            label, kind = LABELS.get(key, (key, "num"))
+            per = [fmt_value(r.get(name, {}).get(key), kind) for r in summary["per_seed"]]
+            paper = fmt_value(PAPER.get(key), kind) if name == "dual_pinn" else "–"
+            mean_std = f"{fmt_value(stat['mean'], kind)} ± {fmt_value(stat['std'], kind)}"
+            lines.append(f"| {name} | {label} | {mean_std} | " + " | ".join(per) + f" | {paper} |")
+    lines += ["", "![per-seed μ errors](seeds.png)", ""]
+    return "\n".join(lines)
 
 
 def format_summary(summary: dict[str, Any]) -> str:

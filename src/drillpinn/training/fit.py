@@ -46,6 +46,28 @@ def fingerprint(cfg: dict[str, Any], data_hash: str, budget: FitBudget) -> str:
     return hashlib.sha256(blob.encode()).hexdigest()[:16]
 
 
+def is_trained(
+    cfg: TrainConfig,
+    data_dir: Path,
+    models_dir: Path,
+    budget: FitBudget | None = None,
+    estimators: tuple[str, ...] = ESTIMATORS,
+) -> bool:
+    """Whether `fit` already completed every estimator in `models_dir` with this config, data
+    and budget (state.json complete, same fingerprint, final checkpoint present)."""
+    from drillpinn.data.dataset import directory_hash
+
+    fp = fingerprint(cfg.model_dump(), directory_hash(data_dir), budget or FitBudget())
+    for name in estimators:
+        state_file = models_dir / name / "state.json"
+        if not (state_file.is_file() and (models_dir / f"{name}.ckpt").is_file()):
+            return False
+        state = json.loads(state_file.read_text())
+        if state.get("fingerprint") != fp or not state.get("complete"):
+            return False
+    return True
+
+
 def _resume_path(ckpt_dir: Path, fp: str, resume: bool) -> Path | None:
     """latest.ckpt of an unfinished run with the same fingerprint, else None (dir cleared)."""
     state_file = ckpt_dir / "state.json"
