@@ -52,7 +52,15 @@ def configure(uri: str, root: str | Path, experiment: str = EXPERIMENT) -> str:
     location = None
     if uri.startswith("sqlite:") or uri.startswith("file:") or "://" not in uri:
         location = (Path(root).resolve() / "mlartifacts").as_uri()
-    exp_id = mlflow.create_experiment(experiment, artifact_location=location)
+    try:
+        exp_id = mlflow.create_experiment(experiment, artifact_location=location)
+    except mlflow.exceptions.MlflowException:
+        # Another process (a second tuning worker, a parallel stage) created it between the
+        # lookup and the create: use theirs. Anything else is a real error.
+        exp = mlflow.get_experiment_by_name(experiment)
+        if exp is None:
+            raise
+        exp_id = exp.experiment_id
     mlflow.set_experiment(experiment)
     return exp_id
 
