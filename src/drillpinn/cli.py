@@ -553,8 +553,9 @@ def _register_stages(subparsers: argparse._SubParsersAction) -> None:
         "evaluate",
         help="compare the estimators on the validation wells (the `evaluate` stage, no DVC)",
         description="Without --seeds: evaluate models/ into reports/. With --seeds N: train "
-        "both estimators N times (seeds train.seed … train.seed+N−1) and report the headline "
-        "metrics as mean ± std in reports/seeds/seeds.json.",
+        "both estimators N times (seeds train.seed … train.seed+N−1; a seed already trained "
+        "with the same config and data is only re-evaluated) and report the headline metrics "
+        "as mean ± std in reports/seeds/ (seeds.json, seeds.md, seeds.png).",
     )
     p.add_argument(
         "--seeds", type=_positive_int, metavar="N", help="train and evaluate N times and aggregate"

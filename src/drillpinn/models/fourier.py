@@ -261,12 +261,13 @@ class FourierHead(nn.Module):
         env = scratch.addmm(
             "env", branch.out.bias + 1, h.reshape(rows, hidden), branch.out.weight.T
         )
-        env = env.reshape(n_b * n_x, n_t, m)  # e = 1 + g
-        cos_a, sin_a = (f(alpha)[:, None].expand(n_b, n_x, n_t, m) for f in (torch.cos, torch.sin))
-        wave = scratch.mul("wave", env, cos_a.reshape(n_b * n_x, n_t, m))
-        values = torch.bmm(wave, by_cos)
-        wave = scratch.mul("wave", env, sin_a.reshape(n_b * n_x, n_t, m))
-        values = values.baddbmm(wave, by_sin)
+        env = env.reshape(n_b, n_x, n_t, m)  # e = 1 + g
+        flat = (n_b * n_x, n_t, m)
+        # (batch, 1, n_t, M) factors broadcast over the depths (no per-point copy of them)
+        wave = scratch.mul("wave", env, alpha.cos()[:, None])
+        values = torch.bmm(wave.reshape(flat), by_cos)
+        wave = scratch.mul("wave", env, alpha.sin()[:, None])
+        values = values.baddbmm(wave.reshape(flat), by_sin)
         values = values.reshape(n_b, n_x, n_t, N_STATE).transpose(1, 2)
         return values + coef.bias[:, None, None]
 
