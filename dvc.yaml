@@ -1,12 +1,25 @@
 stages:
   simulate:
+    # train + validation wells
     cmd: python stages/simulate.py
     deps:
       - stages/simulate.py
-      - src/drillpinn/sim
-      - src/drillpinn/data/dataset.py
+      - src/drillpinn/__init__.py
       - src/drillpinn/config.py
-      - src/drillpinn/pipeline.py
+      - src/drillpinn/data/__init__.py
+      - src/drillpinn/data/dataset.py
+      - src/drillpinn/io.py
+      - src/drillpinn/paths.py
+      - src/drillpinn/pipeline/__init__.py
+      - src/drillpinn/pipeline/simulate.py
+      - src/drillpinn/pipeline/stage.py
+      - src/drillpinn/sim/__init__.py
+      - src/drillpinn/sim/grid.py
+      - src/drillpinn/sim/kernel.py
+      - src/drillpinn/sim/params.py
+      - src/drillpinn/sim/simulate.py
+      - src/drillpinn/sim/well.py
+      - src/drillpinn/tracking.py
     params:
       - simulate.seed
       - simulate.n_wells
@@ -27,13 +40,70 @@ stages:
       - simulate.label_depths
     outs:
       - data/sim
+  simulate_test:
+    # the held-out test wells: the same scenario, their own seed and count; only evaluate
+    # reads them (design.md decision 13)
+    cmd: python stages/simulate_test.py
+    deps:
+      - stages/simulate_test.py
+      - src/drillpinn/__init__.py
+      - src/drillpinn/config.py
+      - src/drillpinn/data/__init__.py
+      - src/drillpinn/data/dataset.py
+      - src/drillpinn/io.py
+      - src/drillpinn/paths.py
+      - src/drillpinn/pipeline/__init__.py
+      - src/drillpinn/pipeline/simulate.py
+      - src/drillpinn/pipeline/stage.py
+      - src/drillpinn/sim/__init__.py
+      - src/drillpinn/sim/grid.py
+      - src/drillpinn/sim/kernel.py
+      - src/drillpinn/sim/params.py
+      - src/drillpinn/sim/simulate.py
+      - src/drillpinn/sim/well.py
+      - src/drillpinn/tracking.py
+    params:
+      - simulate.length_min
+      - simulate.length_max
+      - simulate.mu_s_min
+      - simulate.mu_s_max
+      - simulate.ratio_min
+      - simulate.ratio_max
+      - simulate.omega_c
+      - simulate.rpm
+      - simulate.duration
+      - simulate.surface_rate_hz
+      - simulate.well
+      - simulate.variant
+      - simulate.n_cells
+      - simulate.label_dt
+      - simulate.label_depths
+      - test.seed
+      - test.n_wells
+    outs:
+      - data/test
   split:
     cmd: python stages/split.py
     deps:
       - stages/split.py
-      - data/sim
+      - src/drillpinn/__init__.py
+      - src/drillpinn/config.py
+      - src/drillpinn/data/__init__.py
+      - src/drillpinn/data/dataset.py
       - src/drillpinn/data/split.py
-      - src/drillpinn/pipeline.py
+      - src/drillpinn/io.py
+      - src/drillpinn/paths.py
+      - src/drillpinn/pipeline/__init__.py
+      - src/drillpinn/pipeline/split.py
+      - src/drillpinn/pipeline/stage.py
+      - src/drillpinn/sim/__init__.py
+      - src/drillpinn/sim/grid.py
+      - src/drillpinn/sim/kernel.py
+      - src/drillpinn/sim/params.py
+      - src/drillpinn/sim/simulate.py
+      - src/drillpinn/sim/well.py
+      - src/drillpinn/tracking.py
+      - data/sim
     params:
       - split.seed
       - split.val_fraction
@@ -44,19 +114,43 @@ stages:
     # which lives in reports/tuning/study.journal: persisted and git-ignored, deliberately not
     # an out (DVC deletes outs before a run), so every rerun continues the study. train never
     # depends on this stage; it reads best_params.yaml only with train.use_tuned: true.
+    # Trials are scored on the validation wells; the test wells are never read.
     cmd: python stages/tune.py
     deps:
       - stages/tune.py
+      - src/drillpinn/__init__.py
+      - src/drillpinn/argtypes.py
+      - src/drillpinn/config.py
+      - src/drillpinn/data
+      - src/drillpinn/evaluation/__init__.py
+      - src/drillpinn/evaluation/metrics.py
+      - src/drillpinn/io.py
+      - src/drillpinn/models
+      - src/drillpinn/paths.py
+      - src/drillpinn/physics/__init__.py
+      - src/drillpinn/physics/collocation.py
+      - src/drillpinn/physics/profile.py
+      - src/drillpinn/physics/residuals.py
+      - src/drillpinn/physics/scaling.py
+      - src/drillpinn/pipeline/__init__.py
+      - src/drillpinn/pipeline/tune.py
+      - src/drillpinn/provenance.py
+      - src/drillpinn/serving.py
+      - src/drillpinn/sim/__init__.py
+      - src/drillpinn/sim/grid.py
+      - src/drillpinn/sim/kernel.py
+      - src/drillpinn/sim/params.py
+      - src/drillpinn/sim/simulate.py
+      - src/drillpinn/sim/well.py
+      - src/drillpinn/tracking.py
+      - src/drillpinn/training
+      - src/drillpinn/tuning
       - data/sim
       - data/split
-      - src/drillpinn/tuning
-      - src/drillpinn/training
-      - src/drillpinn/models
-      - src/drillpinn/physics
-      - src/drillpinn/data/datamodule.py
     params:
       - tune
       - train
+      - simulate
     outs:
       - reports/tuning/best_params.yaml:
           cache: false
@@ -66,33 +160,97 @@ stages:
     cmd: python stages/train.py
     deps:
       - stages/train.py
+      - src/drillpinn/__init__.py
+      - src/drillpinn/config.py
+      - src/drillpinn/data
+      - src/drillpinn/evaluation/__init__.py
+      - src/drillpinn/evaluation/metrics.py
+      - src/drillpinn/io.py
+      - src/drillpinn/models
+      - src/drillpinn/paths.py
+      - src/drillpinn/physics/__init__.py
+      - src/drillpinn/physics/collocation.py
+      - src/drillpinn/physics/profile.py
+      - src/drillpinn/physics/residuals.py
+      - src/drillpinn/physics/scaling.py
+      - src/drillpinn/pipeline/__init__.py
+      - src/drillpinn/pipeline/stage.py
+      - src/drillpinn/pipeline/train.py
+      - src/drillpinn/provenance.py
+      - src/drillpinn/serving.py
+      - src/drillpinn/sim/__init__.py
+      - src/drillpinn/sim/grid.py
+      - src/drillpinn/sim/kernel.py
+      - src/drillpinn/sim/params.py
+      - src/drillpinn/sim/simulate.py
+      - src/drillpinn/sim/well.py
+      - src/drillpinn/tracking.py
+      - src/drillpinn/training
       - data/sim
       - data/split
-      - src/drillpinn/models
-      - src/drillpinn/physics
-      - src/drillpinn/training
-      - src/drillpinn/data/datamodule.py
-      - src/drillpinn/serving.py
     params:
       - train
+      - simulate
     outs:
       - models:
           persist: true
   evaluate:
+    # timings (latency, wall times) go to reports/timings.json, deliberately not an output:
+    # every file DVC hashes here is reproducible to the bit
     cmd: python stages/evaluate.py
     deps:
       - stages/evaluate.py
+      - src/drillpinn/__init__.py
+      - src/drillpinn/config.py
+      - src/drillpinn/data/__init__.py
+      - src/drillpinn/data/dataset.py
+      - src/drillpinn/data/split.py
+      - src/drillpinn/evaluation/__init__.py
+      - src/drillpinn/evaluation/evaluate.py
+      - src/drillpinn/evaluation/metrics.py
+      - src/drillpinn/evaluation/plots.py
+      - src/drillpinn/evaluation/predict.py
+      - src/drillpinn/evaluation/report.py
+      - src/drillpinn/evaluation/residual.py
+      - src/drillpinn/io.py
+      - src/drillpinn/models
+      - src/drillpinn/paths.py
+      - src/drillpinn/physics/__init__.py
+      - src/drillpinn/physics/collocation.py
+      - src/drillpinn/physics/profile.py
+      - src/drillpinn/physics/residuals.py
+      - src/drillpinn/physics/scaling.py
+      - src/drillpinn/pipeline/__init__.py
+      - src/drillpinn/pipeline/evaluate.py
+      - src/drillpinn/pipeline/stage.py
+      - src/drillpinn/serving.py
+      - src/drillpinn/sim/__init__.py
+      - src/drillpinn/sim/grid.py
+      - src/drillpinn/sim/kernel.py
+      - src/drillpinn/sim/params.py
+      - src/drillpinn/sim/simulate.py
+      - src/drillpinn/sim/well.py
+      - src/drillpinn/tracking.py
+      - src/drillpinn/training/__init__.py
+      - src/drillpinn/training/balancing.py
+      - src/drillpinn/training/module.py
       - data/sim
+      - data/test
       - data/split
       - models
-      - src/drillpinn/evaluation
-      - src/drillpinn/serving.py
     params:
       - evaluate
+      - simulate
+      - test
+      - train.num_threads
     outs:
       - reports/figures:
           cache: false
       - reports/report.md:
+          cache: false
+      - reports/metrics_full.json:
+          cache: false
+      - reports/regimes.md:
           cache: false
     metrics:
       - reports/metrics.json:

@@ -18,11 +18,15 @@ simulate:
   n_cells: 1000
   label_dt: 0.2         # state labels every label_dt seconds ...
   label_depths: 100     # ... at label_depths depths from 0 to L
+test:                   # held-out test wells (data/test/): the simulate scenario, their own seed;
+  seed: 90210           # read by the evaluate stage only, never by training, tuning or development
+  n_wells: 200
 split:
   seed: 7
   val_fraction: 0.2
 train:
   seed: 42
+  num_threads: 1        # torch threads in train/evaluate (bit-exact reruns need the same count)
   epochs: 100           # paper: 100 epochs, batch 16, AdamW, lr 1e-3
   batch_size: 16
   lr: 0.001
@@ -56,6 +60,8 @@ train:
 evaluate:
   n_example_wells: 3    # validation wells drawn as space-time maps (stuck and free ones)
   latency_repeats: 20   # latency = median of this many single-well runs
+  bootstrap_resamples: 2000  # 95 % percentile intervals over wells
+  bootstrap_seed: 0
 tune:                   # Optuna sweep over train keys (docs/tuning.md); writes reports/tuning/
   seed: 2025
   study_name: drillpinn # change it when you change the space or budget (old trials stay comparable)

@@ -37,7 +37,8 @@ ROOT = Path(__file__).resolve().parents[1]
 
 def dataset(work: Path, params) -> tuple[Path, Path]:
     """Default-shape wells, as many as one trial uses (kept in `work` for reruns)."""
-    from drillpinn.pipeline import run_simulate, run_split
+    from drillpinn.pipeline.simulate import run_simulate
+    from drillpinn.pipeline.split import run_split
 
     data, split = work / "data" / "sim", work / "data" / "split"
     tune, frac = params.tune, params.split.val_fraction

@@ -1,8 +1,8 @@
-"""DVC stage `evaluate`: data + models → reports/ (metrics.json, figures, report.md)."""
+"""DVC stage `evaluate` (dvc.yaml); the work is drillpinn.pipeline.evaluate."""
 
 import sys
 
-from drillpinn.pipeline import stage_script
+from drillpinn.pipeline.evaluate import main
 
 if __name__ == "__main__":
-    sys.exit(stage_script("evaluate", sys.argv[1:]))
+    sys.exit(main(sys.argv[1:]))

@@ -1,8 +1,8 @@
-"""DVC stage `simulate`: params.yaml `simulate` section → the dataset in data/sim/."""
+"""DVC stage `simulate` (dvc.yaml); the work is drillpinn.pipeline.simulate."""
 
 import sys
 
-from drillpinn.pipeline import stage_script
+from drillpinn.pipeline.simulate import main
 
 if __name__ == "__main__":
-    sys.exit(stage_script("simulate", sys.argv[1:]))
+    sys.exit(main(sys.argv[1:]))

@@ -1,8 +1,8 @@
-"""DVC stage `split`: data/sim/ → data/split/ (indices and train-only normalisation stats)."""
+"""DVC stage `split` (dvc.yaml); the work is drillpinn.pipeline.split."""
 
 import sys
 
-from drillpinn.pipeline import stage_script
+from drillpinn.pipeline.split import main
 
 if __name__ == "__main__":
-    sys.exit(stage_script("split", sys.argv[1:]))
+    sys.exit(main(sys.argv[1:]))

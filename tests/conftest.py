@@ -19,6 +19,7 @@ REFERENCE_NPZ = "wellB_L3000_mus0.50_muk0.30_60rpm_100s.npz"
 # Few wells, few seconds, a coarse grid, a tiny model: every stage in about a second.
 SHRINK = {
     "simulate": {"n_wells": 8, "duration": 4.0, "n_cells": 100, "label_dt": 0.2, "label_depths": 8},
+    "test": {"n_wells": 4},
     "split": {"val_fraction": 0.25},
     "train": {
         "epochs": 1,
@@ -88,7 +89,8 @@ def shrunk_params() -> Params:
 @pytest.fixture(scope="session")
 def shrunk_data(shrunk_params, tmp_path_factory) -> tuple[Path, Path]:
     """The shrunk dataset and split, built once: (data_dir, split_dir)."""
-    from drillpinn.pipeline import run_simulate, run_split
+    from drillpinn.pipeline.simulate import run_simulate
+    from drillpinn.pipeline.split import run_split
 
     base = tmp_path_factory.mktemp("pipeline")
     data, split = base / "data" / "sim", base / "data" / "split"

@@ -16,7 +16,9 @@ import yaml
 
 from drillpinn.data.dataset import read_dataset
 from drillpinn.data.split import read_split
-from drillpinn.pipeline import run_simulate, run_split, tracked_stage
+from drillpinn.pipeline.simulate import run_simulate
+from drillpinn.pipeline.split import run_split
+from drillpinn.pipeline.stage import tracked_stage
 
 
 def _runs(uri: str):

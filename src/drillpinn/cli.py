@@ -20,53 +20,24 @@ from collections.abc import Callable, Iterator, Sequence
 from pathlib import Path
 
 from drillpinn import __version__
+from drillpinn.argtypes import (
+    EXIT_FAILED,
+    EXIT_INPUT,
+    CommandFailed,
+)
+from drillpinn.argtypes import Parser as _Parser
+from drillpinn.argtypes import depth_count as _depth_count
+from drillpinn.argtypes import finite_positive as _finite_positive
+from drillpinn.argtypes import positive_int as _positive_int
 from drillpinn.sim.params import VARIANTS  # pure Python, cheap
 
-EXIT_INPUT = 2
-EXIT_FAILED = 1
 MAX_FIELD_BYTES = 4e9  # fields this large are a typo in --duration or --field-dt, not a plan
 
 
-class CommandFailed(Exception):
-    """The inputs were valid but the computation failed; the message is shown to the user."""
+def _register_tune(subparsers: argparse._SubParsersAction) -> None:
+    from drillpinn.pipeline.tune import register
 
-
-class _Parser(argparse.ArgumentParser):
-    """argparse with a one-line error (the usage block is what `--help` is for)."""
-
-    def error(self, message: str) -> None:  # type: ignore[override]
-        self.exit(EXIT_INPUT, f"{self.prog}: error: {message} (see '{self.prog} --help')\n")
-
-
-def _finite_positive(text: str) -> float:
-    """argparse type: a finite number > 0."""
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
-    if not (math.isfinite(value) and value > 0):
-        raise argparse.ArgumentTypeError(f"{text!r} is not allowed; must be a finite number > 0")
-    return value
-
-
-def _whole_number(low: int, high: int | None = None) -> Callable[[str], int]:
-    """argparse type: an integer in [low, high] (no upper bound when high is None)."""
-    allowed = f">= {low}" if high is None else f"in {low} … {high}"
-
-    def parse(text: str) -> int:
-        try:
-            value = int(text)
-        except ValueError:
-            raise argparse.ArgumentTypeError(f"{text!r} is not a whole number") from None
-        if value < low or (high is not None and value > high):
-            raise argparse.ArgumentTypeError(f"{text!r} is not allowed; must be {allowed}")
-        return value
-
-    return parse
-
-
-_positive_int = _whole_number(1)
-_depth_count = _whole_number(2, 10_000)
+    register(subparsers)
 
 
 # ---------------------------------------------------------------------------------------------
@@ -454,80 +425,6 @@ def _estimate(args: argparse.Namespace) -> int:
 
 
 # ---------------------------------------------------------------------------------------------
-# tune
-
-
-def _register_tune(subparsers: argparse._SubParsersAction) -> None:
-    p = subparsers.add_parser(
-        "tune",
-        help="run one worker of the Optuna sweep over loss weights and architecture",
-        description=(
-            "Run trials of the Optuna study that the `tune` section of params.yaml describes, "
-            "on data/sim and data/split of the current directory, each trial a nested MLflow "
-            "run; then write reports/tuning/best_params.yaml and trials.csv for the whole "
-            "study. Workers started on one storage share the study and a rerun continues it. "
-            "See docs/tuning.md."
-        ),
-    )
-    p.add_argument(
-        "--n-trials",
-        type=_positive_int,
-        metavar="N",
-        help="trials this worker runs (default: tune.n_trials)",
-    )
-    p.add_argument(
-        "--storage",
-        metavar="FILE|URL",
-        help="journal file, or a database URL such as sqlite:///optuna.db or "
-        "postgresql://user:pw@host/db (default: reports/tuning/study.journal at the project root)",
-    )
-    p.add_argument("--study-name", metavar="NAME", help="default: tune.study_name")
-    p.add_argument(
-        "--timeout", type=_finite_positive, metavar="S", help="start no trial after S seconds"
-    )
-    p.add_argument(
-        "--heartbeat",
-        type=_positive_int,
-        default=60,
-        metavar="S",
-        help="seconds between a running trial's heartbeats; a trial silent for 3 x S is "
-        "failed as its worker's (default: %(default)s)",
-    )
-    p.add_argument("--params", type=Path, default=Path("params.yaml"), help="default: %(default)s")
-    p.set_defaults(run=run_tune)
-
-
-def run_tune(args: argparse.Namespace) -> int:
-    """Load and validate params.yaml, run the worker, write the results."""
-    import os
-
-    from drillpinn.config import load_params
-    from drillpinn.tuning.study import NoCompletedTrial, summary, tune_project
-
-    params = load_params(args.params)
-    try:
-        result, written = tune_project(
-            Path.cwd(),
-            params,
-            os.environ.get("MLFLOW_TRACKING_URI"),
-            args.storage,
-            args.study_name,
-            args.n_trials,
-            args.timeout,
-            args.heartbeat,
-        )
-    except FileNotFoundError as err:
-        raise ValueError(str(err)) from None
-    except NoCompletedTrial as err:
-        raise CommandFailed(str(err)) from err
-    for key, value in summary(result.study).items():
-        print(f"  {key}: {value:.6g}")
-    for path in written:
-        print(f"wrote {path}", file=sys.stderr)
-    return 0
-
-
-# ---------------------------------------------------------------------------------------------
 # pipeline stages outside DVC: split, train, evaluate (same code as stages/*.py)
 
 
@@ -566,7 +463,7 @@ def _register_stages(subparsers: argparse._SubParsersAction) -> None:
 def _run_stage(stage: str, resume: bool = True) -> int:
     import os
 
-    from drillpinn.pipeline import run_stage
+    from drillpinn.pipeline.run import run_stage
 
     metrics = run_stage(stage, Path.cwd(), os.environ.get("MLFLOW_TRACKING_URI"), resume=resume)
     for key, value in sorted(metrics.items()):
@@ -582,7 +479,7 @@ def run_evaluate_cmd(args: argparse.Namespace) -> int:
     from drillpinn import tracking
     from drillpinn.config import load_params
     from drillpinn.evaluation.seeds import evaluate_seeds, format_summary
-    from drillpinn.pipeline import DATA_DIR, REPORTS_DIR, SPLIT_DIR
+    from drillpinn.paths import DATA_DIR, REPORTS_DIR, SPLIT_DIR
 
     work = Path.cwd()
     params = load_params(work / "params.yaml")

@@ -110,10 +110,23 @@ class SplitConfig(Section):
     val_fraction: Fraction
 
 
+class TestConfig(Section):
+    """The held-out test wells (design.md decision 13): the `simulate` scenario with their own
+    seed and count, simulated into data/test/ by the `simulate_test` stage. Nothing but the
+    evaluate stage reads them: training, early stopping, model selection, tuning and every
+    development experiment see the train/validation wells of `simulate` only."""
+
+    seed: int = Field(ge=0)
+    n_wells: int = Field(ge=1)
+
+
 class TrainConfig(Section):
     """Training of the dual PINN and the CNN baseline (paper §3.2 defaults)."""
 
     seed: int = Field(ge=0)
+    # torch's intra-op threads in train and evaluate: floating-point reductions are summed in a
+    # thread-count-dependent order, so bit-exact reruns need the same count (README)
+    num_threads: int = Field(ge=1, le=256)
     epochs: int = Field(ge=1)
     batch_size: int = Field(ge=1)
     lr: PositiveFloat
@@ -261,6 +274,8 @@ class EvaluateConfig(Section):
 
     n_example_wells: int = Field(ge=1, description="wells drawn as space-time maps")
     latency_repeats: int = Field(ge=1, description="timed repeats per latency (median)")
+    bootstrap_resamples: int = Field(ge=100, description="resamples of the wells per interval")
+    bootstrap_seed: int = Field(ge=0)
 
 
 class Params(BaseModel):
@@ -269,6 +284,7 @@ class Params(BaseModel):
     model_config = ConfigDict(extra="forbid", frozen=True)
 
     simulate: SimulateConfig
+    test: TestConfig
     split: SplitConfig
     train: TrainConfig
     evaluate: EvaluateConfig
@@ -281,6 +297,18 @@ class Params(BaseModel):
             raise ValueError(
                 f"train.patch_len = {self.train.patch_len} is longer than the surface sequence "
                 f"({seq_len} samples = simulate.duration × surface_rate_hz + 1)"
+            )
+        if self.test.seed == self.simulate.seed:
+            raise ValueError(
+                f"test.seed = {self.test.seed} equals simulate.seed: the test wells would repeat "
+                "the training and validation wells; choose another seed"
+            )
+        n_val = round(self.split.val_fraction * self.simulate.n_wells)
+        if not 1 <= n_val < self.simulate.n_wells:
+            raise ValueError(
+                f"split.val_fraction = {self.split.val_fraction} of simulate.n_wells = "
+                f"{self.simulate.n_wells} gives {n_val} validation wells; need at least one "
+                "training and one validation well"
             )
         self._tune_against_train(seq_len)
         return self
@@ -349,8 +377,29 @@ def load_params(path: str | Path = "params.yaml") -> Params:
     if not path.is_file():
         raise ConfigError(f"{path}: parameters file not found")
     with path.open() as fh:
-        raw = yaml.safe_load(fh)
+        try:
+            raw = yaml.load(fh, Loader=_UniqueKeyLoader)  # a SafeLoader subclass
+        except yaml.YAMLError as err:
+            mark = getattr(err, "problem_mark", None)
+            where = f" (line {mark.line + 1}, column {mark.column + 1})" if mark else ""
+            problem = getattr(err, "problem", None) or str(err).splitlines()[0]
+            raise ConfigError(f"{path}: not valid YAML{where}: {problem}") from None
     return parse_params(raw, str(path))
+
+
+class _UniqueKeyLoader(yaml.SafeLoader):
+    """SafeLoader that refuses a key given twice in one mapping (PyYAML keeps the last)."""
+
+    def construct_mapping(self, node, deep=False):
+        seen: set = set()
+        for key_node, _ in node.value:
+            key = self.construct_object(key_node, deep=deep)
+            if key in seen:
+                raise yaml.constructor.ConstructorError(
+                    None, None, f"duplicate key {key!r}", key_node.start_mark
+                )
+            seen.add(key)
+        return super().construct_mapping(node, deep)
 
 
 def apply_tuned(cfg: TrainConfig, path: str | Path) -> TrainConfig:

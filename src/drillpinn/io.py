@@ -13,6 +13,7 @@ so outputs get the same permissions as a plain `open(path, "w")` would give them
 from __future__ import annotations
 
 import contextlib
+import hashlib
 import json
 import os
 import secrets
@@ -25,6 +26,7 @@ __all__ = [
     "atomic_dir",
     "atomic_open",
     "check_writable",
+    "directory_hash",
     "save_npz",
     "write_bytes",
     "write_json",
@@ -233,3 +235,15 @@ def _fsync_dir(path: Path) -> None:
         pass
     finally:
         os.close(fd)
+
+
+def directory_hash(directory: str | Path) -> str:
+    """sha256 over the names and bytes of every file (sorted), the dataset's identity."""
+    h = hashlib.sha256()
+    for path in sorted(Path(directory).rglob("*")):
+        if path.is_file():
+            h.update(path.relative_to(directory).as_posix().encode())
+            with path.open("rb") as fh:
+                for block in iter(lambda: fh.read(1 << 20), b""):
+                    h.update(block)
+    return h.hexdigest()

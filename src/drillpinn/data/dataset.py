@@ -17,7 +17,6 @@ Layout of a dataset directory (every array `.npy`, so the same params give byte-
 
 from __future__ import annotations
 
-import hashlib
 import json
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -27,6 +26,7 @@ import numpy as np
 import pandas as pd
 
 from drillpinn.config import SimulateConfig
+from drillpinn.io import directory_hash  # noqa: F401 (the dataset's identity, re-exported)
 from drillpinn.sim.simulate import SimulationResult, simulate
 from drillpinn.sim.well import resolve_well
 
@@ -179,18 +179,6 @@ def read_dataset(directory: str | Path, mmap: bool = True) -> Dataset:
         meta=json.loads((directory / "meta.json").read_text()),
         **arrays,
     )
-
-
-def directory_hash(directory: str | Path) -> str:
-    """sha256 over the names and bytes of every file (sorted), the dataset's identity."""
-    h = hashlib.sha256()
-    for path in sorted(Path(directory).rglob("*")):
-        if path.is_file():
-            h.update(path.relative_to(directory).as_posix().encode())
-            with path.open("rb") as fh:
-                for block in iter(lambda: fh.read(1 << 20), b""):
-                    h.update(block)
-    return h.hexdigest()
 
 
 def dataset_sizes(ds: Dataset) -> dict[str, float]:

@@ -73,7 +73,7 @@ def evaluate_seeds(
         p = params.model_copy(update={"train": params.train.model_copy(update={"seed": seed})})
         out = work_dir / f"seed_{seed}"
         (out / "models").mkdir(parents=True, exist_ok=True)
-        reuse = is_trained(p.train, data_dir, out / "models")
+        reuse = is_trained(p.train, data_dir, split_dir, out / "models")
         with tracking.tracked_run(
             f"seeds/seed-{seed}",
             params={"train": p.train.model_dump()},

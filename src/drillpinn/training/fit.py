@@ -39,25 +39,66 @@ class FitBudget:
     max_wells: int | None = None
 
 
-def fingerprint(cfg: dict[str, Any], data_hash: str, budget: FitBudget) -> str:
+def fingerprint(
+    cfg: dict[str, Any],
+    data_hash: str,
+    budget: FitBudget,
+    split_hash: str,
+    code_hash: str,
+) -> str:
+    """Identity of a training run: what a finished model may be reused for, and what an
+    interrupted one may be resumed from. It covers the data, the split (a model trained on
+    other wells would be scored on wells it saw), the train params, the budget and the source
+    of every module training runs (`training_source_hash`); not the git commit, so a commit
+    that leaves the training code alone does not defeat resume."""
     blob = json.dumps(
-        {"train": cfg, "data": data_hash, "budget": budget.__dict__}, sort_keys=True, default=str
+        {
+            "train": cfg,
+            "data": data_hash,
+            "split": split_hash,
+            "code": code_hash,
+            "budget": budget.__dict__,
+        },
+        sort_keys=True,
+        default=str,
     )
     return hashlib.sha256(blob.encode()).hexdigest()[:16]
+
+
+def training_source_hash() -> str:
+    """sha256 of the source files that `fit` can import (static closure, provenance.py)."""
+    from drillpinn.provenance import import_closure, source_hash
+
+    return source_hash(import_closure(Path(__file__)))
+
+
+def run_fingerprint(
+    cfg: TrainConfig, data_dir: Path, split_dir: Path, budget: FitBudget | None = None
+) -> str:
+    """`fingerprint` of training `cfg` on the dataset and split on disk."""
+    from drillpinn.io import directory_hash
+
+    return fingerprint(
+        cfg.model_dump(),
+        directory_hash(data_dir),
+        budget or FitBudget(),
+        directory_hash(split_dir),
+        training_source_hash(),
+    )
 
 
 def is_trained(
     cfg: TrainConfig,
     data_dir: Path,
+    split_dir: Path,
     models_dir: Path,
     budget: FitBudget | None = None,
     estimators: tuple[str, ...] = ESTIMATORS,
 ) -> bool:
-    """Whether `fit` already completed every estimator in `models_dir` with this config, data
-    and budget (state.json complete, same fingerprint, final checkpoint present)."""
-    from drillpinn.data.dataset import directory_hash
-
-    fp = fingerprint(cfg.model_dump(), directory_hash(data_dir), budget or FitBudget())
+    """Whether `fit` already completed every estimator in `models_dir` with this config, data,
+    split, training source and budget (state.json complete, same fingerprint, final
+    checkpoint present)."""
+    fp = run_fingerprint(cfg, data_dir, split_dir, budget)
     for name in estimators:
         state_file = models_dir / name / "state.json"
         if not (state_file.is_file() and (models_dir / f"{name}.ckpt").is_file()):
@@ -151,7 +192,6 @@ def fit(
     from lightning.pytorch.loggers import MLFlowLogger
 
     from drillpinn.data.datamodule import WellDataModule
-    from drillpinn.data.dataset import directory_hash
     from drillpinn.training.history import LossHistory
 
     if not nested_run and len(estimators) != 1:
@@ -162,7 +202,7 @@ def fit(
         data_dir, split_dir, cfg.batch_size, cfg.seed, cfg.num_workers, budget.max_wells
     )
     dm.setup()
-    fp = fingerprint(train, directory_hash(data_dir), budget)
+    fp = run_fingerprint(cfg, data_dir, split_dir, budget)
     results: dict[str, dict[str, float]] = {}
     for name in estimators:
         if name not in ESTIMATORS:

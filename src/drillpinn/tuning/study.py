@@ -48,6 +48,7 @@ from optuna.trial import FrozenTrial, TrialState
 from drillpinn import io as dio
 from drillpinn import tracking
 from drillpinn.config import Params, TrainConfig
+from drillpinn.paths import TUNING_DIR
 from drillpinn.tuning.sampler import TrialSeededTPESampler
 from drillpinn.tuning.space import OBJECTIVE_KEY, objective, suggest
 from drillpinn.tuning.storage import (
@@ -57,7 +58,6 @@ from drillpinn.tuning.storage import (
     open_storage,
 )
 
-TUNING_DIR = Path("reports/tuning")
 STORAGE_FILE = TUNING_DIR / "study.journal"  # persisted, git-ignored, never a DVC out
 BEST_FILE = TUNING_DIR / "best_params.yaml"
 TRIALS_FILE = TUNING_DIR / "trials.csv"
@@ -407,7 +407,7 @@ def tune_project(
     MLflow at `uri_override` or the project's store; results written to `work/TUNING_DIR`.
     The grace period for dead workers' trials is 3 × `heartbeat_interval`.
     """
-    from drillpinn.pipeline import DATA_DIR, SPLIT_DIR
+    from drillpinn.paths import DATA_DIR, SPLIT_DIR
 
     root = tracking.project_root(work)
     result = run_study(

@@ -1,0 +1,53 @@
+"""argparse pieces shared by the `drillpinn` command and the stage scripts: one-line errors,
+number types, exit codes (0 success, 2 invalid input, 1 the computation itself failed)."""
+
+from __future__ import annotations
+
+import argparse
+import math
+from collections.abc import Callable
+
+EXIT_INPUT = 2
+EXIT_FAILED = 1
+
+
+class CommandFailed(Exception):
+    """The inputs were valid but the computation failed; the message is shown to the user."""
+
+
+class Parser(argparse.ArgumentParser):
+    """argparse with a one-line error (the usage block is what `--help` is for)."""
+
+    def error(self, message: str) -> None:  # type: ignore[override]
+        self.exit(EXIT_INPUT, f"{self.prog}: error: {message} (see '{self.prog} --help')\n")
+
+
+def finite_positive(text: str) -> float:
+    """argparse type: a finite number > 0."""
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
+    if not (math.isfinite(value) and value > 0):
+        raise argparse.ArgumentTypeError(f"{text!r} is not allowed; must be a finite number > 0")
+    return value
+
+
+def whole_number(low: int, high: int | None = None) -> Callable[[str], int]:
+    """argparse type: an integer in [low, high] (no upper bound when high is None)."""
+    allowed = f">= {low}" if high is None else f"in {low} … {high}"
+
+    def parse(text: str) -> int:
+        try:
+            value = int(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{text!r} is not a whole number") from None
+        if value < low or (high is not None and value > high):
+            raise argparse.ArgumentTypeError(f"{text!r} is not allowed; must be {allowed}")
+        return value
+
+    return parse
+
+
+positive_int = whole_number(1)
+depth_count = whole_number(2, 10_000)

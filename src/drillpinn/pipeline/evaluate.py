@@ -1,0 +1,65 @@
+"""Stage `evaluate`: data/sim + data/test + data/split + models → reports/.
+
+Validation and test wells side by side; the claims are the test figures. Timings (latency,
+stage wall times) go to reports/timings.json, which is not a DVC output, so that every output
+DVC hashes is reproducible to the bit.
+"""
+
+from __future__ import annotations
+
+import time
+from pathlib import Path
+
+from drillpinn import tracking
+from drillpinn.config import Params
+from drillpinn.paths import DATA_DIR, MODELS_DIR, REPORTS_DIR, SPLIT_DIR, TEST_DIR
+from drillpinn.pipeline.stage import set_threads, stage_main
+
+
+def run_evaluate(
+    params: Params,
+    data_dir: Path,
+    test_dir: Path,
+    split_dir: Path,
+    models_dir: Path,
+    reports_dir: Path,
+) -> dict[str, float]:
+    """Evaluate every estimator (inside the stage's MLflow run); logs figures and the report."""
+    import mlflow
+
+    from drillpinn.evaluation.evaluate import evaluate
+
+    t0 = time.perf_counter()
+    set_threads(params.train.num_threads)
+    times = tracking.stage_wall_times(("simulate", "simulate_test", "split", "train"))
+    metrics = evaluate(params, data_dir, test_dir, split_dir, models_dir, reports_dir, times)
+    mlflow.log_artifacts(str(reports_dir / "figures"), artifact_path="figures")
+    for name in ("report.md", "metrics.json", "metrics_full.json", "timings.json"):
+        mlflow.log_artifact(str(reports_dir / name))
+    flat = {
+        f"{split}/{name}/{key}": float(v)
+        for split, block in metrics.items()
+        for name, values in block.items()
+        for key, v in values.items()
+    }
+    flat["evaluate_s"] = round(time.perf_counter() - t0, 3)
+    return flat
+
+
+def run(params: Params, work: Path, uri: str, resume: bool = True) -> dict[str, float]:
+    return run_evaluate(
+        params,
+        work / DATA_DIR,
+        work / TEST_DIR,
+        work / SPLIT_DIR,
+        work / MODELS_DIR,
+        work / REPORTS_DIR,
+    )
+
+
+def summary(work: Path) -> str:
+    return (work / REPORTS_DIR / "report.md").read_text().split("## Figures")[0]
+
+
+def main(argv: list[str] | None = None) -> int:
+    return stage_main("evaluate", run, argv, data_dir=DATA_DIR, summary=summary)

@@ -1,0 +1,122 @@
+"""What every stage shares: the MLflow run around it, its thread count, its `main()`."""
+
+from __future__ import annotations
+
+import contextlib
+import time
+from collections.abc import Callable, Iterator
+from pathlib import Path
+from typing import Any
+
+from drillpinn import tracking
+from drillpinn.config import ConfigError, Params, load_params
+from drillpinn.io import directory_hash
+from drillpinn.paths import PARAMS_FILE
+
+
+@contextlib.contextmanager
+def tracked_stage(
+    stage: str,
+    section: dict[str, Any],
+    root: Path,
+    uri: str | None = None,
+    data_dir: Path | None = None,
+) -> Iterator[dict[str, float]]:
+    """MLflow run for one stage; the caller fills the yielded dict with metrics to log.
+
+    Tags: `stage`, `git_commit`, and `dataset_hash` of `data_dir` when it exists (at the end,
+    so the simulate stage tags the data it just wrote).
+    """
+    import mlflow
+
+    tracking.configure(tracking.tracking_uri(root, uri), root)
+    metrics: dict[str, float] = {}
+    t0 = time.perf_counter()
+    with tracking.tracked_run(
+        stage,
+        params={stage: section},
+        tags={"stage": stage, "git_commit": tracking.git_commit(root)},
+    ):
+        yield metrics
+        metrics[f"{stage}_wall_s"] = round(time.perf_counter() - t0, 3)
+        mlflow.log_metrics({k: float(v) for k, v in metrics.items()})
+        if data_dir is not None and Path(data_dir).is_dir():
+            mlflow.set_tag("dataset_hash", directory_hash(data_dir))
+
+
+def set_threads(n: int) -> None:
+    """torch's intra-op thread count (`train.num_threads`): reductions are summed in an order
+    that depends on it, so the same count is what makes reruns bit-identical."""
+    import torch
+
+    torch.set_num_threads(n)
+
+
+# One stage's work: (params, work dir, tracking URI, resume) -> figures to log and print.
+StageRun = Callable[[Params, Path, str, bool], dict[str, float]]
+
+
+def run_tracked(
+    stage: str,
+    run: StageRun,
+    work: Path,
+    uri_override: str | None = None,
+    resume: bool = True,
+    section: str | None = None,
+    data_dir: Path | None = None,
+) -> dict[str, float]:
+    """Validate params.yaml at `work`, then run one stage inside its MLflow run.
+
+    Raises ConfigError for invalid params (before any work) and ValueError/FileNotFoundError
+    for missing or bad inputs.
+    """
+    params = load_params(work / PARAMS_FILE)
+    root = tracking.project_root(work)
+    uri = tracking.tracking_uri(root, uri_override)
+    values = getattr(params, section or stage).model_dump()
+    with tracked_stage(stage, values, root, uri, data_dir) as metrics:
+        metrics.update(run(params, work, uri, resume))
+    return metrics
+
+
+def stage_main(
+    stage: str,
+    run: StageRun,
+    argv: list[str] | None,
+    section: str | None = None,
+    data_dir: Path | None = None,
+    summary: Callable[[Path], str] | None = None,
+) -> int:
+    """`main()` of stages/<stage>.py: run it in the current directory, print its figures."""
+    import argparse
+    import os
+    import sys
+
+    parser = argparse.ArgumentParser(
+        prog=f"stages/{stage}.py", description=f"DVC stage `{stage}` (see dvc.yaml)"
+    )
+    if stage == "train":
+        parser.add_argument(
+            "--no-resume", action="store_true", help="ignore the checkpoints of an interrupted run"
+        )
+    args = parser.parse_args(argv)
+    work = Path.cwd()
+    try:
+        metrics = run_tracked(
+            stage,
+            run,
+            work,
+            os.environ.get("MLFLOW_TRACKING_URI"),
+            resume=not getattr(args, "no_resume", False),
+            section=section,
+            data_dir=work / data_dir if data_dir else None,
+        )
+    except (ConfigError, ValueError, FileNotFoundError) as err:
+        print(f"{stage}: error: {err}", file=sys.stderr)
+        return 2
+    if summary is not None:
+        print(summary(work))
+    else:
+        for key, value in sorted(metrics.items()):
+            print(f"  {key}: {value:.6g}" if isinstance(value, float) else f"  {key}: {value}")
+    return 0
