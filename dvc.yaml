@@ -210,8 +210,11 @@ stages:
       - src/drillpinn/evaluation/metrics.py
       - src/drillpinn/evaluation/plots.py
       - src/drillpinn/evaluation/predict.py
+      - src/drillpinn/evaluation/regimes.py
       - src/drillpinn/evaluation/report.py
       - src/drillpinn/evaluation/residual.py
+      - src/drillpinn/evaluation/torque_drag.py
+      - src/drillpinn/evaluation/uncertainty.py
       - src/drillpinn/io.py
       - src/drillpinn/models
       - src/drillpinn/paths.py

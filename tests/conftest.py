@@ -100,6 +100,16 @@ def shrunk_data(shrunk_params, tmp_path_factory) -> tuple[Path, Path]:
 
 
 @pytest.fixture(scope="session")
+def shrunk_test_set(shrunk_params, tmp_path_factory) -> Path:
+    """The shrunk held-out test wells (the `simulate_test` stage's output), built once."""
+    from drillpinn.pipeline.simulate import held_out_scenario, run_simulate
+
+    out = tmp_path_factory.mktemp("test_set") / "data" / "test"
+    run_simulate(held_out_scenario(shrunk_params), out, progress=False)
+    return out
+
+
+@pytest.fixture(scope="session")
 def shrunk_models(shrunk_params, shrunk_data, tmp_path_factory) -> tuple[Path, str]:
     """Both estimators trained 1 epoch on the shrunk data, the dual PINN registered in MLflow:
     (models_dir, tracking_uri)."""

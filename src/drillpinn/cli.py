@@ -479,7 +479,7 @@ def run_evaluate_cmd(args: argparse.Namespace) -> int:
     from drillpinn import tracking
     from drillpinn.config import load_params
     from drillpinn.evaluation.seeds import evaluate_seeds, format_summary
-    from drillpinn.paths import DATA_DIR, REPORTS_DIR, SPLIT_DIR
+    from drillpinn.paths import DATA_DIR, REPORTS_DIR, SPLIT_DIR, TEST_DIR
 
     work = Path.cwd()
     params = load_params(work / "params.yaml")
@@ -488,9 +488,68 @@ def run_evaluate_cmd(args: argparse.Namespace) -> int:
     tracking.configure(uri, root)
     with tracking.tracked_run("evaluate/seeds", params={"seeds": args.seeds}):
         summary = evaluate_seeds(
-            params, args.seeds, work / DATA_DIR, work / SPLIT_DIR, work / REPORTS_DIR / "seeds", uri
+            params,
+            args.seeds,
+            work / DATA_DIR,
+            work / TEST_DIR,
+            work / SPLIT_DIR,
+            work / REPORTS_DIR / "seeds",
+            uri,
         )
     print(format_summary(summary))
+    return 0
+
+
+def _register_ablate(subparsers: argparse._SubParsersAction) -> None:
+    p = subparsers.add_parser(
+        "ablate",
+        help="the physics ablation: default vs no physics vs detached vs parameter net alone",
+        description="Train the dual PINN in each ablation variant (src/drillpinn/pipeline/"
+        "ablation.py) on the train wells of data/sim + data/split, for --epochs epochs and "
+        "--seeds training seeds, score each on the validation wells (never the test wells) and "
+        "write reports/ablation/ablation.json, ablation.md and ablation.png. Finished runs "
+        "with the same fingerprint are reused.",
+    )
+    p.add_argument("--epochs", type=_positive_int, default=20, help="default: %(default)s")
+    p.add_argument("--seeds", type=_positive_int, default=2, help="default: %(default)s")
+    p.add_argument(
+        "--variants",
+        nargs="+",
+        metavar="NAME",
+        help="default: all (default, no_physics, detached, param_net_only)",
+    )
+    p.set_defaults(run=run_ablate)
+
+
+def run_ablate(args: argparse.Namespace) -> int:
+    import os
+
+    from drillpinn import tracking
+    from drillpinn.config import load_params
+    from drillpinn.paths import ABLATION_DIR, DATA_DIR, PARAMS_FILE, SPLIT_DIR
+    from drillpinn.pipeline.ablation import VARIANTS, ablate
+
+    variants = tuple(args.variants or VARIANTS)
+    unknown = [v for v in variants if v not in VARIANTS]
+    if unknown:
+        raise ValueError(f"unknown variant {unknown[0]!r}; allowed: {', '.join(VARIANTS)}")
+    work = Path.cwd()
+    params = load_params(work / PARAMS_FILE)
+    root = tracking.project_root(work)
+    uri = tracking.tracking_uri(root, os.environ.get("MLFLOW_TRACKING_URI"))
+    tracking.configure(uri, root)
+    with tracking.tracked_run("ablation", params={"epochs": args.epochs, "seeds": args.seeds}):
+        ablate(
+            params,
+            work / DATA_DIR,
+            work / SPLIT_DIR,
+            work / ABLATION_DIR,
+            uri,
+            args.epochs,
+            args.seeds,
+            variants,
+        )
+    print((work / ABLATION_DIR / "ablation.md").read_text())
     return 0
 
 
@@ -501,6 +560,7 @@ COMMANDS: tuple[Callable[[argparse._SubParsersAction], None], ...] = (
     _register_stages,
     _register_estimate,
     _register_tune,
+    _register_ablate,
 )
 
 

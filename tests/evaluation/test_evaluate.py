@@ -13,7 +13,7 @@ from drillpinn.data.split import read_split
 from drillpinn.evaluation.evaluate import evaluate
 from drillpinn.evaluation.predict import feasible_mu, predict_model_based
 
-KEYS = {
+FULL_KEYS = {
     "dual_pinn": (
         "mu_k_rel_err",
         "mu_s_rel_err",
@@ -23,22 +23,14 @@ KEYS = {
         "tau_mae",
         "omega_rel_l2",
         "tau_rel_l2",
-        "latency_ms",
-        "latency_field_ms",
         "pde_residual",
         "bc_residual",
         "omega_mae_bit",
         "tau_mae_surface",
     ),
-    "cnn": ("mu_k_rel_err", "mu_s_rel_err", "mu_k_err_std", "mu_s_err_std", "latency_ms"),
-    "model_based": (
-        "omega_mae",
-        "tau_mae",
-        "omega_rel_l2",
-        "tau_rel_l2",
-        "latency_field_ms",
-        "pde_residual",
-    ),
+    "cnn": ("mu_k_rel_err", "mu_s_rel_err", "mu_k_err_std", "mu_s_err_std"),
+    "torque_drag": ("mu_k_rel_err", "mu_s_rel_err"),
+    "model_based": ("omega_mae", "tau_mae", "omega_rel_l2", "tau_rel_l2", "pde_residual"),
 }
 
 
@@ -61,28 +53,72 @@ def test_feasible_mu_clips_into_the_cone():
 
 
 @pytest.mark.slow
-def test_evaluate_writes_every_key_and_figure(shrunk_params, shrunk_data, shrunk_models, tmp_path):
+def test_evaluate_writes_every_key_and_figure(
+    shrunk_params, shrunk_data, shrunk_test_set, shrunk_models, tmp_path
+):
     data, split = shrunk_data
     models, _ = shrunk_models
     reports = tmp_path / "reports"
-    evaluate(shrunk_params, data, split, models, reports, {"simulate": 1.0})
+    headline = evaluate(
+        shrunk_params, data, shrunk_test_set, split, models, reports, {"simulate": 1.0}
+    )
     metrics = json.loads((reports / "metrics.json").read_text())
-    assert metrics["n_val"] == 2
-    for name, keys in KEYS.items():
-        for key in keys:
-            assert np.isfinite(metrics[name][key]), (name, key)
-    assert "omega_mae" not in metrics["cnn"] and "mu_k_rel_err" not in metrics["model_based"]
-    assert metrics["truth"]["pde_residual"] > 0
+    assert metrics == headline and set(metrics) == {"val", "test"}
+    n = {"val": 2, "test": shrunk_params.test.n_wells}
+    for split_name in ("val", "test"):
+        block = metrics[split_name]
+        assert set(block) == {"dual_pinn", "cnn", "torque_drag", "model_based", "model_based_cnn"}
+        for values in block.values():  # headline: μk, μs, field, n only
+            assert values["n_wells"] == n[split_name]
+            assert set(values) <= {
+                "mu_k_rel_err",
+                "mu_s_rel_err",
+                "omega_rel_l2",
+                "tau_rel_l2",
+                "n_wells",
+            }
+    assert "omega_rel_l2" not in metrics["test"]["cnn"]
+    assert "mu_k_rel_err" not in metrics["test"]["model_based"]
+
+    full = json.loads((reports / "metrics_full.json").read_text())
+    for split_name in ("val", "test"):
+        for name, keys in FULL_KEYS.items():
+            for key in keys:
+                assert np.isfinite(full[split_name][name][key]), (split_name, name, key)
+        iv = full[split_name]["dual_pinn"]["intervals"]["mu_k_rel_err"]
+        assert iv["low"] <= iv["estimate"] <= iv["high"] and iv["n"] == n[split_name]
+        assert iv["estimate"] == pytest.approx(full[split_name]["dual_pinn"]["mu_k_rel_err"])
+        l2 = full[split_name]["dual_pinn"]["intervals"]["omega_rel_l2"]
+        assert l2["estimate"] == pytest.approx(full[split_name]["dual_pinn"]["omega_rel_l2"])
+        diff = full["paired"][split_name]["dual_pinn_vs_cnn"]["mu_s_rel_err"]
+        assert diff["low"] <= diff["estimate"] <= diff["high"]
+        assert diff["verdict"] in {"dual_pinn better", "cnn better", "no significant difference"}
+        assert full["truth"][split_name]["pde_residual"] > 0
+    assert len(full["torque_drag_calibration"]) > 0
+
+    timings = json.loads((reports / "timings.json").read_text())
+    assert timings["stage_wall_s"] == {"simulate": 1.0}
+    assert timings["latency_ms"]["test"]["dual_pinn"]["latency_field_ms"] > 0
+
     figures = sorted(p.name for p in (reports / "figures").iterdir())
-    assert {"mu_scatter.png", "surface_torque.png", "training_curves.png"} <= set(figures)
-    assert sum(f.startswith("state_well_") for f in figures) == 2
+    assert {
+        "mu_scatter.png",
+        "surface_torque.png",
+        "training_curves.png",
+        "regimes.png",
+        "intervals.png",
+    } <= set(figures)
+    assert sum(f.startswith("state_test_well_") for f in figures) >= 1
     for f in figures:
         assert (reports / "figures" / f).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     report = (reports / "report.md").read_text()
     assert "| μk mean relative error |" in report and "2.30 %" in report
-    assert "simulate: 1.0 s" in report
+    assert "## Test wells (the claims)" in report and "latency" not in report.split("timings")[1]
+    regimes = (reports / "regimes.md").read_text()
+    assert "stuck_fraction" in regimes and "friction_ratio" in regimes
     rows = (reports / "plots" / "mu_estimates.csv").read_text().splitlines()
-    assert rows[0].startswith("well_id,mu_k_true,mu_s_true") and len(rows) == 3
+    assert rows[0].startswith("well_id,mu_k_true,mu_s_true")
+    assert len(rows) == 1 + shrunk_params.test.n_wells  # the test wells
 
 
 def test_seed_aggregate_by_hand():
@@ -98,7 +134,9 @@ def test_seed_aggregate_by_hand():
 
 
 @pytest.mark.slow
-def test_evaluate_two_seeds_on_shrunk_pipeline(shrunk_params, shrunk_data, tmp_path, monkeypatch):
+def test_evaluate_two_seeds_on_shrunk_pipeline(
+    shrunk_params, shrunk_data, shrunk_test_set, tmp_path, monkeypatch
+):
     from drillpinn.evaluation.seeds import evaluate_seeds, format_summary
 
     data, split = shrunk_data
@@ -106,7 +144,7 @@ def test_evaluate_two_seeds_on_shrunk_pipeline(shrunk_params, shrunk_data, tmp_p
     tracking.configure(uri, tmp_path)
     with tracking.tracked_run("seeds"):
         summary = evaluate_seeds(
-            shrunk_params, 2, data, split, tmp_path / "seeds", uri, progress=False
+            shrunk_params, 2, data, shrunk_test_set, split, tmp_path / "seeds", uri, progress=False
         )
     assert summary["seeds"] == [shrunk_params.train.seed, shrunk_params.train.seed + 1]
     stat = summary["metrics"]["dual_pinn"]["mu_k_rel_err"]
@@ -133,10 +171,10 @@ def test_evaluate_two_seeds_on_shrunk_pipeline(shrunk_params, shrunk_data, tmp_p
     monkeypatch.setattr(fit_module, "fit", no_training)
     with tracking.tracked_run("seeds again"):
         again = evaluate_seeds(
-            shrunk_params, 2, data, split, tmp_path / "seeds", uri, progress=False
+            shrunk_params, 2, data, shrunk_test_set, split, tmp_path / "seeds", uri, progress=False
         )
     assert again == summary
     seed_dir = tmp_path / "seeds" / f"seed_{shrunk_params.train.seed}" / "models"
     changed = shrunk_params.train.model_copy(update={"lr": shrunk_params.train.lr / 2})
-    assert fit_module.is_trained(shrunk_params.train, data, seed_dir)
-    assert not fit_module.is_trained(changed, data, seed_dir)
+    assert fit_module.is_trained(shrunk_params.train, data, split, seed_dir)
+    assert not fit_module.is_trained(changed, data, split, seed_dir)

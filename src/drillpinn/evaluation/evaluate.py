@@ -1,13 +1,22 @@
-"""The evaluate stage: every estimator on the validation wells, same data, same metrics.
+"""The evaluate stage: every estimator on the validation and the held-out test wells.
 
-Writes into `reports/`: metrics.json (`{"dual_pinn": {...}, "cnn": {...}, "model_based": {...},
-"model_based_cnn": {...}, "truth": {...}, "n_val": N}`; relative errors as fractions), figures/
-(PNG), plots/mu_estimates.csv (DVC plot of the paper's Fig. 4), and report.md.
+Writes into `reports/`:
+    metrics.json       headline figures per split and estimator (μk, μs, field, n_wells): what
+                       `dvc metrics show/diff` prints
+    metrics_full.json  every metric with its 95 % bootstrap interval over wells, the paired
+                       differences between estimators, the engineer's calibration
+    regimes.md         errors by quartile of stuck fraction and of friction ratio (test wells)
+    timings.json       latencies and stage wall times: not a DVC output (not hashed), so that
+                       every hashed output of a rerun is reproducible to the bit
+    figures/, plots/mu_estimates.csv (test wells), report.md
+Relative errors are fractions. The claims are the `test` figures; `val` is shown beside them
+because every choice was made on it.
 """
 
 from __future__ import annotations
 
 import hashlib
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -17,133 +26,325 @@ import torch
 
 from drillpinn import io as dio
 from drillpinn.config import Params
-from drillpinn.data.dataset import directory_hash, read_dataset
+from drillpinn.data.dataset import Dataset, read_dataset
 from drillpinn.data.split import read_split
 from drillpinn.evaluation import plots
-from drillpinn.evaluation.metrics import field_metrics, mu_metrics, partitioned_mu_metrics
-from drillpinn.evaluation.predict import (
-    Estimate,
-    predict_cnn,
-    predict_dual,
-    predict_model_based,
-)
+from drillpinn.evaluation.metrics import field_metrics, mu_metrics
+from drillpinn.evaluation.predict import Estimate, predict_cnn, predict_dual, predict_model_based
+from drillpinn.evaluation.regimes import regime_markdown, regime_plot, regime_table
 from drillpinn.evaluation.report import write_report
 from drillpinn.evaluation.residual import grid_residuals
+from drillpinn.evaluation.uncertainty import (
+    bootstrap_mean,
+    bootstrap_pooled_ratio,
+    paired_difference,
+    per_well_field_terms,
+    per_well_mu_errors,
+)
+from drillpinn.io import directory_hash
 
-FIGURES = ("mu_scatter.png", "surface_torque.png", "training_curves.png")
+SPLITS = ("val", "test")
+HEADLINE = ("mu_k_rel_err", "mu_s_rel_err", "omega_rel_l2", "tau_rel_l2")
+# estimator -> whether its μ is its own (the model-based rows borrow a network's μ)
+OWN_MU = {
+    "dual_pinn": True,
+    "cnn": True,
+    "torque_drag": True,
+    "model_based": False,
+    "model_based_cnn": False,
+}
+# (a, b, keys): per-well paired differences a − b reported for each split
+COMPARISONS = (
+    ("dual_pinn", "cnn", ("mu_k_rel_err", "mu_s_rel_err")),
+    ("dual_pinn", "torque_drag", ("mu_k_rel_err", "mu_s_rel_err")),
+    ("cnn", "torque_drag", ("mu_k_rel_err", "mu_s_rel_err")),
+    ("dual_pinn", "model_based", ("omega_rel_l2", "tau_rel_l2")),
+)
 
 
-def _block(
-    est: Estimate, mu_true, stuck, fields_true, residual, with_mu: bool = True
-) -> dict[str, float]:
-    out = {}
-    if with_mu:  # the model-based baseline borrows its μ: its μ metrics are the network's
-        out.update(mu_metrics(mu_true, est.mu, prefix=""))
-        out.update(partitioned_mu_metrics(mu_true, est.mu, stuck))
+@dataclass(frozen=True)
+class Wells:
+    """One split's wells and their truth."""
+
+    name: str
+    ds: Dataset
+    ids: list[int]
+
+    @property
+    def manifest(self) -> pd.DataFrame:
+        return self.ds.manifest.iloc[self.ids]
+
+    @property
+    def mu_true(self) -> np.ndarray:
+        return self.manifest[["mu_k", "mu_s"]].to_numpy()
+
+    def field(self, name: str) -> np.ndarray:
+        return np.asarray(getattr(self.ds, name)[self.ids], np.float64)
+
+
+def per_well(wells: Wells, est: Estimate, with_mu: bool) -> dict[str, Any]:
+    """Per-well errors: arrays (well,) for means, (sq_err, sq_ref) pairs for pooled L2."""
+    out: dict[str, Any] = {}
+    if with_mu:
+        rel = per_well_mu_errors(wells.mu_true, est.mu)
+        out.update(mu_k_rel_err=rel[:, 0], mu_s_rel_err=rel[:, 1])
     if est.omega is not None:
-        out.update(field_metrics(fields_true["omega"], est.omega, "omega"))
-        out.update(field_metrics(fields_true["tau"], est.tau, "tau"))
-        r = residual(est.omega, est.tau, est.mu)
-        out.update(pde_residual=float(r["pde"].mean()), bc_residual=float(r["bc"].mean()))
-        out["latency_field_ms"] = est.latency_field_ms
-    if np.isfinite(est.latency_ms):
-        out["latency_ms"] = est.latency_ms
+        for name, pred in (("omega", est.omega), ("tau", est.tau)):
+            t = per_well_field_terms(wells.field(name), pred)
+            for part in ("", "_surface", "_bit"):
+                out[f"{name}_rel_l2{part}"] = (t[f"sq_err{part}"], t[f"sq_ref{part}"])
+            out[f"{name}_mae"] = t["abs_err_mean"]
     return out
 
 
-def example_wells(val: list[int], stuck: np.ndarray, n: int) -> list[int]:
-    """Positions (into val) of up to n wells for the maps: stuck and not-stuck ones mixed."""
-    order = np.r_[np.flatnonzero(stuck), np.flatnonzero(~stuck)]
-    picks = [
-        int(order[i])
-        for i in np.linspace(0, len(order) - 1, min(n, len(order))).round().astype(int)
-    ]
-    return sorted(set(picks))
+def intervals(values: dict[str, Any], n_boot: int, seed: int) -> dict[str, dict]:
+    out = {}
+    for key, v in values.items():
+        iv = (
+            bootstrap_pooled_ratio(*v, n_boot=n_boot, seed=seed)
+            if isinstance(v, tuple)
+            else bootstrap_mean(v, n_boot=n_boot, seed=seed)
+        )
+        out[key] = iv.as_dict()
+    return out
 
 
-@torch.no_grad()
-def evaluate(
-    params: Params,
-    data_dir: Path,
-    split_dir: Path,
-    models_dir: Path,
-    reports_dir: Path,
-    stage_times: dict[str, float] | None = None,
-) -> dict[str, Any]:
-    """Run the comparison and write every report file; returns metrics.json's content."""
+def _per_well_ratio(v) -> np.ndarray:
+    """A per-well quantity to pair: the well's own relative L2 for (sq_err, sq_ref) pairs."""
+    if not isinstance(v, tuple):
+        return v
+    num, den = v
+    return np.sqrt(num / np.where(den > 0, den, 1.0))
+
+
+def comparisons(errors: dict[str, dict], n_boot: int, seed: int) -> dict[str, dict]:
+    out = {}
+    for a, b, keys in COMPARISONS:
+        if a not in errors or b not in errors:
+            continue
+        block = {}
+        for key in keys:
+            if key in errors[a] and key in errors[b]:
+                d = paired_difference(
+                    _per_well_ratio(errors[a][key]),
+                    _per_well_ratio(errors[b][key]),
+                    n_boot=n_boot,
+                    seed=seed,
+                )
+                block[key] = {**d.as_dict(), "verdict": d.verdict(a, b)}
+        out[f"{a}_vs_{b}"] = block
+    return out
+
+
+def _point_metrics(wells: Wells, est: Estimate, with_mu: bool, residual) -> dict[str, float]:
+    out: dict[str, float] = {}
+    if with_mu:
+        out.update(mu_metrics(wells.mu_true, est.mu, prefix=""))
+    if est.omega is not None:
+        out.update(field_metrics(wells.field("omega"), est.omega, "omega"))
+        out.update(field_metrics(wells.field("tau"), est.tau, "tau"))
+        r = residual(est.omega, est.tau, est.mu)
+        out.update(pde_residual=float(r["pde"].mean()), bc_residual=float(r["bc"].mean()))
+    return out
+
+
+def _residual_fn(params: Params, wells: Wells, norm):
     from drillpinn.physics.profile import StringProfile
     from drillpinn.physics.scaling import Scales
-    from drillpinn.serving import load_estimator
     from drillpinn.sim.well import resolve_well
 
-    cfg = params.evaluate
-    ds = read_dataset(data_dir)
-    split, norm = read_split(split_dir)
-    ids = split.val
-    man = ds.manifest.iloc[ids]
-    mu_true = man[["mu_k", "mu_s"]].to_numpy()
-    stuck = man["bit_stuck_fraction"].to_numpy() > 0
-    truth = {
-        "omega": np.asarray(ds.omega[ids], np.float64),
-        "tau": np.asarray(ds.tau[ids], np.float64),
-    }
-    dual = load_estimator(models_dir / "dual_pinn.ckpt")
-    cnn = load_estimator(models_dir / "cnn.ckpt")
-    estimates = {
-        "dual_pinn": predict_dual(dual, ds, ids, cfg.latency_repeats),
-        "cnn": predict_cnn(cnn, ds, ids, cfg.latency_repeats),
-    }
-    estimates["model_based"] = predict_model_based(
-        params.simulate, ds, ids, estimates["dual_pinn"].mu
-    )
-    estimates["model_based_cnn"] = predict_model_based(
-        params.simulate, ds, ids, estimates["cnn"].mu
-    )
+    man = wells.manifest
     profile = StringProfile.from_params(
         params.simulate.string_params(),
         man["length_m"].to_numpy(),
         resolve_well(params.simulate.well),
     )
     scales = Scales.for_profile(
-        profile, float(ds.t_label[-1]), omega_ref=norm.omega_ref, tau_ref=norm.tau_ref
+        profile, float(wells.ds.t_label[-1]), omega_ref=norm.omega_ref, tau_ref=norm.tau_ref
     )
-    tau_m = np.asarray(ds.tau_m_full[ids])
-    x_label = np.asarray(ds.x_label[ids])
-    t_label = np.asarray(ds.t_label)
+    tau_m = np.asarray(wells.ds.tau_m_full[wells.ids])
+    x_label = np.asarray(wells.ds.x_label[wells.ids])
+    t_label = np.asarray(wells.ds.t_label)
 
     def residual(omega, tau, mu):
         return grid_residuals(omega, tau, t_label, x_label, mu, tau_m, profile, scales)
 
-    metrics: dict[str, Any] = {
-        name: _block(est, mu_true, stuck, truth, residual, not name.startswith("model_based"))
-        for name, est in estimates.items()
-    }
-    for name in ("model_based", "model_based_cnn"):  # μ comes from the network: its latency
-        source = "dual_pinn" if name == "model_based" else "cnn"
-        metrics[name]["latency_field_ms"] += metrics[source]["latency_ms"]
-    r_true = residual(truth["omega"], truth["tau"], mu_true)
-    metrics["truth"] = {
-        "pde_residual": float(r_true["pde"].mean()),
-        "bc_residual": float(r_true["bc"].mean()),
-    }
-    metrics["n_val"] = len(ids)
+    return residual
 
+
+def run_estimators(params: Params, wells: Wells, dual, cnn, engineer) -> dict[str, Estimate]:
+    repeats = params.evaluate.latency_repeats
+    est = {
+        "dual_pinn": predict_dual(dual, wells.ds, wells.ids, repeats),
+        "cnn": predict_cnn(cnn, wells.ds, wells.ids, repeats),
+    }
+    est["torque_drag"] = Estimate(
+        engineer.estimate(wells.ds, wells.ids, params.simulate), None, None, float("nan")
+    )
+    for name, source in (("model_based", "dual_pinn"), ("model_based_cnn", "cnn")):
+        est[name] = predict_model_based(params.simulate, wells.ds, wells.ids, est[source].mu)
+    return est
+
+
+def _latencies(estimates: dict[str, Estimate]) -> dict[str, dict[str, float]]:
+    out = {}
+    for name, e in estimates.items():
+        block = {}
+        if np.isfinite(e.latency_ms):
+            block["latency_ms"] = e.latency_ms
+        if e.latency_field_ms is not None:
+            block["latency_field_ms"] = e.latency_field_ms
+        out[name] = block
+    for name, source in (("model_based", "dual_pinn"), ("model_based_cnn", "cnn")):
+        # μ comes from the network: its latency is part of the model-based estimate's
+        out[name]["latency_field_ms"] += out[source]["latency_ms"]
+    return out
+
+
+@torch.no_grad()
+def evaluate(
+    params: Params,
+    data_dir: Path,
+    test_dir: Path,
+    split_dir: Path,
+    models_dir: Path,
+    reports_dir: Path,
+    stage_times: dict[str, float] | None = None,
+) -> dict[str, Any]:
+    """Run the comparison on both splits and write every report file; returns the headline
+    metrics (metrics.json's content: {split: {estimator: {key: value, "n_wells": n}}})."""
+    from drillpinn.evaluation.torque_drag import TorqueDragBaseline
+    from drillpinn.serving import load_estimator
+
+    cfg = params.evaluate
+    boot = {"n_boot": cfg.bootstrap_resamples, "seed": cfg.bootstrap_seed}
+    dev, test = read_dataset(data_dir), read_dataset(test_dir)
+    split, norm = read_split(split_dir)
+    splits = {
+        "val": Wells("val", dev, split.val),
+        "test": Wells("test", test, list(range(test.n_wells))),
+    }
+    dual = load_estimator(models_dir / "dual_pinn.ckpt")
+    cnn = load_estimator(models_dir / "cnn.ckpt")
+    engineer = TorqueDragBaseline.from_dataset(dev, split.train, params.simulate)
+
+    full: dict[str, Any] = {"paired": {}, "truth": {}}
+    headline: dict[str, Any] = {}
+    timings: dict[str, Any] = {"latency_ms": {}, "stage_wall_s": stage_times or {}}
+    errors_by_split, estimates_by_split = {}, {}
+    for name, wells in splits.items():
+        estimates = run_estimators(params, wells, dual, cnn, engineer)
+        residual = _residual_fn(params, wells, norm)
+        errors = {e: per_well(wells, est, OWN_MU[e]) for e, est in estimates.items()}
+        full[name] = {}
+        headline[name] = {}
+        for e, est in estimates.items():
+            block = _point_metrics(wells, est, OWN_MU[e], residual)
+            full[name][e] = {
+                **block,
+                "n_wells": len(wells.ids),
+                "intervals": intervals(errors[e], **boot),
+            }
+            headline[name][e] = {k: block[k] for k in HEADLINE if k in block} | {
+                "n_wells": len(wells.ids)
+            }
+        full["paired"][name] = comparisons(errors, **boot)
+        r_true = residual(wells.field("omega"), wells.field("tau"), wells.mu_true)
+        full["truth"][name] = {
+            "pde_residual": float(r_true["pde"].mean()),
+            "bc_residual": float(r_true["bc"].mean()),
+        }
+        timings["latency_ms"][name] = _latencies(estimates)
+        errors_by_split[name], estimates_by_split[name] = errors, estimates
+    full["torque_drag_calibration"] = engineer.to_dict()
+
+    regimes = _regimes(splits["test"], errors_by_split["test"], boot)
     figures = reports_dir / "figures"
     figures.mkdir(parents=True, exist_ok=True)
+    plots.save(regime_plot(regimes), figures / "regimes.png")
+    plots.save(plots.estimator_intervals(_interval_view(full)), figures / "intervals.png")
+    state_figures = _figures(
+        params, splits["test"], estimates_by_split["test"], full, models_dir, figures
+    )
+    _write_estimates_csv(splits["test"], estimates_by_split["test"], reports_dir)
+
+    dio.write_json(reports_dir / "metrics.json", headline)
+    dio.write_json(reports_dir / "metrics_full.json", full)
+    dio.write_json(reports_dir / "timings.json", timings)
+    dio.write_text(reports_dir / "regimes.md", _regimes_doc(regimes))
+    hashes = {
+        "dataset (data/sim, sha256)": directory_hash(data_dir),
+        "test set (data/test, sha256)": directory_hash(test_dir),
+        "split (data/split, sha256)": directory_hash(split_dir),
+        "params.yaml (sha256)": _params_hash(params),
+    }
+    write_report(reports_dir / "report.md", full, hashes, state_figures, regime_markdown(regimes))
+    return headline
+
+
+def _interval_view(full: dict[str, Any]) -> dict[str, Any]:
+    return {s: {e: b["intervals"] for e, b in full[s].items()} for s in SPLITS}
+
+
+def _regimes(wells: Wells, errors: dict[str, dict], boot: dict) -> pd.DataFrame:
+    man = wells.manifest
+    mu_errors = {
+        f"{e}/{k}": errors[e][k]
+        for e in ("dual_pinn", "cnn", "torque_drag")
+        for k in ("mu_k_rel_err", "mu_s_rel_err")
+    }
+    field_terms = {f"dual_pinn/{k}": errors["dual_pinn"][k] for k in ("omega_rel_l2", "tau_rel_l2")}
+    return regime_table(
+        mu_errors,
+        man["bit_stuck_fraction"].to_numpy(),
+        (man["mu_k"] / man["mu_s"]).to_numpy(),
+        field_terms=field_terms,
+        n_boot=boot["n_boot"],
+        seed=boot["seed"],
+    )
+
+
+def _regimes_doc(regimes: pd.DataFrame) -> str:
+    return "\n".join(
+        [
+            "# Error by regime (test wells)",
+            "",
+            "Written by the `evaluate` stage. Wells binned by quartile of the bit's stuck "
+            "fraction (time after start-up with |ω_bit| < ω_c) and of the friction ratio μk/μs; "
+            "ties share a bin, so a grouping may have fewer than four. Each cell: mean relative "
+            "error (μ) or pooled relative L2 (fields) with its 95 % bootstrap interval, and n.",
+            "",
+            regime_markdown(regimes),
+            "",
+            "![errors by regime](figures/regimes.png)",
+            "",
+        ]
+    )
+
+
+def _figures(params, wells: Wells, estimates, full, models_dir: Path, figures: Path) -> list[str]:
+    man = wells.manifest
+    mu_true = wells.mu_true
+    test_full = full["test"]
     plots.save(
         plots.mu_scatter(
             mu_true,
-            {"cnn": estimates["cnn"].mu, "dual PINN": estimates["dual_pinn"].mu},
-            {"cnn": metrics["cnn"], "dual PINN": metrics["dual_pinn"]},
+            {n: estimates[n].mu for n in ("cnn", "torque_drag", "dual_pinn")},
+            {n: test_full[n] for n in ("cnn", "torque_drag", "dual_pinn")},
         ),
         figures / "mu_scatter.png",
     )
-    picks = example_wells(ids, stuck, cfg.n_example_wells)
-    wells = []
+    stuck = man["bit_stuck_fraction"].to_numpy() > 0
+    picks = example_wells(wells.ids, stuck, params.evaluate.n_example_wells)
+    t_label = np.asarray(wells.ds.t_label)
+    x_label = np.asarray(wells.ds.x_label[wells.ids])
+    tau_m = np.asarray(wells.ds.tau_m_full[wells.ids])
+    truth = {"omega": wells.field("omega"), "tau": wells.field("tau")}
+    series, names = [], []
     for p in picks:
         row = man.iloc[p]
         title = (
-            f"validation well {int(row.well_id)}: L = {row.length_m:.0f} m, "
+            f"test well {int(row.well_id)}: L = {row.length_m:.0f} m, "
             f"μs = {row.mu_s:.3f}, μk = {row.mu_k:.3f}, bit stuck "
             f"{100 * row.bit_stuck_fraction:.0f} % of the time"
         )
@@ -155,8 +356,10 @@ def evaluate(
             {"omega": est.omega[p], "tau": est.tau[p]},
             title,
         )
-        plots.save(fig, figures / f"state_well_{int(row.well_id)}.png")
-        wells.append(
+        name = f"state_test_well_{int(row.well_id)}.png"
+        plots.save(fig, figures / name)
+        names.append(f"figures/{name}")
+        series.append(
             {
                 "title": title,
                 "tau_m": tau_m[p],
@@ -168,40 +371,40 @@ def evaluate(
             }
         )
     t_motor = np.arange(tau_m.shape[1]) * params.simulate.string_params().numerics.dt_out
-    plots.save(plots.surface_torque(t_label, wells, t_motor), figures / "surface_torque.png")
+    plots.save(plots.surface_torque(t_label, series, t_motor), figures / "surface_torque.png")
     histories = {
         n: pd.read_csv(models_dir / n / "history.csv")
         for n in ("dual_pinn", "cnn")
         if (models_dir / n / "history.csv").is_file()
     }
     plots.save(plots.training_curves(histories), figures / "training_curves.png")
+    return names
 
+
+def _write_estimates_csv(wells: Wells, estimates, reports_dir: Path) -> None:
+    mu_true = wells.mu_true
     table = pd.DataFrame(
         {
-            "well_id": man["well_id"].to_numpy(),
+            "well_id": wells.manifest["well_id"].to_numpy(),
             "mu_k_true": mu_true[:, 0],
             "mu_s_true": mu_true[:, 1],
         }
     )
-    for name in ("dual_pinn", "cnn"):
+    for name in ("dual_pinn", "cnn", "torque_drag"):
         table[f"mu_k_{name}"] = estimates[name].mu[:, 0]
         table[f"mu_s_{name}"] = estimates[name].mu[:, 1]
     (reports_dir / "plots").mkdir(parents=True, exist_ok=True)
     dio.write_text(reports_dir / "plots" / "mu_estimates.csv", table.to_csv(index=False))
-    dio.write_json(reports_dir / "metrics.json", metrics)
-    hashes = {
-        "dataset (data/sim, sha256)": directory_hash(data_dir),
-        "split (data/split, sha256)": directory_hash(split_dir),
-        "params.yaml (sha256)": _params_hash(params),
-    }
-    write_report(
-        reports_dir / "report.md",
-        metrics,
-        hashes,
-        stage_times or {},
-        [f"figures/state_well_{int(man.iloc[p].well_id)}.png" for p in picks],
-    )
-    return metrics
+
+
+def example_wells(ids: list[int], stuck: np.ndarray, n: int) -> list[int]:
+    """Positions (into ids) of up to n wells for the maps: stuck and not-stuck ones mixed."""
+    order = np.r_[np.flatnonzero(stuck), np.flatnonzero(~stuck)]
+    picks = [
+        int(order[i])
+        for i in np.linspace(0, len(order) - 1, min(n, len(order))).round().astype(int)
+    ]
+    return sorted(set(picks))
 
 
 def _params_hash(params: Params) -> str:

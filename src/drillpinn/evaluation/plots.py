@@ -166,6 +166,75 @@ def seed_errors(summary: dict, paper: dict):
     return fig
 
 
+def ablation(summary: dict):
+    """Each ablation variant's μk, μs and field errors with 95 % intervals (one panel each)."""
+    results = summary["results"]
+    keys = [
+        ("mu_k_rel_err", "μk rel. error"),
+        ("mu_s_rel_err", "μs rel. error"),
+        ("omega_rel_l2", "ω field rel. L2"),
+        ("tau_rel_l2", "τ field rel. L2"),
+    ]
+    fig, axes = plt.subplots(1, len(keys), figsize=(4 * len(keys), 3.8))
+    names = list(results)
+    for ax, (key, label) in zip(axes, keys, strict=True):
+        for i, name in enumerate(names):
+            s = results[name].get(key)
+            if s is None:
+                continue
+            est = 100 * s["estimate"]
+            err = [[est - 100 * s["low"]], [100 * s["high"] - est]]
+            ax.errorbar(i, est, yerr=err, fmt="o", capsize=4, color="C0" if i else "k")
+            ax.plot(
+                np.full(len(s["per_seed"]), i + 0.15),
+                100 * np.asarray(s["per_seed"]),
+                "x",
+                color="C1",
+                alpha=0.8,
+            )
+        ax.set_xticks(range(len(names)), names, rotation=25, ha="right", fontsize=8)
+        ax.set_ylabel(f"{label} [%]")
+        ax.grid(alpha=0.3)
+    p = summary["protocol"]
+    fig.suptitle(
+        f"Physics ablation on {p['n_val']} validation wells, {p['epochs']} epochs, seeds "
+        f"{', '.join(map(str, p['seeds']))} (dots: 95 % interval, crosses: per seed)",
+        fontsize=9,
+    )
+    fig.tight_layout()
+    return fig
+
+
+def estimator_intervals(full: dict, keys: tuple[str, ...] = ("mu_k_rel_err", "mu_s_rel_err")):
+    """Validation and test errors of every estimator with their 95 % intervals."""
+    fig, axes = plt.subplots(1, len(keys), figsize=(5.5 * len(keys), 3.8))
+    for ax, key in zip(np.atleast_1d(axes), keys, strict=True):
+        names = [n for n in full["test"] if key in full["test"][n]]
+        for j, split in enumerate(("val", "test")):
+            for i, name in enumerate(names):
+                s = full[split].get(name, {}).get(key)
+                if s is None:
+                    continue
+                est = 100 * s["estimate"]
+                ax.errorbar(
+                    i + 0.2 * j - 0.1,
+                    est,
+                    yerr=[[est - 100 * s["low"]], [100 * s["high"] - est]],
+                    fmt="os"[j],
+                    capsize=3,
+                    color=f"C{j}",
+                    label=f"{split} (n = {s['n']})" if i == 0 else None,
+                )
+        ax.set_xticks(range(len(names)), names, rotation=20, ha="right", fontsize=8)
+        ax.set_ylabel(f"{key} [%]")
+        ax.set_ylim(bottom=0)
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=8)
+    fig.suptitle("Error per estimator with 95 % bootstrap intervals over wells", fontsize=9)
+    fig.tight_layout()
+    return fig
+
+
 def save(fig, path) -> None:
     """Render to PNG in memory, then write atomically."""
     import io

@@ -28,25 +28,18 @@ ROWS = (
     ("mu_s_err_std", "μs error std", "sci"),
     ("mu_k_max_err", "μk max abs error", "sci"),
     ("mu_s_max_err", "μs max abs error", "sci"),
-    ("mu_k_rel_err_stuck", "μk rel. err, bit stuck", "pct"),
-    ("mu_k_rel_err_not_stuck", "μk rel. err, bit never stuck", "pct"),
-    ("mu_s_rel_err_stuck", "μs rel. err, bit stuck", "pct"),
-    ("mu_s_rel_err_not_stuck", "μs rel. err, bit never stuck", "pct"),
-    ("omega_mae", "ω MAE, field [rad/s]", "num"),
     ("omega_rel_l2", "ω relative L2, field", "pct"),
-    ("omega_mae_surface", "ω MAE, surface [rad/s]", "num"),
-    ("omega_mae_bit", "ω MAE, bit [rad/s]", "num"),
+    ("omega_rel_l2_surface", "ω relative L2, surface", "pct"),
     ("omega_rel_l2_bit", "ω relative L2, bit", "pct"),
-    ("tau_mae", "τ MAE, field [N·m]", "num"),
+    ("omega_mae", "ω MAE, field [rad/s]", "num"),
     ("tau_rel_l2", "τ relative L2, field", "pct"),
-    ("tau_mae_surface", "τ MAE, surface [N·m]", "num"),
-    ("tau_mae_bit", "τ MAE, bit [N·m]", "num"),
+    ("tau_rel_l2_surface", "τ relative L2, surface", "pct"),
+    ("tau_rel_l2_bit", "τ relative L2, bit", "pct"),
+    ("tau_mae", "τ MAE, field [N·m]", "num"),
     ("pde_residual", "PDE residual (RMS, dimensionless)", "sci"),
     ("bc_residual", "boundary residual (RMS, dimensionless)", "sci"),
-    ("latency_ms", "latency per well, μ only [ms]", "num"),
-    ("latency_field_ms", "latency per well, μ + field [ms]", "num"),
 )
-ESTIMATORS = ("dual_pinn", "cnn", "model_based", "model_based_cnn")
+ESTIMATORS = ("dual_pinn", "cnn", "torque_drag", "model_based", "model_based_cnn")
 
 
 def fmt_value(value: Any, kind: str) -> str:
@@ -59,73 +52,140 @@ def fmt_value(value: Any, kind: str) -> str:
     return f"{value:.4g}"
 
 
-def headline_table(metrics: dict[str, Any]) -> str:
-    """Markdown table: every metric row, one column per estimator, plus the paper's."""
-    head = "| metric | " + " | ".join(ESTIMATORS) + " | paper (dual PINN) |"
-    lines = [head, "|" + "---|" * (len(ESTIMATORS) + 2)]
+def fmt_interval(block: dict[str, Any], key: str, kind: str) -> str:
+    """`value [low, high]` where the metric has a bootstrap interval, else the bare value."""
+    iv = block.get("intervals", {}).get(key)
+    if iv is None:
+        return fmt_value(block.get(key), kind)
+    if kind == "pct":
+        return f"{100 * iv['estimate']:.2f} % [{100 * iv['low']:.2f}, {100 * iv['high']:.2f}]"
+    low, high = fmt_value(iv["low"], kind), fmt_value(iv["high"], kind)
+    return f"{fmt_value(iv['estimate'], kind)} [{low}, {high}]"
+
+
+def split_table(split: dict[str, Any], truth: dict[str, float] | None = None) -> str:
+    """Markdown table of one split: every metric row, one column per estimator (95 % intervals
+    over wells in brackets), plus the paper's."""
+    names = [e for e in ESTIMATORS if e in split]
+    head = "| metric | " + " | ".join(names) + " | paper (dual PINN) |"
+    lines = [head, "|" + "---|" * (len(names) + 2)]
+    lines.append(
+        "| wells (n) | " + " | ".join(str(split[e]["n_wells"]) for e in names) + " | 200 |"
+    )
     for key, label, kind in ROWS:
-        cells = [fmt_value(metrics.get(e, {}).get(key), kind) for e in ESTIMATORS]
+        cells = [fmt_interval(split[e], key, kind) for e in names]
         if all(c == "–" for c in cells):
             continue
         lines.append(
             f"| {label} | " + " | ".join(cells) + f" | {fmt_value(PAPER.get(key), kind)} |"
         )
-    truth = metrics.get("truth", {})
     if truth:
         lines.append(
             f"| PDE / boundary residual of the simulated labels (floor of this grid) | "
-            f"{truth['pde_residual']:.2e} / {truth['bc_residual']:.2e} |" + " |" * (len(ESTIMATORS))
+            f"{truth['pde_residual']:.2e} / {truth['bc_residual']:.2e} |" + " |" * len(names)
         )
     return "\n".join(lines)
 
 
-def goal_lines(metrics: dict[str, Any]) -> list[str]:
-    d, c = metrics["dual_pinn"], metrics["cnn"]
+def paired_table(paired: dict[str, dict]) -> str:
+    lines = ["| comparison (a − b) | metric | mean per-well difference [95 % interval] | verdict |"]
+    lines.append("|---|---|---|---|")
+    for comp, block in paired.items():
+        for key, d in block.items():
+            lines.append(
+                f"| {comp.replace('_vs_', ' − ')} | {key} | {100 * d['estimate']:+.2f} pp "
+                f"[{100 * d['low']:+.2f}, {100 * d['high']:+.2f}] | {d['verdict']} |"
+            )
+    return "\n".join(lines)
+
+
+def goal_lines(full: dict[str, Any]) -> list[str]:
+    """The goals and the paper, judged on the test wells."""
+    d = full["test"]["dual_pinn"]
     out = []
     for key, bound, text in GOALS:
         if key in d:
             ok = d[key] <= bound
             out.append(
-                f"- {text}: {fmt_value(d[key], 'pct')} — {'reached' if ok else 'NOT reached'}"
+                f"- {text}: {fmt_interval(d, key, 'pct')} — {'reached' if ok else 'NOT reached'}"
             )
     for key in ("mu_k_rel_err", "mu_s_rel_err"):
-        beats_paper = d[key] < PAPER[key]
-        beats_cnn = d[key] < c[key]
-        out.append(
-            f"- {key}: dual PINN {fmt_value(d[key], 'pct')} vs paper {fmt_value(PAPER[key], 'pct')}"
-            f" ({'better' if beats_paper else 'NOT better'}) and vs CNN "
-            f"{fmt_value(c[key], 'pct')} ({'better' if beats_cnn else 'NOT better'})"
+        iv = d["intervals"][key]
+        verdict = (
+            "better"
+            if iv["high"] < PAPER[key]
+            else "NOT better"
+            if iv["low"] > PAPER[key]
+            else "not distinguishable"
         )
+        out.append(
+            f"- {key} vs the paper's {fmt_value(PAPER[key], 'pct')}: "
+            f"{fmt_interval(d, key, 'pct')}, "
+            f"{verdict} (the paper gives no interval; judged by ours)"
+        )
+    for comp in ("dual_pinn_vs_cnn", "dual_pinn_vs_torque_drag"):
+        for key, diff in full["paired"]["test"].get(comp, {}).items():
+            out.append(
+                f"- {comp}, {key}: {diff['verdict']} ({100 * diff['estimate']:+.2f} pp "
+                f"[{100 * diff['low']:+.2f}, {100 * diff['high']:+.2f}])"
+            )
     return out
 
 
 def write_report(
     path: Path,
-    metrics: dict[str, Any],
+    full: dict[str, Any],
     hashes: dict[str, str],
-    stage_times: dict[str, float],
     state_figures: list[str],
+    regimes_md: str,
 ) -> None:
+    n_val = full["val"]["dual_pinn"]["n_wells"]
+    n_test = full["test"]["dual_pinn"]["n_wells"]
+    cal = full.get("torque_drag_calibration", {})
     lines = [
         "# drillpinn evaluation report",
         "",
         "Generated by the `evaluate` stage (`dvc repro`); do not edit by hand.",
-        f"Validation wells: {metrics['n_val']}. Relative errors are means over the wells of "
-        "|estimate − truth| / truth; field errors are over each well's whole label grid. "
+        f"**Test wells: {n_test}** (data/test, their own seed; never read by training, model "
+        f"selection or tuning) — the claims. Validation wells: {n_val} (every choice was made "
+        "on them). Relative errors are means over the wells of |estimate − truth| / truth; field "
+        "errors are pooled over each well's label grid. Brackets: 95 % percentile bootstrap "
+        "interval over wells. `torque_drag` is the engineer's soft-string back-calculation "
+        "(Johancsik et al. 1984) with one linear calibration fitted on the training wells; "
         "`model_based` re-simulates each well with the dual PINN's μ and the measured motor "
-        "torque; `model_based_cnn` with the CNN's μ.",
+        "torque, `model_based_cnn` with the CNN's μ. Latencies and wall times are in "
+        "timings.json (not hashed).",
         "",
-        "## Headline",
+        "## Test wells (the claims)",
         "",
-        headline_table(metrics),
+        split_table(full["test"], full["truth"].get("test")),
         "",
-        "## Goals (never tuned on the validation wells)",
+        "Paired per-well differences (negative: a has the smaller error); 'better' only where "
+        "the interval excludes zero:",
         "",
-        *goal_lines(metrics),
+        paired_table(full["paired"]["test"]),
+        "",
+        "## Goals and the paper (test wells)",
+        "",
+        *goal_lines(full),
+        "",
+        "## Validation wells (for comparison; not a claim)",
+        "",
+        split_table(full["val"], full["truth"].get("val")),
+        "",
+        paired_table(full["paired"]["val"]),
+        "",
+        "## Error by regime (test wells)",
+        "",
+        regimes_md,
         "",
         "## Figures",
         "",
+        "![intervals](figures/intervals.png)",
+        "",
         "![μ estimates](figures/mu_scatter.png)",
+        "",
+        "![errors by regime](figures/regimes.png)",
         "",
         *[f"![state maps]({f})\n" for f in state_figures],
         "![surface torque](figures/surface_torque.png)",
@@ -135,10 +195,7 @@ def write_report(
         "## Provenance",
         "",
         *[f"- {k}: `{v}`" for k, v in hashes.items()],
-        "",
-        "## Stage wall times (latest tracked run of each stage, this machine)",
-        "",
-        *([f"- {k}: {v:.1f} s" for k, v in stage_times.items()] or ["- not available"]),
+        f"- torque-and-drag calibration (fitted on the training wells): `{cal}`",
         "",
     ]
     dio.write_text(path, "\n".join(lines))

@@ -1,15 +1,17 @@
 """Headline metrics as mean ± std over training seeds (`drillpinn evaluate --seeds N`).
 
 Trains both estimators N times on the same dataset and split with `train.seed + i`, evaluates
-each run with the evaluate stage's code, and aggregates. Each seed's models and reports live in
-`<work_dir>/seed_<s>/`; the summary is written to `<work_dir>/seeds.json` (mean, std and the
-per-seed values), `seeds.md` (a table) and `seeds.png` (per-seed μ errors against the paper).
+each run with the evaluate stage's code, and aggregates its test-set figures. Each seed's models
+and reports live in `<work_dir>/seed_<s>/`; the summary is written to `<work_dir>/seeds.json`
+(mean, std and the per-seed values), `seeds.md` (a table) and `seeds.png` (per-seed μ errors
+against the paper).
 A seed whose models already finished training with the same config and data (an interrupted or
 repeated run) is not retrained, only re-evaluated; delete its directory to retrain it.
 """
 
 from __future__ import annotations
 
+import json
 from pathlib import Path
 from typing import Any
 
@@ -56,6 +58,7 @@ def evaluate_seeds(
     params: Params,
     n_seeds: int,
     data_dir: Path,
+    test_dir: Path,
     split_dir: Path,
     work_dir: Path,
     uri: str,
@@ -91,7 +94,10 @@ def evaluate_seeds(
                     progress=progress,
                     log_model=False,
                 )
-            runs.append(evaluate(p, data_dir, split_dir, out / "models", out / "reports"))
+            evaluate(p, data_dir, test_dir, split_dir, out / "models", out / "reports")
+            # the claims are test-set figures (design.md decision 13)
+            full = json.loads((out / "reports" / "metrics_full.json").read_text())
+            runs.append(full["test"])
     summary = {
         "seeds": seeds,
         "metrics": aggregate(runs),
@@ -122,8 +128,8 @@ def summary_markdown(summary: dict[str, Any]) -> str:
         "",
         f"Written by `drillpinn evaluate --seeds {len(seeds)}`: both estimators trained with "
         f"train.seed = {', '.join(map(str, seeds))} on the same data and split as the pipeline, "
-        "each evaluated like the `evaluate` stage. std is the population standard deviation "
-        "over the seeds.",
+        "each evaluated like the `evaluate` stage on the held-out test wells. std is the "
+        "population standard deviation over the seeds.",
         "",
         f"| estimator | metric | mean ± std | {' | '.join(f'seed {s}' for s in seeds)} | paper |",
         "|---|---|---|" + "---|" * len(seeds) + "---|",

@@ -12,7 +12,7 @@ from drillpinn.paths import DATA_DIR, TEST_DIR
 from drillpinn.pipeline.stage import stage_main
 
 
-def test_scenario(params: Params) -> SimulateConfig:
+def held_out_scenario(params: Params) -> SimulateConfig:
     """The `simulate` scenario with the test set's own seed and number of wells."""
     return params.simulate.model_copy(
         update={"seed": params.test.seed, "n_wells": params.test.n_wells}
@@ -46,7 +46,7 @@ def run_dev(params: Params, work: Path, uri: str, resume: bool = True) -> dict[s
 
 
 def run_test(params: Params, work: Path, uri: str, resume: bool = True) -> dict[str, float]:
-    return run_simulate(test_scenario(params), work / TEST_DIR)
+    return run_simulate(held_out_scenario(params), work / TEST_DIR)
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -1,0 +1,238 @@
+"""The physics ablation (`drillpinn ablate`): what do the physics losses and network 2 buy?
+
+Variants of the default `train` section, each trained on the train wells with `seeds` training
+seeds on a stated reduced protocol (`epochs` epochs; the lr schedule spans them), and scored on
+the validation wells only (the test wells are never read; design.md decision 13):
+
+    default          params.yaml as it is
+    no_physics       w_pde = w_bc = 0 (data losses only)
+    detached         physics_to_param_net = false: state and physics losses do not reach
+                     network 1, which also detaches M̂ from network 2's input
+    param_net_only   w_data = w_pde = w_bc = 0: network 1 trained on L_L2 alone. Network 2 then
+                     gets no gradient and nothing reaches network 1 through it, so the μ
+                     estimate is exactly that of the parameter network alone; no field metrics
+
+For every variant: μk, μs relative error and the field relative L2 with 95 % bootstrap
+intervals over the validation wells (per-well errors averaged over the seeds), mean ± std over
+the seeds, and the per-well paired difference against `default` with its interval. Written to
+`reports/ablation/ablation.json`, `ablation.md` and `ablation.png`; each run's models stay in
+`reports/ablation/runs/` (git-ignored) and a finished run with the same fingerprint is reused.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from drillpinn import io as dio
+from drillpinn.config import Params, TrainConfig
+
+VARIANTS: dict[str, dict[str, Any]] = {
+    "default": {},
+    "no_physics": {"w_pde": 0.0, "w_bc": 0.0},
+    "detached": {"physics_to_param_net": False},
+    "param_net_only": {"w_data": 0.0, "w_pde": 0.0, "w_bc": 0.0},
+}
+FIELD_FREE = ("param_net_only",)  # variants whose field is untrained (not reported)
+MU_KEYS = ("mu_k_rel_err", "mu_s_rel_err")
+FIELD_KEYS = ("omega_rel_l2", "tau_rel_l2")
+
+
+def variant_config(base: TrainConfig, name: str, seed: int, epochs: int) -> TrainConfig:
+    if name not in VARIANTS:
+        raise ValueError(f"unknown ablation variant {name!r}; allowed: {', '.join(VARIANTS)}")
+    return base.model_copy(update={**VARIANTS[name], "seed": seed, "epochs": epochs})
+
+
+def _per_well(params: Params, data_dir: Path, split_dir: Path, models_dir: Path) -> dict:
+    """Per-well μ relative errors and field terms of one trained dual PINN on the val wells."""
+    from drillpinn.data.dataset import read_dataset
+    from drillpinn.data.split import read_split
+    from drillpinn.evaluation.predict import predict_dual
+    from drillpinn.evaluation.uncertainty import per_well_field_terms, per_well_mu_errors
+    from drillpinn.serving import load_estimator
+
+    ds = read_dataset(data_dir)
+    split, _ = read_split(split_dir)
+    ids = split.val
+    mu_true = ds.manifest.iloc[ids][["mu_k", "mu_s"]].to_numpy()
+    est = predict_dual(load_estimator(models_dir / "dual_pinn.ckpt"), ds, ids, repeats=1)
+    rel = per_well_mu_errors(mu_true, est.mu)
+    out = {"mu_k_rel_err": rel[:, 0], "mu_s_rel_err": rel[:, 1]}
+    for key, name in (("omega_rel_l2", "omega"), ("tau_rel_l2", "tau")):
+        terms = per_well_field_terms(
+            np.asarray(getattr(ds, name)[ids], np.float64), est.__dict__[name]
+        )
+        out[key] = (terms["sq_err"], terms["sq_ref"])
+    return out
+
+
+def _interval(values, n_boot: int, seed: int) -> dict[str, float]:
+    from drillpinn.evaluation.uncertainty import bootstrap_mean, bootstrap_pooled_ratio
+
+    if isinstance(values, tuple):
+        return bootstrap_pooled_ratio(*values, n_boot=n_boot, seed=seed).as_dict()
+    return bootstrap_mean(values, n_boot=n_boot, seed=seed).as_dict()
+
+
+def _value(values) -> float:
+    if isinstance(values, tuple):
+        return float(np.sqrt(values[0].sum() / values[1].sum()))
+    return float(values.mean())
+
+
+def summarise(per_run: dict[str, list[dict]], n_boot: int = 2000, seed: int = 0) -> dict[str, Any]:
+    """{variant: {key: {estimate, low, high, n, seed_mean, seed_std, per_seed, vs_default}}}."""
+    from drillpinn.evaluation.uncertainty import paired_difference
+
+    def seed_avg(runs: list[dict], key: str):
+        vals = [r[key] for r in runs]
+        if isinstance(vals[0], tuple):  # average the per-well terms over seeds
+            return tuple(np.mean([v[i] for v in vals], axis=0) for i in range(2))
+        return np.mean(vals, axis=0)
+
+    def per_well_rel(values):
+        return (
+            np.sqrt(values[0] / np.where(values[1] > 0, values[1], 1.0))
+            if isinstance(values, tuple)
+            else values
+        )
+
+    out: dict[str, Any] = {}
+    for name, runs in per_run.items():
+        keys = MU_KEYS + (() if name in FIELD_FREE else FIELD_KEYS)
+        block = {}
+        for key in keys:
+            avg = seed_avg(runs, key)
+            stats = _interval(avg, n_boot, seed)
+            per_seed = [_value(r[key]) for r in runs]
+            stats.update(
+                seed_mean=float(np.mean(per_seed)),
+                seed_std=float(np.std(per_seed)),
+                per_seed=per_seed,
+            )
+            if name != "default" and "default" in per_run:
+                base = per_well_rel(seed_avg(per_run["default"], key))
+                diff = paired_difference(per_well_rel(avg), base, n_boot=n_boot, seed=seed)
+                stats["vs_default"] = {
+                    **diff.as_dict(),
+                    "verdict": diff.verdict(name, "default"),
+                }
+            block[key] = stats
+        out[name] = block
+    return out
+
+
+def ablate(
+    params: Params,
+    data_dir: Path,
+    split_dir: Path,
+    out_dir: Path,
+    uri: str,
+    epochs: int,
+    n_seeds: int,
+    variants: tuple[str, ...] = tuple(VARIANTS),
+    progress: bool = True,
+) -> dict[str, Any]:
+    """Train and score every variant; writes ablation.json/.md/.png into `out_dir`."""
+    from drillpinn import tracking
+    from drillpinn.pipeline.stage import set_threads
+    from drillpinn.training.fit import FitBudget, fit, is_trained
+
+    set_threads(params.train.num_threads)
+    budget = FitBudget(limit_val_batches=2)  # the per-epoch validation is not the score
+    per_run: dict[str, list[dict]] = {}
+    for name in variants:
+        per_run[name] = []
+        for seed in range(params.train.seed, params.train.seed + n_seeds):
+            cfg = variant_config(params.train, name, seed, epochs)
+            models = out_dir / "runs" / name / f"seed_{seed}" / "models"
+            models.mkdir(parents=True, exist_ok=True)
+            reuse = is_trained(cfg, data_dir, split_dir, models, budget, ("dual_pinn",))
+            with tracking.tracked_run(
+                f"ablation/{name}/seed-{seed}",
+                params={"train": cfg.model_dump()},
+                tags={"variant": name, "reused_models": str(reuse)},
+                nested=True,
+            ):
+                if not reuse:
+                    fit(
+                        cfg,
+                        params.simulate,
+                        data_dir,
+                        split_dir,
+                        models,
+                        uri,
+                        progress=progress,
+                        budget=budget,
+                        estimators=("dual_pinn",),
+                        log_model=False,
+                    )
+                per_run[name].append(_per_well(params, data_dir, split_dir, models))
+    ev = params.evaluate
+    summary = {
+        "protocol": {
+            "epochs": epochs,
+            "seeds": list(range(params.train.seed, params.train.seed + n_seeds)),
+            "train_wells": "all train wells of data/split",
+            "scored_on": "validation wells",
+            "n_val": len(next(iter(per_run.values()))[0]["mu_k_rel_err"]),
+            "variants": {k: VARIANTS[k] for k in variants},
+        },
+        "results": summarise(per_run, ev.bootstrap_resamples, ev.bootstrap_seed),
+    }
+    out_dir.mkdir(parents=True, exist_ok=True)
+    dio.write_json(out_dir / "ablation.json", summary)
+    dio.write_text(out_dir / "ablation.md", ablation_markdown(summary))
+    from drillpinn.evaluation import plots
+
+    plots.save(plots.ablation(summary), out_dir / "ablation.png")
+    return summary
+
+
+def _cell(stats: dict) -> str:
+    return f"{100 * stats['estimate']:.2f} % [{100 * stats['low']:.2f}, {100 * stats['high']:.2f}]"
+
+
+def ablation_markdown(summary: dict[str, Any]) -> str:
+    p = summary["protocol"]
+    lines = [
+        "# Physics ablation",
+        "",
+        f"Written by `drillpinn ablate --epochs {p['epochs']} --seeds {len(p['seeds'])}`: "
+        f"every variant trained on all train wells for {p['epochs']} epochs with train.seed = "
+        f"{', '.join(map(str, p['seeds']))}, scored on the {p['n_val']} validation wells "
+        "(never the test wells). Each cell: the error of the per-well errors averaged over the "
+        "seeds, with its 95 % bootstrap interval over wells; below it the mean ± std over "
+        "seeds. Δ vs default: per-well paired difference (variant − default) with its 95 % "
+        "interval; 'better'/'worse' only where the interval excludes zero.",
+        "",
+        "| variant | " + " | ".join(MU_KEYS + FIELD_KEYS) + " |",
+        "|---|" + "---|" * (len(MU_KEYS) + len(FIELD_KEYS)),
+    ]
+    for name, block in summary["results"].items():
+        cells, seeds, deltas = [], [], []
+        for key in MU_KEYS + FIELD_KEYS:
+            s = block.get(key)
+            if s is None:
+                cells.append("–")
+                seeds.append("–")
+                deltas.append("–")
+                continue
+            cells.append(_cell(s))
+            seeds.append(f"{100 * s['seed_mean']:.2f} ± {100 * s['seed_std']:.2f} %")
+            d = s.get("vs_default")
+            deltas.append(
+                "–"
+                if d is None
+                else f"{100 * d['estimate']:+.2f} pp [{100 * d['low']:+.2f}, "
+                f"{100 * d['high']:+.2f}]: {d['verdict']}"
+            )
+        lines.append(f"| **{name}** | " + " | ".join(cells) + " |")
+        lines.append("| over seeds | " + " | ".join(seeds) + " |")
+        if name != "default":
+            lines.append("| Δ vs default | " + " | ".join(deltas) + " |")
+    lines += ["", "![ablation](ablation.png)", ""]
+    return "\n".join(lines)
