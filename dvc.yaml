@@ -192,7 +192,13 @@ stages:
       - train
       - simulate
     outs:
-      - models:
+      - models/dual_pinn.ckpt:
+          persist: true
+      - models/cnn.ckpt:
+          persist: true
+      - models/dual_pinn/history.csv:
+          persist: true
+      - models/cnn/history.csv:
           persist: true
   evaluate:
     # timings (latency, wall times) go to reports/timings.json, deliberately not an output:
@@ -240,7 +246,10 @@ stages:
       - data/sim
       - data/test
       - data/split
-      - models
+      - models/dual_pinn.ckpt
+      - models/cnn.ckpt
+      - models/dual_pinn/history.csv
+      - models/cnn/history.csv
     params:
       - evaluate
       - simulate

@@ -141,13 +141,23 @@ def test_dvc_repro_on_shrunk_params(tmp_path, repo_root, shrunk_mapping):
     names = sorted(r.info.run_name for r in _runs(env["MLFLOW_TRACKING_URI"]))
     assert names == ["simulate", "split", "split"]
 
-    # the rest of the DAG: train and evaluate, then nothing left to do
+    # the rest of the DAG: the test wells, train and evaluate, then nothing left to do
     out = _dvc(proj, env, "repro", "evaluate")
+    assert "Running stage 'simulate_test'" in out
     assert "Running stage 'train'" in out and "Running stage 'evaluate'" in out
     assert "Running stage 'simulate'" not in out
     metrics = json.loads((proj / "reports" / "metrics.json").read_text())
-    assert set(metrics) >= {"dual_pinn", "cnn", "model_based", "n_val"}
+    assert set(metrics) == {"val", "test"}
+    assert metrics["test"]["dual_pinn"]["n_wells"] == shrunk_mapping["test"]["n_wells"]
     assert (proj / "models" / "dual_pinn.ckpt").is_file()
     assert "Running stage" not in _dvc(proj, env, "repro", "evaluate")
     shown = _dvc(proj, env, "metrics", "show")
-    assert "dual_pinn.mu_k_rel_err" in shown
+    assert "test.dual_pinn.mu_k_rel_err" in shown and "val.cnn.mu_s_rel_err" in shown
+    # a training fingerprint includes the split: another split seed retrains, not reuses
+    raw = yaml.safe_load((proj / "params.yaml").read_text())
+    raw["split"]["seed"] = 321
+    (proj / "params.yaml").write_text(yaml.safe_dump(raw, sort_keys=False))
+    again = _dvc(proj, env, "repro", "evaluate")
+    assert "Running stage 'train'" in again and "Running stage 'simulate_test'" not in again
+    state = json.loads((proj / "models" / "cnn" / "state.json").read_text())
+    assert state["complete"]

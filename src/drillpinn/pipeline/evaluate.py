@@ -47,6 +47,10 @@ def run_evaluate(
 
 
 def run(params: Params, work: Path, uri: str, resume: bool = True) -> dict[str, float]:
+    if not (work / TEST_DIR / "manifest.parquet").is_file():
+        raise FileNotFoundError(
+            f"the test wells {work / TEST_DIR} are missing; run `dvc repro simulate_test`"
+        )
     return run_evaluate(
         params,
         work / DATA_DIR,

@@ -1,7 +1,12 @@
 """Stage `train`: data/sim + data/split → models/ (dual PINN and CNN checkpoints).
 
 A killed run is resumed from models/<estimator>/latest.ckpt by the next run when its
-fingerprint (data, split, train params, training source) matches.
+fingerprint (data, split, train params, training source) matches, and a finished run with the
+same fingerprint is reused, not retrained. The stage's outputs are `models/<estimator>.ckpt`,
+exported path-free (weights, hyper-parameters, epoch: no optimiser state, no callback state with
+the absolute checkpoint paths of this machine), so the same params give byte-identical files in
+any clone, and `models/<estimator>/history.csv`; the per-epoch checkpoints beside them are the
+resume points, not outputs.
 """
 
 from __future__ import annotations
@@ -32,20 +37,53 @@ def run_train(
         from drillpinn.config import apply_tuned
 
         cfg = apply_tuned(cfg, tuned_file)
+    from drillpinn.training.fit import ESTIMATORS, LATEST, is_trained
+
     set_threads(cfg.num_threads)
     models_dir.mkdir(parents=True, exist_ok=True)
-    results = fit(
-        cfg,
-        params.simulate,
-        data_dir,
-        split_dir,
-        models_dir,
-        uri,
-        resume=resume,
-        progress=progress,
-        budget=budget,
-    )
+    if resume and is_trained(cfg, data_dir, split_dir, models_dir, budget):
+        results: dict[str, dict[str, float]] = {"reused": {"finished_models": 1.0}}
+    else:
+        results = fit(
+            cfg,
+            params.simulate,
+            data_dir,
+            split_dir,
+            models_dir,
+            uri,
+            resume=resume,
+            progress=progress,
+            budget=budget,
+        )
+    for name in ESTIMATORS:
+        export_checkpoint(models_dir / name / f"{LATEST}.ckpt", models_dir / f"{name}.ckpt")
     return {f"{name}/{key}": value for name, m in results.items() for key, value in m.items()}
+
+
+# What `load_from_checkpoint` needs; the rest (optimiser, loops, callbacks with this machine's
+# absolute paths) is resume state, which stays in models/<estimator>/latest.ckpt.
+EXPORTED_KEYS = (
+    "epoch",
+    "global_step",
+    "pytorch-lightning_version",
+    "state_dict",
+    "hparams_name",
+    "hyper_parameters",
+)
+
+
+def export_checkpoint(source: Path, target: Path) -> None:
+    """Write the path-free, deterministic copy of a finished checkpoint (atomically)."""
+    import io
+
+    import torch
+
+    from drillpinn.io import write_bytes
+
+    ckpt = torch.load(source, map_location="cpu", weights_only=False)  # our own resume file
+    buf = io.BytesIO()  # a buffer, so the archive's inner name does not depend on `target`
+    torch.save({k: ckpt[k] for k in EXPORTED_KEYS if k in ckpt}, buf)
+    write_bytes(target, buf.getvalue())
 
 
 def run(params: Params, work: Path, uri: str, resume: bool = True) -> dict[str, float]:
