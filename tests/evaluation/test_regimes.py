@@ -116,12 +116,21 @@ def test_markdown_lists_every_bin_and_its_n(wells):
         assert f"{100 * row['mu_k_rel_err']:.2f} % [" in line
 
 
-def test_plot_is_a_figure_with_one_panel_per_grouping(wells):
-    fig = regime_plot(_table(wells))
+def test_plot_has_a_panel_per_grouping_and_error_kind(wells):
+    df = _table(wells)  # μ errors and a field error: two rows of two groupings
+    fig = regime_plot(df)
     assert isinstance(fig, matplotlib.figure.Figure)
-    assert len(fig.axes) == 2
+    assert len(fig.axes) == 4
     texts = [t.get_text() for t in fig.axes[0].texts]
     assert any(t.startswith("n=") for t in texts)
+    mu_labels = fig.axes[0].get_legend_handles_labels()[1]
+    field_labels = fig.axes[2].get_legend_handles_labels()[1]
+    assert "mu_k_rel_err" in mu_labels and "omega_rel_l2" not in mu_labels
+    assert field_labels == ["omega_rel_l2"]
+    plt.close(fig)
+    mu_only = df.drop(columns=[c for c in df.columns if c.startswith("omega_rel_l2")])
+    fig = regime_plot(mu_only)
+    assert len(fig.axes) == 2
     plt.close(fig)
 
 

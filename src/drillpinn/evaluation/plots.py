@@ -16,7 +16,12 @@ import pandas as pd
 RAD_S_TO_RPM = 60 / (2 * np.pi)
 
 
-def mu_scatter(true: np.ndarray, estimates: dict[str, np.ndarray], errors: dict[str, dict]):
+def mu_scatter(
+    true: np.ndarray,
+    estimates: dict[str, np.ndarray],
+    errors: dict[str, dict],
+    wells: str = "test",
+):
     """True vs estimated μk, μs for each estimator side by side (the paper's Fig. 4)."""
     names = list(estimates)
     fig, axes = plt.subplots(2, len(names), figsize=(4.2 * len(names), 8), squeeze=False)
@@ -34,7 +39,7 @@ def mu_scatter(true: np.ndarray, estimates: dict[str, np.ndarray], errors: dict[
             ax.set_xlabel(f"true {label} [-]")
             ax.set_ylabel(f"estimated {label} [-]")
             ax.grid(alpha=0.3)
-    fig.suptitle(f"Friction estimates on {len(true)} validation wells")
+    fig.suptitle(f"Friction estimates on {len(true)} {wells} wells")
     fig.tight_layout()
     return fig
 

@@ -141,44 +141,55 @@ def regime_markdown(df: pd.DataFrame) -> str:
     return "\n".join(lines) + "\n"
 
 
+def _is_field(name: str) -> bool:
+    return "rel_l2" in name or "mae" in name
+
+
 def regime_plot(df: pd.DataFrame) -> Figure:
-    """Each error per bin (%) with its interval as error bars, one panel per grouping, n on top."""
+    """Each error per bin (%) with its interval as error bars: one column per grouping, one row
+    for the μ errors and one for the field errors (their scales differ tenfold), n on top."""
     names = error_names(df)
+    rows = [
+        r for r in ([n for n in names if not _is_field(n)], [n for n in names if _is_field(n)]) if r
+    ]
     groupings = list(dict.fromkeys(df["grouping"]))
-    fig, axes = plt.subplots(1, len(groupings), figsize=(6.5 * len(groupings), 4.5), squeeze=False)
-    width = 0.8 / max(len(names), 1)
-    for ax, grouping in zip(axes[0], groupings, strict=True):
-        g = df[df["grouping"] == grouping].reset_index(drop=True)
-        pos = np.arange(len(g))
-        for i, name in enumerate(names):
-            y = 100 * g[name].to_numpy()
-            yerr = 100 * np.abs(np.stack([g[name] - g[f"{name}_low"], g[f"{name}_high"] - g[name]]))
-            ax.errorbar(
-                pos + (i - (len(names) - 1) / 2) * width,
-                y,
-                yerr=yerr,
-                fmt="o",
-                capsize=3,
-                label=name,
-            )
-        for p, n in zip(pos, g["n"], strict=True):
-            ax.annotate(
-                f"n={n}",
-                (p, 1.0),
-                xycoords=("data", "axes fraction"),
-                xytext=(0, -12),
-                textcoords="offset points",
-                ha="center",
-                fontsize=8,
-            )
-        ax.set_xticks(pos, g["bin"], rotation=20, fontsize=8)
-        ax.set_xlabel(f"{grouping.replace('_', ' ')} (quantile bin)")
-        ax.set_ylabel("error [%]  (bars: bootstrap interval)")
-        ax.set_title(f"errors by {grouping.replace('_', ' ')}")
-        ax.set_ylim(0, 1.15 * ax.get_ylim()[1])  # headroom for the n labels
-        ax.grid(alpha=0.3)
-    handles, labels = axes[0, 0].get_legend_handles_labels()
-    # one legend above both panels: inside a panel it hides points
-    fig.legend(handles, labels, loc="upper center", ncol=max(len(names), 1), fontsize=9)
-    fig.tight_layout(rect=(0, 0, 1, 0.92))
+    fig, axes = plt.subplots(
+        len(rows), len(groupings), figsize=(6.5 * len(groupings), 4.2 * len(rows)), squeeze=False
+    )
+    for row, row_names in zip(axes, rows, strict=True):
+        width = 0.8 / len(row_names)
+        for ax, grouping in zip(row, groupings, strict=True):
+            g = df[df["grouping"] == grouping].reset_index(drop=True)
+            pos = np.arange(len(g))
+            for i, name in enumerate(row_names):
+                y = 100 * g[name].to_numpy()
+                yerr = 100 * np.abs(
+                    np.stack([g[name] - g[f"{name}_low"], g[f"{name}_high"] - g[name]])
+                )
+                ax.errorbar(
+                    pos + (i - (len(row_names) - 1) / 2) * width,
+                    y,
+                    yerr=yerr,
+                    fmt="o",
+                    capsize=3,
+                    label=name,
+                )
+            for p, n in zip(pos, g["n"], strict=True):
+                ax.annotate(
+                    f"n={n}",
+                    (p, 1.0),
+                    xycoords=("data", "axes fraction"),
+                    xytext=(0, -12),
+                    textcoords="offset points",
+                    ha="center",
+                    fontsize=8,
+                )
+            ax.set_xticks(pos, g["bin"], rotation=20, fontsize=8)
+            ax.set_xlabel(f"{grouping.replace('_', ' ')} (quantile bin)")
+            ax.set_ylabel("error [%]  (bars: 95 % interval)")
+            ax.set_title(f"errors by {grouping.replace('_', ' ')}")
+            ax.set_ylim(0, 1.35 * ax.get_ylim()[1])  # headroom for the n labels and legend
+            ax.grid(alpha=0.3)
+            ax.legend(fontsize=7, ncol=min(3, len(row_names)), loc="upper left")
+    fig.tight_layout()
     return fig

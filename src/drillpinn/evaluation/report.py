@@ -34,7 +34,7 @@ ROWS = (
     ("omega_mae", "ω MAE, field [rad/s]", "num"),
     ("tau_rel_l2", "τ relative L2, field", "pct"),
     ("tau_rel_l2_surface", "τ relative L2, surface", "pct"),
-    ("tau_rel_l2_bit", "τ relative L2, bit", "pct"),
+    ("tau_mae_bit", "τ MAE, bit [N·m] (τ(t, L) = 0: no relative error)", "num"),
     ("tau_mae", "τ MAE, field [N·m]", "num"),
     ("pde_residual", "PDE residual (RMS, dimensionless)", "sci"),
     ("bc_residual", "boundary residual (RMS, dimensionless)", "sci"),
