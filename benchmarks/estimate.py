@@ -9,8 +9,8 @@ motor torque, interpolated to the simulator's 100 Hz, on the label grid), all in
 Median and minimum of `--repeats` calls after a warm-up (the numba kernel is compiled or loaded
 first).
 
-Uses models/dual_pinn.ckpt (or `--model`) when it exists, else an untrained DualPINNModule of the
-default params.yaml architecture: latency does not depend on the weights.
+Uses models/dual_pinn.estimator (or `--model`) when it exists, else an untrained `Estimator` of
+the default params.yaml architecture: latency does not depend on the weights.
 
     python benchmarks/estimate.py [--model PATH|URI] [--repeats 20] [--n-depths 100] [--threads N]
 """
@@ -28,10 +28,12 @@ import torch
 from drillpinn import estimate as est
 from drillpinn.config import load_params
 from drillpinn.data.split import Normaliser
+from drillpinn.estimator import Envelope, Estimator
 from drillpinn.evaluation.predict import feasible_mu
+from drillpinn.models.configs import model_configs
+from drillpinn.models.dual import DualPINN
 from drillpinn.sim.simulate import simulate
 from drillpinn.sim.well import resolve_well
-from drillpinn.training.module import DualPINNModule, norm_dict
 
 ROOT = Path(__file__).resolve().parents[1]
 LENGTH, MU_S, MU_K = 3000.0, 0.5, 0.3
@@ -54,21 +56,22 @@ def time_ms(fn, repeats: int) -> tuple[float, float, float]:
     return 1e3 * float(np.median(wall)), 1e3 * float(np.min(wall)), 1e3 * float(np.median(cpu))
 
 
-def untrained_module(params) -> DualPINNModule:
+def untrained_estimator(params) -> Estimator:
     """The default architecture with plausible normalisation statistics and random weights."""
     sim = params.simulate
     norm = Normaliser((6.3, 2e4), (1.0, 5e3), 3250.0, 430.0, (0.25, 0.5), (0.12, 0.17), 4.0, 2e4)
     n_t = round(sim.duration / sim.label_dt) + 1
-    t_label = (np.arange(n_t) * sim.label_dt).tolist()
-    module = DualPINNModule(
-        params.train.model_dump(), norm_dict(norm), params.seq_len, sim.duration, t_label
+    t_label = tuple(float(np.float32(t)) for t in np.arange(n_t) * sim.label_dt)
+    dual, _ = model_configs(params.train.model_dump(), params.seq_len)
+    envelope = Envelope((sim.length_min, sim.length_max), resolve_well(sim.well))
+    return Estimator(
+        "dual_pinn", DualPINN(dual), norm, params.seq_len, sim.duration, t_label, envelope
     )
-    return module.eval()
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    parser.add_argument("--model", default=str(ROOT / "models" / "dual_pinn.ckpt"))
+    parser.add_argument("--model", default=str(ROOT / "models" / "dual_pinn.estimator"))
     parser.add_argument("--repeats", type=int, default=20)
     parser.add_argument("--n-depths", type=int, default=100)
     parser.add_argument("--threads", type=int, default=None)
@@ -76,20 +79,20 @@ def main() -> None:
     threads = args.threads or torch.get_num_threads()
     params = load_params(ROOT / "params.yaml")
     if est.is_model_uri(args.model) or Path(args.model).is_file():
-        module = est.load_model(args.model).module
+        model = est.load_model(args.model).estimator
         which = f"trained model {args.model}"
     else:
-        module = untrained_module(params)
-        which = "untrained DualPINNModule of the default params.yaml architecture"
+        model = untrained_estimator(params)
+        which = "untrained Estimator of the default params.yaml architecture"
     sim_params, well = params.simulate.string_params(), resolve_well(params.simulate.well)
-    duration = float(module.duration)
+    duration = float(model.duration)
 
     # One simulated well; its surface signals at the model's rate are the "measured" record.
     run = simulate(sim_params, well, LENGTH, MU_S, MU_K, params.simulate.rpm, duration)
-    stride = round((run.t.size - 1) / (module.seq_len - 1))
+    stride = round((run.t.size - 1) / (model.seq_len - 1))
     record = est.surface_record(run.t[::stride], run.omega_td[0, ::stride], run.tau_m[0, ::stride])
-    window = est.select_window(record, module.seq_len, duration)
-    field = est.estimate_window(module, window, LENGTH, args.n_depths)
+    window = est.select_window(record, model.seq_len, duration)
+    field = est.estimate_window(model, window, LENGTH, args.n_depths)
     mu = feasible_mu(np.array([[field.mu_k, field.mu_s]]))[0]
     t_sim = np.arange(run.t.size) * sim_params.numerics.dt_out + window.t_start
     tau_100hz = np.interp(t_sim, window.t, window.surface[:, 1])[None]
@@ -113,11 +116,10 @@ def main() -> None:
     def field_by_points() -> None:
         # The same field through the point-wise path (`StateField.__call__` on the flattened
         # grid), which `estimate_window` used before the separable grid evaluation.
-        surface = torch.as_tensor(module.norm.surface(window.surface[None]), dtype=torch.float32)
-        scalars = torch.as_tensor(module.norm.length(np.array([[LENGTH]])), dtype=torch.float32)
+        surface, scalars = model.inputs(window.surface[None], np.array([LENGTH]))
         with torch.inference_mode():
-            out = module.model(surface, scalars)
-            t = torch.as_tensor(est.field_times(module, None), dtype=torch.float32)
+            out = model.network(surface, scalars)
+            t = torch.as_tensor(est.field_times(model, None), dtype=torch.float32)
             grid = torch.meshgrid(t, torch.linspace(0.0, 1.0, args.n_depths), indexing="ij")
             out.state(torch.stack(grid, dim=-1).reshape(1, -1, 2))
 
@@ -127,23 +129,23 @@ def main() -> None:
     torch.set_num_threads(threads)
     lat = {
         "resample (CSV record -> model grid)": time_ms(
-            lambda: est.select_window(record, module.seq_len, duration), n
+            lambda: est.select_window(record, model.seq_len, duration), n
         ),
-        "mu only": time_ms(lambda: est.estimate_window(module, window, LENGTH, None), n),
+        "mu only": time_ms(lambda: est.estimate_window(model, window, LENGTH, None), n),
         f"mu + field ({field.t.size} x {args.n_depths} grid, label times)": time_ms(
-            lambda: est.estimate_window(module, window, LENGTH, args.n_depths), n
+            lambda: est.estimate_window(model, window, LENGTH, args.n_depths), n
         ),
         f"mu + field ({field.t.size} x {args.n_depths}), point-wise path": time_ms(
             field_by_points, n
         ),
         f"mu + field ({coarse} x {args.n_depths} grid, every 1 s)": time_ms(
-            lambda: est.estimate_window(module, window, LENGTH, args.n_depths, coarse), n
+            lambda: est.estimate_window(model, window, LENGTH, args.n_depths, coarse), n
         ),
         "model-based baseline (re-simulation)": time_ms(baseline, max(3, n // 5)),
     }
     print(f"model: {which}")
     print(
-        f"window: {duration:g} s, {module.seq_len} samples; torch threads {threads}; "
+        f"window: {duration:g} s, {model.seq_len} samples; torch threads {threads}; "
         f"median of {n} calls ({max(3, n // 5)} for the baseline)"
     )
     width = max(map(len, lat))

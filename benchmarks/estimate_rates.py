@@ -9,7 +9,7 @@ the mean relative change of μ against the estimate from the model's own rate, t
 error of ω and τ on the (label time × `--n-depths`) grid against the simulated field, and the
 relative L2 difference of the resampled input from the input at the model's rate.
 
-    python benchmarks/estimate_rates.py [--model models/dual_pinn.ckpt] [--wells 20] [--seed 0]
+    python benchmarks/estimate_rates.py [--model models/dual_pinn.estimator] [--wells 20] [--seed 0]
 """
 
 from __future__ import annotations
@@ -35,7 +35,7 @@ def rel_l2(pred: np.ndarray, true: np.ndarray) -> float:
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    parser.add_argument("--model", default=str(ROOT / "models" / "dual_pinn.ckpt"))
+    parser.add_argument("--model", default=str(ROOT / "models" / "dual_pinn.estimator"))
     parser.add_argument("--wells", type=int, default=20)
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--n-depths", type=int, default=100)
@@ -45,13 +45,13 @@ def main() -> None:
         if SIM_RATE_HZ % rate:
             parser.error(f"--rates: {rate} Hz must divide the simulator's {SIM_RATE_HZ} Hz")
     model = est.load_model(args.model)
-    module = model.module
-    duration = float(module.duration)
-    model_rate = (module.seq_len - 1) / duration
+    estimator = model.estimator
+    duration = float(estimator.duration)
+    model_rate = (estimator.seq_len - 1) / duration
     params = load_params(ROOT / "params.yaml")
     cfg = params.simulate.model_copy(update={"n_wells": args.wells, "seed": args.seed})
     sc = sample_scenarios(cfg, np.random.default_rng(args.seed))
-    t_hat = est.field_times(module)
+    t_hat = est.field_times(estimator)
     dt_out = 1 / SIM_RATE_HZ
     run = simulate(
         cfg.string_params(),
@@ -73,8 +73,8 @@ def main() -> None:
             record = est.surface_record(
                 run.t[::stride], run.omega_td[i, ::stride], run.tau_m[i, ::stride]
             )
-            window = est.select_window(record, module.seq_len, duration)
-            e = est.estimate_window(module, window, float(sc.length[i]), args.n_depths)
+            window = est.select_window(record, estimator.seq_len, duration)
+            e = est.estimate_window(estimator, window, float(sc.length[i]), args.n_depths)
             mus.append([e.mu_k, e.mu_s])
             fields.append((e.omega, e.tau))
             inputs.append(window.surface)

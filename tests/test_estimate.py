@@ -26,8 +26,8 @@ import pytest
 from drillpinn import cli
 from drillpinn import estimate as est
 from drillpinn.data.dataset import read_dataset
-from drillpinn.serving import estimate_mu, load_estimator
-from drillpinn.training.fit import REGISTERED_MODEL
+from drillpinn.estimator import Estimator
+from drillpinn.serving import REGISTERED_MODEL
 
 RPM = 60 / (2 * math.pi)
 LATEST = f"models:/{REGISTERED_MODEL}@latest"
@@ -35,16 +35,17 @@ LATEST = f"models:/{REGISTERED_MODEL}@latest"
 
 @pytest.fixture(scope="module")
 def trained(shrunk_models, shrunk_data) -> SimpleNamespace:
-    """A 1-epoch dual PINN: its checkpoint, the MLflow store it is registered in, one well."""
+    """A 1-epoch dual PINN: its estimator file, the MLflow store it is registered in, one well."""
     data, _ = shrunk_data
     models, uri = shrunk_models
-    ckpt = models / "dual_pinn.ckpt"
+    model = models / "dual_pinn.estimator"
     ds = read_dataset(data)
     well = 1
     return SimpleNamespace(
-        ckpt=ckpt,
+        models=models,
+        model=model,
         uri=uri,
-        module=load_estimator(ckpt),
+        estimator=Estimator.load(model),
         t=np.asarray(ds.t_surface, dtype=float),
         surface=np.asarray(ds.surface[well], dtype=float),
         length=float(ds.manifest["length_m"].iloc[well]),
@@ -68,7 +69,7 @@ def si_columns(w: SimpleNamespace) -> dict[str, np.ndarray]:
 
 
 def direct_mu(w: SimpleNamespace) -> np.ndarray:
-    return estimate_mu(w.module, w.surface[None], np.array([w.length]))[0]
+    return w.estimator.mu(w.surface[None], np.array([w.length]))[0]
 
 
 # ---------------------------------------------------------------------------------------------
@@ -94,12 +95,12 @@ UNIT_SETS = {
 def test_round_trip_in_each_unit_set(trained, tmp_path, units, capsys):
     csv = write_csv(tmp_path / "surface.csv", UNIT_SETS[units](trained))
     out = tmp_path / "est.json"
-    argv = ["estimate", "--input", csv, "--length", trained.length, "--model", trained.ckpt]
+    argv = ["estimate", "--input", csv, "--length", trained.length, "--model", trained.model]
     assert run_cli([*argv, "--out", out]) == 0
     doc = json.loads(out.read_text())
     np.testing.assert_allclose([doc["mu_k"], doc["mu_s"]], direct_mu(trained), rtol=1e-6, atol=1e-9)
     assert json.loads(capsys.readouterr().out) == doc
-    assert doc["window"]["n_samples"] == trained.module.seq_len
+    assert doc["window"]["n_samples"] == trained.estimator.seq_len
     assert doc["window"]["resample_rate_hz"] == pytest.approx(20.0)
     assert doc["window"]["resampling"].startswith("linear interpolation from 20 Hz")
     assert doc["model"]["trained_length_range_m"] == [2500.0, 4000.0]
@@ -109,13 +110,13 @@ def test_round_trip_in_each_unit_set(trained, tmp_path, units, capsys):
 def test_outputs_state_and_plot(trained, tmp_path):
     csv = write_csv(tmp_path / "surface.csv", si_columns(trained))
     out, state, png = tmp_path / "est.json", tmp_path / "state.npz", tmp_path / "est.png"
-    argv = ["estimate", "-i", csv, "-L", trained.length, "-m", trained.ckpt, "--n-depths", 7]
+    argv = ["estimate", "-i", csv, "-L", trained.length, "-m", trained.model, "--n-depths", 7]
     assert run_cli([*argv, "-o", out, "--state-out", state, "--plot", png]) == 0
     doc = json.loads(out.read_text())
     assert doc["state_out"] == str(state)
     assert doc["input"]["columns"]["speed"] == "omega_td_rad_per_s"
     with np.load(state) as z:
-        n_t = trained.module.t_label.numel()
+        n_t = len(trained.estimator.t_label)
         assert z["omega"].shape == z["tau"].shape == (n_t, 7)
         np.testing.assert_allclose(z["x"], np.linspace(0, trained.length, 7))
         assert z["t"][0] == pytest.approx(0.0) and z["t"][-1] == pytest.approx(4.0)
@@ -132,9 +133,9 @@ def test_longer_record_uses_its_last_window(trained):
     pre = np.column_stack([np.full(n_pre, 9.0), np.full(n_pre, 3e4)])
     surface = np.concatenate([pre, trained.surface])
     record = est.surface_record(t, surface[:, 0], surface[:, 1])
-    window = est.select_window(record, trained.module.seq_len, trained.module.duration)
+    window = est.select_window(record, trained.estimator.seq_len, trained.estimator.duration)
     assert window.t_start == pytest.approx(1000.0) and window.t_end == pytest.approx(1004.0)
-    mu = est.estimate_window(trained.module, window, trained.length, n_depths=None)
+    mu = est.estimate_window(trained.estimator, window, trained.length, n_depths=None)
     np.testing.assert_allclose([mu.mu_k, mu.mu_s], direct_mu(trained), rtol=1e-6, atol=1e-9)
 
 
@@ -142,7 +143,7 @@ def test_low_rate_record_is_resampled(trained):
     keep = slice(None, None, 20)  # 1 Hz: 5 samples over the 4-s window
     record = est.surface_record(trained.t[keep], trained.surface[keep, 0], trained.surface[keep, 1])
     assert record.rate_hz == pytest.approx(1.0)
-    window = est.select_window(record, trained.module.seq_len, trained.module.duration)
+    window = est.select_window(record, trained.estimator.seq_len, trained.estimator.duration)
     assert window.n_input == 5 and "from 1 Hz to 20 Hz" in window.resampling
     expected = np.interp(window.t, trained.t[keep], trained.surface[keep, 1])
     np.testing.assert_allclose(window.surface[:, 1], expected)
@@ -151,21 +152,11 @@ def test_low_rate_record_is_resampled(trained):
 def test_length_outside_the_trained_range_warns(trained, tmp_path, capsys):
     csv = write_csv(tmp_path / "surface.csv", si_columns(trained))
     out = tmp_path / "est.json"
-    argv = ["estimate", "--input", csv, "--length", 2000, "--model", trained.ckpt, "--out", out]
+    argv = ["estimate", "--input", csv, "--length", 2000, "--model", trained.model, "--out", out]
     assert run_cli(argv) == 0
     err = capsys.readouterr().err
     assert "warning: length L = 2000 m is outside the trained range 2500–4000 m" in err
     assert "outside the trained range" in json.loads(out.read_text())["warnings"][0]
-
-
-def test_old_checkpoint_takes_the_range_from_the_normaliser(trained):
-    module = load_estimator(trained.ckpt)
-    for key in ("length_range", "well"):
-        module.hparams.pop(key)
-    scope = est.model_scope(module)
-    assert scope.length_source.startswith("normaliser") and scope.well.name == "wellB"
-    lo, hi = scope.length_range
-    assert lo < module.norm.length_mean < hi
 
 
 # ---------------------------------------------------------------------------------------------
@@ -224,7 +215,7 @@ def _refused(argv: list, capsys, folder: Path, expected: str) -> None:
 def test_bad_csv_is_refused(trained, tmp_path, capsys, case):
     text, expected = _bad_tables()[case]
     (tmp_path / "bad.csv").write_text(text)
-    argv = ["estimate", "-i", tmp_path / "bad.csv", "-L", 3000, "-m", trained.ckpt]
+    argv = ["estimate", "-i", tmp_path / "bad.csv", "-L", 3000, "-m", trained.model]
     outs = ["-o", tmp_path / "e.json", "--state-out", tmp_path / "s.npz"]
     _refused([*argv, *outs, "--plot", tmp_path / "e.png"], capsys, tmp_path, expected)
 
@@ -241,11 +232,11 @@ def test_bad_csv_is_refused(trained, tmp_path, capsys, case):
 )
 def test_depth_outside_the_survey_is_refused(trained, tmp_path, capsys, length, expected):
     csv = write_csv(tmp_path / "surface.csv", si_columns(trained))
-    argv = ["estimate", "-i", csv, "-L", length, "-m", trained.ckpt, "-o", tmp_path / "e.json"]
+    argv = ["estimate", "-i", csv, "-L", length, "-m", trained.model, "-o", tmp_path / "e.json"]
     _refused(argv, capsys, tmp_path, expected)
 
 
-def _model_files(folder: Path) -> dict[str, tuple[Path, str]]:
+def _model_files(folder: Path, models: Path) -> dict[str, tuple[Path, str]]:
     (folder / "random.ckpt").write_bytes(np.random.default_rng(0).bytes(4096))
     (folder / "empty.ckpt").write_bytes(b"")
     (folder / "text.ckpt").write_text("not a model\n")
@@ -254,42 +245,28 @@ def _model_files(folder: Path) -> dict[str, tuple[Path, str]]:
     torch.save({"state_dict": {}}, folder / "other.ckpt")
     return {
         "missing": (folder / "nope.ckpt", "does not exist; train one with `dvc repro train`"),
-        "random": (folder / "random.ckpt", "is not a drillpinn model checkpoint"),
-        "empty": (folder / "empty.ckpt", "is not a drillpinn model checkpoint"),
-        "text": (folder / "text.ckpt", "is not a drillpinn model checkpoint"),
-        "other_torch": (folder / "other.ckpt", "is not a drillpinn model checkpoint"),
+        "random": (folder / "random.ckpt", "is not a drillpinn estimator"),
+        "empty": (folder / "empty.ckpt", "is not a drillpinn estimator (it is empty)"),
+        "text": (folder / "text.ckpt", "is not a drillpinn estimator"),
+        "other_torch": (folder / "other.ckpt", "is not a drillpinn estimator"),
+        "lightning": (models / "dual_pinn.ckpt", "is not a drillpinn estimator"),
     }
 
 
-@pytest.mark.parametrize("case", ["missing", "random", "empty", "text", "other_torch"])
+@pytest.mark.parametrize("case", ["missing", "random", "empty", "text", "other_torch", "lightning"])
 def test_bad_model_file_is_refused(trained, tmp_path, capsys, case):
     csv = write_csv(tmp_path / "surface.csv", si_columns(trained))
     models = tmp_path / "m"
     models.mkdir()
-    model, expected = _model_files(models)[case]
+    model, expected = _model_files(models, trained.models)[case]
     argv = ["estimate", "-i", csv, "-L", 3000, "-m", model, "-o", tmp_path / "e.json"]
     _refused(argv, capsys, tmp_path, expected)
 
 
-def test_cnn_checkpoint_is_refused(trained, tmp_path, capsys):
-    import lightning
-    import torch
-
-    from drillpinn.training.module import CNNModule
-
-    hp = trained.module.hparams
-    cnn = CNNModule(hp["train"], hp["norm"], hp["seq_len"])
-    ckpt = tmp_path / "cnn.ckpt"
-    torch.save(
-        {
-            "state_dict": cnn.state_dict(),
-            "hyper_parameters": dict(cnn.hparams),
-            "pytorch-lightning_version": lightning.__version__,
-        },
-        ckpt,
-    )
+def test_cnn_estimator_is_refused(trained, tmp_path, capsys):
     csv = write_csv(tmp_path / "surface.csv", si_columns(trained))
-    argv = ["estimate", "-i", csv, "-L", 3000, "-m", ckpt, "-o", tmp_path / "e.json"]
+    cnn = trained.models / "cnn.estimator"
+    argv = ["estimate", "-i", csv, "-L", 3000, "-m", cnn, "-o", tmp_path / "e.json"]
     _refused(argv, capsys, tmp_path, "is the CNN baseline, which estimates μ only")
 
 
@@ -316,13 +293,13 @@ def test_unknown_registered_model_is_refused(trained, tmp_path, capsys, monkeypa
 def test_unwritable_output_is_refused(trained, tmp_path, capsys, flag, name, expected):
     csv = write_csv(tmp_path / "surface.csv", si_columns(trained))
     (tmp_path / "adir.json").mkdir()
-    argv = ["estimate", "-i", csv, "-L", 3000, "-m", trained.ckpt, flag, tmp_path / name]
+    argv = ["estimate", "-i", csv, "-L", 3000, "-m", trained.model, flag, tmp_path / name]
     _refused(argv, capsys, tmp_path, expected)
 
 
 def test_output_equal_to_input_is_refused(trained, tmp_path, capsys):
     csv = write_csv(tmp_path / "surface.json", si_columns(trained))
-    argv = ["estimate", "-i", csv, "-L", 3000, "-m", trained.ckpt, "--out", csv]
+    argv = ["estimate", "-i", csv, "-L", 3000, "-m", trained.model, "--out", csv]
     _refused(argv, capsys, tmp_path, "is the same file as --input")
 
 
@@ -330,7 +307,7 @@ def test_output_equal_to_input_is_refused(trained, tmp_path, capsys):
 # registry
 
 
-def test_registered_pyfunc_predicts_like_the_checkpoint(trained, tmp_path, capsys, monkeypatch):
+def test_registered_pyfunc_predicts_like_the_estimator_file(trained, tmp_path, capsys, monkeypatch):
     mlflow.set_tracking_uri(trained.uri)
     model = mlflow.pyfunc.load_model(LATEST)
     pred = model.predict({"surface": trained.surface[None], "length_m": np.array([trained.length])})

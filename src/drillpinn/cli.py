@@ -13,10 +13,9 @@ Exit status: 0 success, 2 invalid input (nothing written), 1 the computation its
 from __future__ import annotations
 
 import argparse
-import contextlib
 import math
 import sys
-from collections.abc import Callable, Iterator, Sequence
+from collections.abc import Callable, Sequence
 from pathlib import Path
 
 from drillpinn import __version__
@@ -29,6 +28,7 @@ from drillpinn.argtypes import Parser as _Parser
 from drillpinn.argtypes import depth_count as _depth_count
 from drillpinn.argtypes import finite_positive as _finite_positive
 from drillpinn.argtypes import positive_int as _positive_int
+from drillpinn.errors import InputError
 from drillpinn.sim.params import VARIANTS  # pure Python, cheap
 
 MAX_FIELD_BYTES = 4e9  # fields this large are a typo in --duration or --field-dt, not a plan
@@ -251,9 +251,10 @@ Any sampling rate of at least 1 Hz. The last window of the model's duration (100
 is resampled by linear interpolation onto the grid the model was trained on (2001 samples,
 20 Hz); a shorter record is refused. See docs/estimate.md.
 
---model takes a checkpoint or an MLflow model URI: models:/drillpinn-dual-pinn@latest (the
-newest registered version) or runs:/<run id>/estimator, resolved against MLFLOW_TRACKING_URI
-or the project's sqlite:///<root>/mlflow.db.
+--model takes a weights-only .estimator file (models/dual_pinn.estimator, written by the train
+stage) or an MLflow model URI: models:/drillpinn-dual-pinn@latest (the newest registered
+version) or runs:/<run id>/estimator, resolved against MLFLOW_TRACKING_URI or the project's
+sqlite:///<root>/mlflow.db. Pickles and checkpoints (.ckpt) are refused unread.
 
 outputs: --out JSON with mu_k, mu_s, the window, resampling and model used (also printed on
 stdout); --state-out .npz with t [s], x [m], omega (t, x) [rad/s], tau (t, x) [N m],
@@ -288,9 +289,10 @@ def _register_estimate(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument(
         "--model",
         "-m",
-        default="models/dual_pinn.ckpt",
-        metavar="CKPT|URI",
-        help="dual PINN checkpoint or MLflow model URI (default: %(default)s, from `dvc repro`)",
+        default="models/dual_pinn.estimator",
+        metavar="FILE|URI",
+        help="dual PINN estimator file or MLflow model URI (default: %(default)s, from "
+        "`dvc repro`); pickles and checkpoints are refused",
     )
     p.add_argument("--out", "-o", type=Path, metavar="EST.json", help="write the estimate (JSON)")
     p.add_argument(
@@ -311,31 +313,7 @@ def _register_estimate(subparsers: argparse._SubParsersAction) -> None:
 
 def run_estimate(args: argparse.Namespace) -> int:
     """Validate every input, estimate, then write the JSON, the npz and the plot."""
-    with _without_mlflow_type_hint_advice():
-        return _estimate(args)
-
-
-@contextlib.contextmanager
-def _without_mlflow_type_hint_advice() -> Iterator[None]:
-    """Drop MLflow's advice to type-hint `predict`, shown when serving.py is imported.
-
-    serving.EstimatorModel.predict has no type hints on purpose (see serving.py). MLflow emits
-    the advice under its own "once" filter, which no `warnings.filterwarnings` can override, so
-    the display hook skips that one message instead.
-    """
-    import warnings
-
-    show = warnings.showwarning
-
-    def filtered(message, *args, **kwargs):
-        if "Add type hints to the `predict` method" not in str(message):
-            show(message, *args, **kwargs)
-
-    warnings.showwarning = filtered
-    try:
-        yield
-    finally:
-        warnings.showwarning = show
+    return _estimate(args)
 
 
 def _estimate(args: argparse.Namespace) -> int:
@@ -371,18 +349,19 @@ def _estimate(args: argparse.Namespace) -> int:
             tracking.project_root(Path.cwd()), os.environ.get("MLFLOW_TRACKING_URI")
         )
     elif not Path(args.model).is_file():
-        raise ValueError(
+        raise InputError(
             f"model file {args.model!r} does not exist; train one with `dvc repro train` or "
             "pass --model PATH or an MLflow URI such as models:/drillpinn-dual-pinn@latest"
         )
     model = est.load_model(args.model, tracking_uri=uri)
-    scope = est.model_scope(model.module)
-    warnings = est.check_length(args.length, scope)
-    window = est.select_window(record, model.module.seq_len, model.module.duration)
+    estimator = model.estimator
+    envelope = estimator.envelope
+    warnings = est.check_length(args.length, envelope)
+    window = est.select_window(record, estimator.seq_len, estimator.duration)
     warnings += window.warnings
 
     # --- work -------------------------------------------------------------------------------
-    result = est.estimate_window(model.module, window, args.length, args.n_depths)
+    result = est.estimate_window(estimator, window, args.length, args.n_depths)
     warnings += est.result_warnings(result)
     for message in warnings:
         print(f"drillpinn: warning: {message}", file=sys.stderr)
@@ -393,7 +372,7 @@ def _estimate(args: argparse.Namespace) -> int:
         window=window,
         model=model,
         length=args.length,
-        scope=scope,
+        envelope=envelope,
         warnings=warnings,
         state_out=None if args.state_out is None else str(args.state_out),
     )
@@ -407,8 +386,8 @@ def _estimate(args: argparse.Namespace) -> int:
                 window=window,
                 estimate=result,
                 length=args.length,
-                bha_length=scope.bha_length,
-                model=Path(args.model).name if model.kind == "checkpoint" else args.model,
+                bha_length=envelope.bha_length,
+                model=Path(args.model).name if model.kind == "file" else args.model,
             ),
             args.plot,
         )
@@ -478,8 +457,8 @@ def run_evaluate_cmd(args: argparse.Namespace) -> int:
 
     from drillpinn import tracking
     from drillpinn.config import load_params
-    from drillpinn.evaluation.seeds import evaluate_seeds, format_summary
     from drillpinn.paths import DATA_DIR, REPORTS_DIR, SPLIT_DIR, TEST_DIR
+    from drillpinn.pipeline.seeds import evaluate_seeds, format_summary
 
     work = Path.cwd()
     params = load_params(work / "params.yaml")

@@ -21,6 +21,7 @@ from pydantic import (
     model_validator,
 )
 
+from drillpinn.errors import InputError
 from drillpinn.sim.params import ModelOptions, NumericsParams, StringParams
 from drillpinn.sim.well import NAMED_WELLS
 
@@ -28,7 +29,7 @@ PositiveFloat = Annotated[float, Field(gt=0)]
 Fraction = Annotated[float, Field(gt=0, lt=1)]
 
 
-class ConfigError(ValueError):
+class ConfigError(InputError):
     """Invalid parameters; the message names each bad key, its value and what is allowed."""
 
 

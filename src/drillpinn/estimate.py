@@ -24,12 +24,14 @@ import math
 import re
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from drillpinn.sim.params import BHAParams
-from drillpinn.sim.well import WellProfile, wellB
+from drillpinn.errors import InputError
+
+if TYPE_CHECKING:
+    from drillpinn.estimator import Envelope, Estimator
 
 MIN_RATE_HZ = 1.0
 MAX_DEPTHS = 10_000
@@ -81,7 +83,7 @@ def read_surface_csv(path: str | Path) -> SurfaceRecord:
     """Read and validate a surface CSV (columns: see the module docstring).
 
     Raises:
-        ValueError: naming the file, column and row for missing, unknown or ambiguous columns,
+        InputError: naming the file, column and row for missing, unknown or ambiguous columns,
             non-numeric or missing values, and time that does not strictly increase, or a
             sampling rate below 1 Hz.
     """
@@ -90,11 +92,11 @@ def read_surface_csv(path: str | Path) -> SurfaceRecord:
     path = Path(path)
     shown = str(path)
     if not path.is_file():
-        raise ValueError(f"input file {shown!r} does not exist")
+        raise InputError(f"input file {shown!r} does not exist")
     try:
         table = pd.read_csv(path, skipinitialspace=True)
     except Exception as err:  # pandas raises several parser error types
-        raise ValueError(f"input file {shown!r} is not a readable CSV: {err}") from err
+        raise InputError(f"input file {shown!r} is not a readable CSV: {err}") from err
     chosen = _match_columns(shown, [str(c) for c in table.columns])
     values = {}
     for role, (column, factor) in chosen.items():
@@ -120,23 +122,23 @@ def _match_columns(shown: str, names: list[str]) -> dict[str, tuple[str, float]]
         else:
             chosen[role].append((name, COLUMNS[role][key]))
     if len(names) == 1 and ";" in names[0]:
-        raise ValueError(
+        raise InputError(
             f"input file {shown!r} has a single column {names[0]!r}; separate the columns "
             "with commas (and use a decimal point)"
         )
     if unknown:
-        raise ValueError(
+        raise InputError(
             f"input file {shown!r} has unknown column(s) {unknown}; accepted columns: "
             f"{COLUMN_HELP} (drop or rename the others)"
         )
     for role, found in chosen.items():
         if not found:
-            raise ValueError(
+            raise InputError(
                 f"input file {shown!r} has no {role} column (columns: {names}); "
                 f"accepted columns: {COLUMN_HELP}"
             )
         if len(found) > 1:
-            raise ValueError(
+            raise InputError(
                 f"input file {shown!r} has more than one {role} column "
                 f"({', '.join(n for n, _ in found)}); keep one"
             )
@@ -153,7 +155,7 @@ def _numeric(shown: str, column: str, series) -> np.ndarray:
         row = int(np.argmax(bad))
         raw = series.iloc[row]
         what = "is missing" if pd.isna(raw) else f"is {str(raw)!r}, not a finite number"
-        raise ValueError(
+        raise InputError(
             f"input file {shown!r}, column {column!r}, line {row + 2}: the value {what}"
         )
     return numbers
@@ -169,12 +171,12 @@ def surface_record(
     """Validate SI arrays (time,) into a `SurfaceRecord` (same checks as `read_surface_csv`)."""
     t, omega_td, tau_m = (np.asarray(a, dtype=float) for a in (t, omega_td, tau_m))
     if not (t.ndim == omega_td.ndim == tau_m.ndim == 1 and t.size == omega_td.size == tau_m.size):
-        raise ValueError(f"{source}: time, speed and torque must be 1-D of the same length")
+        raise InputError(f"{source}: time, speed and torque must be 1-D of the same length")
     if t.size < 2:
-        raise ValueError(f"{source}: needs at least 2 samples, got {t.size}")
+        raise InputError(f"{source}: needs at least 2 samples, got {t.size}")
     for name, arr in (("time", t), ("speed", omega_td), ("torque", tau_m)):
         if not np.all(np.isfinite(arr)):
-            raise ValueError(f"{source}: {name} has non-finite values")
+            raise InputError(f"{source}: {name} has non-finite values")
     steps = np.diff(t)
     if np.any(steps <= 0):
         i = int(np.argmax(steps <= 0))
@@ -183,12 +185,12 @@ def surface_record(
             if steps[i] == 0
             else f"goes back to {t[i + 1]:g} s after {t[i]:g} s"
         )
-        raise ValueError(
+        raise InputError(
             f"{source}: time must strictly increase, but sample {i + 2} (CSV line {i + 3}) {what}"
         )
     record = SurfaceRecord(t, omega_td, tau_m, dict(columns or {}))
     if record.rate_hz < MIN_RATE_HZ * (1 - 1e-9):
-        raise ValueError(
+        raise InputError(
             f"{source}: sampling rate {record.rate_hz:.3g} Hz (median step "
             f"{1 / record.rate_hz:.3g} s) is below the {MIN_RATE_HZ:g} Hz minimum"
         )
@@ -234,13 +236,13 @@ def select_window(record: SurfaceRecord, seq_len: int, duration: float) -> Windo
     """The last `duration` seconds of `record`, resampled linearly onto `seq_len` samples.
 
     Raises:
-        ValueError: if the record is shorter than `duration`.
+        InputError: if the record is shorter than `duration`.
     """
     rate = (seq_len - 1) / duration
     # Half a model sample of slack: a record of 0 … 99.99 s still fills a 100-s window.
     if record.span_s < duration - 0.5 / rate:
         need = math.ceil(duration * record.rate_hz - 1e-9) + 1
-        raise ValueError(
+        raise InputError(
             f"the record spans {record.span_s:g} s ({record.t.size} samples at "
             f"{record.rate_hz:.4g} Hz) but the model needs a window of at least {duration:g} s "
             f"(e.g. {need} samples at {record.rate_hz:.4g} Hz)"
@@ -275,9 +277,9 @@ def select_window(record: SurfaceRecord, seq_len: int, duration: float) -> Windo
 class LoadedModel:
     """A dual PINN ready to estimate, and where it came from."""
 
-    module: Any  # DualPINNModule in eval mode
+    estimator: Estimator
     source: str
-    kind: str  # "checkpoint" or "mlflow"
+    kind: str  # "file" or "mlflow"
     run_id: str | None = None
 
 
@@ -287,97 +289,95 @@ def is_model_uri(spec: str) -> bool:
 
 
 def load_model(spec: str | Path, tracking_uri: str | None = None) -> LoadedModel:
-    """A dual PINN from a checkpoint path or an MLflow model URI.
+    """A dual PINN from an `.estimator` file or an MLflow model URI.
 
-    A URI is loaded with `mlflow.pyfunc.load_model` (against `tracking_uri` when given, which
-    also serves as the registry) and the checkpoint module it wraps is used directly.
+    A URI's model directory is downloaded (against `tracking_uri` when given, which also
+    serves as the registry) and its `.estimator` artifact is loaded like a file: the model's
+    code is not run, so a URI is as safe as a path.
 
     Raises:
-        ValueError: missing file, not a drillpinn model, the CNN baseline (no state field),
-            or an MLflow URI that cannot be resolved.
+        InputError: missing file, not an estimator file (a pickle, a checkpoint, another
+            format version), the CNN baseline (no state field), or an MLflow URI that cannot
+            be resolved.
     """
-    from drillpinn.serving import EstimatorModel, load_estimator
-    from drillpinn.training.module import DualPINNModule
+    from drillpinn.estimator import Estimator
 
     spec = str(spec)
     if is_model_uri(spec):
-        import mlflow.pyfunc
-        from mlflow.exceptions import MlflowException
-
-        if tracking_uri:
-            mlflow.set_tracking_uri(tracking_uri)
-        try:
-            pyfunc = mlflow.pyfunc.load_model(spec)
-        except (MlflowException, OSError) as err:
-            raise ValueError(f"cannot load MLflow model {spec!r}: {err}") from err
-        inner = pyfunc.unwrap_python_model()
-        if not isinstance(inner, EstimatorModel):
-            raise ValueError(f"MLflow model {spec!r} is not a drillpinn estimator")
-        module, kind, run_id = inner.module, "mlflow", pyfunc.metadata.run_id
+        estimator, run_id = _load_from_mlflow(spec, tracking_uri)
+        kind = "mlflow"
     else:
-        module, kind, run_id = load_estimator(spec), "checkpoint", None
-    if not isinstance(module, DualPINNModule):
-        raise ValueError(
+        estimator, kind, run_id = Estimator.load(spec), "file", None
+    if not estimator.has_field:
+        raise InputError(
             f"model {spec!r} is the CNN baseline, which estimates μ only; `estimate` needs the "
-            "dual PINN (models/dual_pinn.ckpt)"
+            "dual PINN (models/dual_pinn.estimator)"
         )
-    return LoadedModel(module.eval(), spec, kind, run_id)
+    return LoadedModel(estimator, spec, kind, run_id)
 
 
-@dataclass(frozen=True)
-class ModelScope:
-    """What the model was trained on, as far as the checkpoint tells.
+def _load_from_mlflow(spec: str, tracking_uri: str | None) -> tuple[Estimator, str | None]:
+    import tempfile
 
-    Attributes:
-        length_range: (min, max) trained L [m]; length_source says how it was found.
-        well: the inclination profile of the training wells; well_source likewise.
-        bha_length: [m]; a string must be longer.
+    import mlflow
+    import yaml
+    from mlflow.exceptions import MlflowException
+
+    from drillpinn.estimator import Estimator
+
+    if tracking_uri:
+        mlflow.set_tracking_uri(tracking_uri)
+    with tempfile.TemporaryDirectory() as tmp:
+        try:
+            local = Path(mlflow.artifacts.download_artifacts(artifact_uri=spec, dst_path=tmp))
+        except (MlflowException, OSError) as err:
+            raise InputError(f"cannot load MLflow model {spec!r}: {err}") from err
+        try:
+            path = _estimator_artifact(local)
+        except ValueError as err:
+            raise InputError(f"MLflow model {spec!r} is not a drillpinn estimator: {err}") from err
+        estimator = Estimator.load(path)
+        run_id = (yaml.safe_load((local / "MLmodel").read_text()) or {}).get("run_id")
+    return estimator, run_id
+
+
+def _estimator_artifact(model_dir: Path) -> Path:
+    """The `.estimator` file inside a downloaded pyfunc model directory (found in MLmodel, read
+    as YAML data, without loading the model).
+
+    Raises:
+        ValueError: the directory is not a drillpinn estimator model.
     """
+    import yaml
 
-    length_range: tuple[float, float]
-    length_source: str
-    well: WellProfile
-    well_source: str
-    bha_length: float = BHAParams().length
+    from drillpinn.estimator import MLFLOW_ARTIFACT
 
-
-def model_scope(module) -> ModelScope:
-    """Trained length range and survey from the checkpoint's hyper-parameters.
-
-    Checkpoints written before these were stored fall back on the normaliser (L uniform on
-    [a, b] has mean (a + b)/2 and std (b − a)/√12) and on the default profile `wellB`.
-    """
-    hp = module.hparams
-    if hp.get("length_range"):
-        lo, hi = (float(v) for v in hp["length_range"])
-        length_source = "checkpoint"
-    else:
-        half = math.sqrt(3) * module.norm.length_std
-        lo, hi = module.norm.length_mean - half, module.norm.length_mean + half
-        length_source = "normaliser (mean ± √3·std of the training lengths)"
-    survey = hp.get("well")
-    if survey:
-        well = WellProfile(survey["name"], tuple(survey["md"]), tuple(survey["inclination_deg"]))
-        well_source = "checkpoint"
-    else:
-        well, well_source = wellB(), "default (wellB; not stored in the checkpoint)"
-    return ModelScope((lo, hi), length_source, well, well_source)
+    mlmodel = model_dir / "MLmodel"
+    if not mlmodel.is_file():
+        raise ValueError("it has no MLmodel file")
+    meta = yaml.safe_load(mlmodel.read_text()) or {}
+    artifacts = (meta.get("flavors", {}).get("python_function", {}) or {}).get("artifacts") or {}
+    entry = artifacts.get(MLFLOW_ARTIFACT)
+    path = entry.get("path") if isinstance(entry, dict) else None
+    if not path:
+        raise ValueError(f"it has no {MLFLOW_ARTIFACT!r} artifact")
+    return model_dir / path
 
 
-def check_length(length: float, scope: ModelScope) -> list[str]:
+def check_length(length: float, envelope: Envelope) -> list[str]:
     """Warnings for L outside the trained range.
 
     Raises:
-        ValueError: L not longer than the BHA, or beyond the survey.
+        InputError: L not longer than the BHA, or beyond the survey.
     """
-    if not (math.isfinite(length) and length > scope.bha_length):
-        raise ValueError(f"length L = {length:g} m must exceed the {scope.bha_length:g}-m BHA")
-    if length > scope.well.max_depth:
-        raise ValueError(
-            f"length L = {length:g} m is beyond the survey {scope.well.name!r}, which covers "
-            f"0–{scope.well.max_depth:g} m"
+    if not (math.isfinite(length) and length > envelope.bha_length):
+        raise InputError(f"length L = {length:g} m must exceed the {envelope.bha_length:g}-m BHA")
+    if length > envelope.well.max_depth:
+        raise InputError(
+            f"length L = {length:g} m is beyond the survey {envelope.well.name!r}, which covers "
+            f"0–{envelope.well.max_depth:g} m"
         )
-    lo, hi = scope.length_range
+    lo, hi = envelope.length_range
     if not lo <= length <= hi:
         return [
             f"length L = {length:g} m is outside the trained range {lo:.0f}–{hi:.0f} m; the "
@@ -423,14 +423,14 @@ class Estimate:
         }
 
 
-def field_times(module, n_times: int | None = None) -> np.ndarray:
+def field_times(estimator: Estimator, n_times: int | None = None) -> np.ndarray:
     """Normalised times t/T of the field: `n_times` even steps over the window, by default the
     training label times; the last is exactly 1 (the end of the window)."""
     if n_times is not None:
         if n_times < 2:
-            raise ValueError(f"the field needs at least 2 times, got {n_times}")
+            raise InputError(f"the field needs at least 2 times, got {n_times}")
         return np.linspace(0.0, 1.0, n_times)
-    t_hat = np.asarray(module.t_label.cpu(), dtype=np.float64)
+    t_hat = estimator.label_times().numpy().astype(np.float64)
     if t_hat.size == 0 or t_hat[-1] < 1.0 - 1e-6:
         t_hat = np.append(t_hat, 1.0)
     t_hat[-1] = 1.0
@@ -438,42 +438,37 @@ def field_times(module, n_times: int | None = None) -> np.ndarray:
 
 
 def estimate_window(
-    module, window: Window, length: float, n_depths: int | None = 100, n_times: int | None = None
+    estimator: Estimator,
+    window: Window,
+    length: float,
+    n_depths: int | None = 100,
+    n_times: int | None = None,
 ) -> Estimate:
     """(μk, μs), and with `n_depths` the field on (times × n_depths depths from 0 to L).
 
     Args:
-        module: a DualPINNModule in eval mode.
+        estimator: a dual PINN.
         window: the model's input (`select_window`); length: L [m].
         n_depths: depths of the field grid (2 … MAX_DEPTHS), or None for μ only.
         n_times: times of the field grid over the window (default: the training label times,
             every 0.2 s with the default params); evaluation cost is linear in the grid size.
     """
-    import torch
-
-    if window.surface.shape != (module.seq_len, 2):
+    if window.surface.shape != (estimator.seq_len, 2):
         raise ValueError(
-            f"window must hold ({module.seq_len}, 2) samples, got {window.surface.shape}"
+            f"window must hold ({estimator.seq_len}, 2) samples, got {window.surface.shape}"
         )
-    norm = module.norm
-    surface = torch.as_tensor(norm.surface(window.surface[None]), dtype=torch.float32)
-    scalars = torch.as_tensor(norm.length(np.array([[float(length)]])), dtype=torch.float32)
     if n_depths is not None and not 2 <= n_depths <= MAX_DEPTHS:
-        raise ValueError(f"the field needs 2 … {MAX_DEPTHS} depths, got {n_depths}")
-    with torch.inference_mode():
-        if n_depths is None:
-            mu = norm.mu_inverse(module.model.parameter(surface, scalars).double())[0]
-            return Estimate(float(mu[0]), float(mu[1]))
-        out = module.model(surface, scalars)
-        mu = norm.mu_inverse(out.mu_hat.double())[0]
-        t_hat = field_times(module, n_times)
-        values = out.state.on_grid(
-            torch.as_tensor(t_hat, dtype=torch.float32), torch.linspace(0.0, 1.0, n_depths)
-        )  # (1, n_t, n_depths, 2)
-        state = norm.state_inverse(values.double())[0].numpy()
+        raise InputError(f"the field needs 2 … {MAX_DEPTHS} depths, got {n_depths}")
+    surface, lengths = window.surface[None], np.array([float(length)])
+    if n_depths is None:
+        mu = estimator.mu(surface, lengths)[0]
+        return Estimate(float(mu[0]), float(mu[1]))
+    t_hat = field_times(estimator, n_times)
+    out = estimator.field(surface, lengths, t_hat, n_depths)
     t = window.t_start + t_hat * (window.t_end - window.t_start)
     x = np.linspace(0.0, float(length), n_depths)
-    return Estimate(float(mu[0]), float(mu[1]), t, x, state[..., 0], state[..., 1])
+    mu_k, mu_s = (float(v) for v in out.mu[0])
+    return Estimate(mu_k, mu_s, t, x, out.omega[0], out.tau[0])
 
 
 def result_warnings(est: Estimate) -> list[str]:
@@ -494,7 +489,7 @@ def summary(
     window: Window,
     model: LoadedModel,
     length: float,
-    scope: ModelScope,
+    envelope: Envelope,
     warnings: list[str],
     state_out: str | None = None,
 ) -> dict[str, Any]:
@@ -526,10 +521,10 @@ def summary(
             "source": model.source,
             "kind": model.kind,
             "run_id": model.run_id,
-            "trained_length_range_m": list(scope.length_range),
-            "trained_length_range_source": scope.length_source,
-            "well": scope.well.name,
-            "well_source": scope.well_source,
+            "trained_length_range_m": list(envelope.length_range),
+            "trained_length_range_source": envelope.length_source,
+            "well": envelope.well.name,
+            "well_source": envelope.well_source,
         },
         "state_out": state_out,
         "warnings": list(warnings),

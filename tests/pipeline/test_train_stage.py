@@ -1,4 +1,5 @@
-"""The train stage's outputs: path-free exported checkpoints, and reuse of finished models."""
+"""The train stage's outputs: path-free exported checkpoints, deterministic estimator files,
+and reuse of finished models."""
 
 from __future__ import annotations
 
@@ -10,8 +11,8 @@ import torch
 
 from drillpinn import tracking
 from drillpinn.data.dataset import read_dataset
-from drillpinn.pipeline.train import EXPORTED_KEYS, export_checkpoint, run_train
-from drillpinn.serving import estimate_mu, load_estimator
+from drillpinn.estimator import Estimator
+from drillpinn.pipeline.train import EXPORTED_KEYS, export_checkpoint, export_estimator, run_train
 
 
 def test_export_is_path_free_deterministic_and_loadable(shrunk_models, shrunk_data, tmp_path):
@@ -32,8 +33,22 @@ def test_export_is_path_free_deterministic_and_loadable(shrunk_models, shrunk_da
 
     ds = read_dataset(shrunk_data[0])
     surface, length = np.asarray(ds.surface[:3]), ds.manifest["length_m"].to_numpy()[:3]
-    mu_full = estimate_mu(load_estimator(source), surface, length)
-    np.testing.assert_array_equal(estimate_mu(load_estimator(a), surface, length), mu_full)
+    mu_full = Estimator.from_lightning_checkpoint(source).mu(surface, length)
+    exported = Estimator.from_lightning_checkpoint(a)
+    np.testing.assert_array_equal(exported.mu(surface, length), mu_full)
+    np.testing.assert_array_equal(
+        Estimator.load(models / "dual_pinn.estimator").mu(surface, length), mu_full
+    )
+
+
+def test_estimator_export_is_deterministic(shrunk_models, tmp_path):
+    models, _ = shrunk_models
+    for name in ("dual_pinn", "cnn"):
+        copy = tmp_path / name
+        shutil.copytree(models / name, copy / name)  # another clone's models dir
+        written = export_estimator(copy, name)
+        assert written == copy / f"{name}.estimator"
+        assert written.read_bytes() == (models / f"{name}.estimator").read_bytes()
 
 
 @pytest.mark.slow
@@ -52,6 +67,7 @@ def test_finished_models_are_reused_not_retrained(
         first = run_train(shrunk_params, data, split, models, uri, progress=False, budget=budget)
     assert "dual_pinn/val/mu_k_rel_err" in first
     exported = (models / "dual_pinn.ckpt").read_bytes()
+    estimator = (models / "dual_pinn.estimator").read_bytes()
 
     def no_training(*args, **kwargs):
         raise AssertionError("finished models were trained again")
@@ -61,3 +77,4 @@ def test_finished_models_are_reused_not_retrained(
         again = run_train(shrunk_params, data, split, models, uri, progress=False, budget=budget)
     assert again == {"reused/finished_models": 1.0}
     assert (models / "dual_pinn.ckpt").read_bytes() == exported
+    assert (models / "dual_pinn.estimator").read_bytes() == estimator

@@ -45,7 +45,6 @@ def test_changed_split_seed_retrains(shrunk_params, shrunk_data, tmp_path, monke
                 progress=False,
                 budget=BUDGET,
                 estimators=("cnn",),
-                log_model=False,
             )
 
     train(split)

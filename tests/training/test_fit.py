@@ -13,7 +13,8 @@ from lightning.pytorch.callbacks import Callback
 
 from drillpinn import tracking
 from drillpinn.data.dataset import read_dataset
-from drillpinn.serving import estimate_mu, load_estimator
+from drillpinn.estimator import Estimator
+from drillpinn.pipeline.train import exporter
 from drillpinn.training.fit import FitBudget, fit
 
 
@@ -36,7 +37,14 @@ def _fit(params, data, split, tmp_path, **kw):
 
 def test_fit_logs_metrics_and_exports_a_servable_model(shrunk_params, shrunk_data, tmp_path):
     data, split = shrunk_data
-    results, uri = _fit(shrunk_params, data, split, tmp_path, budget=FitBudget(max_epochs=1))
+    results, uri = _fit(
+        shrunk_params,
+        data,
+        split,
+        tmp_path,
+        budget=FitBudget(max_epochs=1),
+        on_trained=exporter(tmp_path / "models"),  # the train stage's export hook
+    )
     assert set(results) == {"dual_pinn", "cnn"}
     for key in (
         "val/mu_k_rel_err",
@@ -82,14 +90,14 @@ def test_fit_logs_metrics_and_exports_a_servable_model(shrunk_params, shrunk_dat
     steps = client.get_metric_history(dual.info.run_id, "train/loss")
     assert len(steps) == 2  # 6 train wells / batch 3, logged every step
 
-    # the pyfunc model answers like the checkpoint it wraps
+    # the pyfunc model answers like the estimator file it wraps
     ds = read_dataset(data)
     surface = np.asarray(ds.surface[:2])
     length = ds.manifest["length_m"].to_numpy()[:2]
     model = mlflow.pyfunc.load_model(f"runs:/{dual.info.run_id}/estimator")
     pred = model.predict({"surface": surface, "length_m": length})
-    direct = estimate_mu(load_estimator(tmp_path / "models" / "dual_pinn.ckpt"), surface, length)
-    np.testing.assert_allclose(pred[["mu_k", "mu_s"]].to_numpy(), direct, rtol=1e-6)
+    direct = Estimator.load(tmp_path / "models" / "dual_pinn.estimator").mu(surface, length)
+    np.testing.assert_array_equal(pred[["mu_k", "mu_s"]].to_numpy(), direct)
 
 
 class _Crash(Callback):
@@ -102,7 +110,7 @@ class _Crash(Callback):
 def test_resumed_run_matches_uninterrupted(shrunk_params, shrunk_data, tmp_path):
     data, split = shrunk_data
     budget = FitBudget(max_epochs=3)
-    kw = dict(budget=budget, estimators=("dual_pinn",), log_model=False)
+    kw = dict(budget=budget, estimators=("dual_pinn",))
     full, _ = _fit(shrunk_params, data, split, tmp_path / "a", **kw)
     with pytest.raises(RuntimeError, match="killed"):
         _fit(shrunk_params, data, split, tmp_path / "b", extra_callbacks=[_Crash()], **kw)
@@ -136,7 +144,6 @@ def test_relobralo_training_runs_and_reweights(shrunk_params, shrunk_data, tmp_p
         tmp_path,
         budget=FitBudget(max_epochs=2),
         estimators=("dual_pinn",),
-        log_model=False,
     )
     assert np.isfinite(results["dual_pinn"]["val/score"])
     history = pd.read_csv(tmp_path / "models" / "dual_pinn" / "history.csv")
@@ -158,7 +165,6 @@ def test_cosine_schedule_decays_the_learning_rate(shrunk_params, shrunk_data, tm
         tmp_path,
         budget=FitBudget(max_epochs=2),
         estimators=("cnn",),
-        log_model=False,
     )
     mlflow.set_tracking_uri(uri)
     (run,) = mlflow.search_runs(

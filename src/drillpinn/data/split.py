@@ -68,7 +68,11 @@ class Normaliser:
 
     @classmethod
     def from_json(cls, text: str) -> Normaliser:
-        d = json.loads(text)
+        return cls.from_dict(json.loads(text))
+
+    @classmethod
+    def from_dict(cls, d: dict) -> Normaliser:
+        """From `asdict` output, JSON's lists standing for the tuples."""
         return cls(**{k: tuple(v) if isinstance(v, list) else v for k, v in d.items()})
 
     @classmethod

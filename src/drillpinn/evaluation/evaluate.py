@@ -30,7 +30,12 @@ from drillpinn.data.dataset import Dataset, read_dataset
 from drillpinn.data.split import read_split
 from drillpinn.evaluation import plots
 from drillpinn.evaluation.metrics import field_metrics, mu_metrics
-from drillpinn.evaluation.predict import Estimate, predict_cnn, predict_dual, predict_model_based
+from drillpinn.evaluation.predict import (
+    Prediction,
+    predict_cnn,
+    predict_dual,
+    predict_model_based,
+)
 from drillpinn.evaluation.regimes import regime_markdown, regime_plot, regime_table
 from drillpinn.evaluation.report import write_report
 from drillpinn.evaluation.residual import grid_residuals
@@ -82,7 +87,7 @@ class Wells:
         return np.asarray(getattr(self.ds, name)[self.ids], np.float64)
 
 
-def per_well(wells: Wells, est: Estimate, with_mu: bool) -> dict[str, Any]:
+def per_well(wells: Wells, est: Prediction, with_mu: bool) -> dict[str, Any]:
     """Per-well errors: arrays (well,) for means, (sq_err, sq_ref) pairs for pooled L2."""
     out: dict[str, Any] = {}
     if with_mu:
@@ -136,7 +141,7 @@ def comparisons(errors: dict[str, dict], n_boot: int, seed: int) -> dict[str, di
     return out
 
 
-def _point_metrics(wells: Wells, est: Estimate, with_mu: bool, residual) -> dict[str, float]:
+def _point_metrics(wells: Wells, est: Prediction, with_mu: bool, residual) -> dict[str, float]:
     out: dict[str, float] = {}
     if with_mu:
         out.update(mu_metrics(wells.mu_true, est.mu, prefix=""))
@@ -172,13 +177,13 @@ def _residual_fn(params: Params, wells: Wells, norm):
     return residual
 
 
-def run_estimators(params: Params, wells: Wells, dual, cnn, engineer) -> dict[str, Estimate]:
+def run_estimators(params: Params, wells: Wells, dual, cnn, engineer) -> dict[str, Prediction]:
     repeats = params.evaluate.latency_repeats
     est = {
         "dual_pinn": predict_dual(dual, wells.ds, wells.ids, repeats),
         "cnn": predict_cnn(cnn, wells.ds, wells.ids, repeats),
     }
-    est["torque_drag"] = Estimate(
+    est["torque_drag"] = Prediction(
         engineer.estimate(wells.ds, wells.ids, params.simulate), None, None, float("nan")
     )
     for name, source in (("model_based", "dual_pinn"), ("model_based_cnn", "cnn")):
@@ -186,7 +191,7 @@ def run_estimators(params: Params, wells: Wells, dual, cnn, engineer) -> dict[st
     return est
 
 
-def _latencies(estimates: dict[str, Estimate]) -> dict[str, dict[str, float]]:
+def _latencies(estimates: dict[str, Prediction]) -> dict[str, dict[str, float]]:
     out = {}
     for name, e in estimates.items():
         block = {}
@@ -213,8 +218,8 @@ def evaluate(
 ) -> dict[str, Any]:
     """Run the comparison on both splits and write every report file; returns the headline
     metrics (metrics.json's content: {split: {estimator: {key: value, "n_wells": n}}})."""
+    from drillpinn.estimator import Estimator
     from drillpinn.evaluation.torque_drag import TorqueDragBaseline
-    from drillpinn.serving import load_estimator
 
     cfg = params.evaluate
     boot = {"n_boot": cfg.bootstrap_resamples, "seed": cfg.bootstrap_seed}
@@ -224,8 +229,8 @@ def evaluate(
         "val": Wells("val", dev, split.val),
         "test": Wells("test", test, list(range(test.n_wells))),
     }
-    dual = load_estimator(models_dir / "dual_pinn.ckpt")
-    cnn = load_estimator(models_dir / "cnn.ckpt")
+    dual = Estimator.load(models_dir / "dual_pinn.estimator")
+    cnn = Estimator.load(models_dir / "cnn.estimator")
     engineer = TorqueDragBaseline.from_dataset(dev, split.train, params.simulate)
 
     full: dict[str, Any] = {"paired": {}, "truth": {}}

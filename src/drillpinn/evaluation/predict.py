@@ -16,10 +16,10 @@ import time
 from dataclasses import dataclass
 
 import numpy as np
-import torch
 
 from drillpinn.config import SimulateConfig
 from drillpinn.data.dataset import Dataset
+from drillpinn.estimator import Estimator, FieldEstimate
 from drillpinn.sim.simulate import simulate
 from drillpinn.sim.well import resolve_well
 
@@ -27,8 +27,8 @@ MU_FLOOR = 1e-3  # smallest μ handed to the simulator
 
 
 @dataclass(frozen=True)
-class Estimate:
-    """One estimator's output on the validation wells.
+class Prediction:
+    """One estimator's output on a split's wells.
 
     Attributes:
         mu: (well, 2) (μk, μs).
@@ -43,11 +43,9 @@ class Estimate:
     latency_field_ms: float | None = None
 
 
-def _inputs(module, ds: Dataset, ids: list[int]) -> tuple[torch.Tensor, torch.Tensor]:
-    norm = module.norm
-    surface = torch.as_tensor(norm.surface(np.asarray(ds.surface[ids])), dtype=torch.float32)
-    length = ds.manifest["length_m"].to_numpy()[ids]
-    return surface, torch.as_tensor(norm.length(length)[:, None], dtype=torch.float32)
+def _inputs(ds: Dataset, ids: list[int]) -> tuple[np.ndarray, np.ndarray]:
+    """Physical surface signals (well, time, 2) and L (well,) of the wells `ids`."""
+    return np.asarray(ds.surface[ids]), ds.manifest["length_m"].to_numpy()[ids]
 
 
 def _median_ms(fn, repeats: int) -> float:
@@ -60,32 +58,30 @@ def _median_ms(fn, repeats: int) -> float:
     return 1e3 * float(np.median(times))
 
 
-@torch.no_grad()
 def predict_dual(
-    module, ds: Dataset, ids: list[int], repeats: int = 5, chunk: int = 16
-) -> Estimate:
-    """μ and the field of every validation well from the dual PINN."""
-    surface, scalars = _inputs(module, ds, ids)
-    t_hat, x_hat = module.t_label.cpu(), torch.linspace(0, 1, ds.omega.shape[2])
-    mus, fields = [], []
-    for i in range(0, len(ids), chunk):
-        out = module.model(surface[i : i + chunk], scalars[i : i + chunk])
-        mus.append(module.norm.mu_inverse(out.mu_hat.double()))
-        fields.append(module.norm.state_inverse(out.state.on_grid(t_hat, x_hat).double()))
-    field = torch.cat(fields).numpy()  # (wells, n_t, n_x, 2)
+    estimator: Estimator, ds: Dataset, ids: list[int], repeats: int = 5, chunk: int = 16
+) -> Prediction:
+    """μ and the field of every well `ids` from the dual PINN (on the label grid)."""
+    surface, length = _inputs(ds, ids)
+    n_x = ds.omega.shape[2]
+    # in chunks of wells: bounded memory, and the batch shapes of the original evaluation
+    parts = [
+        estimator.field(surface[i : i + chunk], length[i : i + chunk], None, n_x)
+        for i in range(0, len(ids), chunk)
+    ]
+    mu, omega, tau = (np.concatenate([getattr(p, k) for p in parts]) for k in FieldEstimate._fields)
+    one_s, one_l = surface[:1], length[:1]
+    lat_mu = _median_ms(lambda: estimator.mu(one_s, one_l), repeats)
+    lat_field = _median_ms(lambda: estimator.field(one_s, one_l, None, n_x), repeats)
+    return Prediction(mu, omega, tau, lat_mu, lat_field)
 
-    one_s, one_l = surface[:1], scalars[:1]
-    lat_mu = _median_ms(lambda: module.model.parameter(one_s, one_l), repeats)
-    lat_field = _median_ms(lambda: module.model(one_s, one_l).state.on_grid(t_hat, x_hat), repeats)
-    return Estimate(torch.cat(mus).numpy(), field[..., 0], field[..., 1], lat_mu, lat_field)
 
-
-@torch.no_grad()
-def predict_cnn(module, ds: Dataset, ids: list[int], repeats: int = 5) -> Estimate:
-    surface, scalars = _inputs(module, ds, ids)
-    mu = module.norm.mu_inverse(module.model(surface, scalars).double()).numpy()
-    lat = _median_ms(lambda: module.model(surface[:1], scalars[:1]), repeats)
-    return Estimate(mu, None, None, lat)
+def predict_cnn(estimator: Estimator, ds: Dataset, ids: list[int], repeats: int = 5) -> Prediction:
+    """μ of every well `ids` from the CNN baseline."""
+    surface, length = _inputs(ds, ids)
+    mu = estimator.mu(surface, length)
+    lat = _median_ms(lambda: estimator.mu(surface[:1], length[:1]), repeats)
+    return Prediction(mu, None, None, lat)
 
 
 def feasible_mu(mu: np.ndarray) -> np.ndarray:
@@ -97,7 +93,7 @@ def feasible_mu(mu: np.ndarray) -> np.ndarray:
 
 def predict_model_based(
     cfg: SimulateConfig, ds: Dataset, ids: list[int], mu: np.ndarray
-) -> Estimate:
+) -> Prediction:
     """Re-simulate the wells with estimated μ and their measured motor torque (open loop)."""
     mu = feasible_mu(mu)
     man = ds.manifest.iloc[ids]
@@ -121,4 +117,4 @@ def predict_model_based(
     res = run(slice(None))
     # real-time latency: one well alone (the batch amortises nothing a rig would have)
     lat = _median_ms(lambda: run(slice(0, 1)), repeats=1)
-    return Estimate(mu, res.omega, res.tau, float("nan"), lat)
+    return Prediction(mu, res.omega, res.tau, float("nan"), lat)

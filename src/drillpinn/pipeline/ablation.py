@@ -50,15 +50,16 @@ def _per_well(params: Params, data_dir: Path, split_dir: Path, models_dir: Path)
     """Per-well μ relative errors and field terms of one trained dual PINN on the val wells."""
     from drillpinn.data.dataset import read_dataset
     from drillpinn.data.split import read_split
+    from drillpinn.estimator import Estimator
     from drillpinn.evaluation.predict import predict_dual
     from drillpinn.evaluation.uncertainty import per_well_field_terms, per_well_mu_errors
-    from drillpinn.serving import load_estimator
 
     ds = read_dataset(data_dir)
     split, _ = read_split(split_dir)
     ids = split.val
     mu_true = ds.manifest.iloc[ids][["mu_k", "mu_s"]].to_numpy()
-    est = predict_dual(load_estimator(models_dir / "dual_pinn.ckpt"), ds, ids, repeats=1)
+    dual = Estimator.from_lightning_checkpoint(models_dir / "dual_pinn.ckpt")
+    est = predict_dual(dual, ds, ids, repeats=1)
     rel = per_well_mu_errors(mu_true, est.mu)
     out = {"mu_k_rel_err": rel[:, 0], "mu_s_rel_err": rel[:, 1]}
     for key, name in (("omega_rel_l2", "omega"), ("tau_rel_l2", "tau")):
@@ -168,7 +169,6 @@ def ablate(
                         progress=progress,
                         budget=budget,
                         estimators=("dual_pinn",),
-                        log_model=False,
                     )
                 per_run[name].append(_per_well(params, data_dir, split_dir, models))
     ev = params.evaluate

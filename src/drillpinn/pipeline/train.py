@@ -1,16 +1,22 @@
-"""Stage `train`: data/sim + data/split → models/ (dual PINN and CNN checkpoints).
+"""Stage `train`: data/sim + data/split → models/ (dual PINN and CNN, checkpoint and estimator).
 
 A killed run is resumed from models/<estimator>/latest.ckpt by the next run when its
 fingerprint (data, split, train params, training source) matches, and a finished run with the
 same fingerprint is reused, not retrained. The stage's outputs are `models/<estimator>.ckpt`,
 exported path-free (weights, hyper-parameters, epoch: no optimiser state, no callback state with
 the absolute checkpoint paths of this machine), so the same params give byte-identical files in
-any clone, and `models/<estimator>/history.csv`; the per-epoch checkpoints beside them are the
-resume points, not outputs.
+any clone, `models/<estimator>.estimator`, the same weights in the weights-only format that
+inference loads (`drillpinn.estimator`), and `models/<estimator>/history.csv`; the per-epoch
+checkpoints beside them are the resume points, not outputs.
+
+Model export lives here, at the pipeline level, not in `fit`: `fit` hands each trained estimator
+to the `on_trained` hook that `exporter` builds, which writes the files and logs the MLflow
+model (registering the dual PINN).
 """
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from pathlib import Path
 
 from drillpinn.config import Params
@@ -37,12 +43,14 @@ def run_train(
         from drillpinn.config import apply_tuned
 
         cfg = apply_tuned(cfg, tuned_file)
-    from drillpinn.training.fit import ESTIMATORS, LATEST, is_trained
+    from drillpinn.training.fit import ESTIMATORS, is_trained
 
     set_threads(cfg.num_threads)
     models_dir.mkdir(parents=True, exist_ok=True)
     if resume and is_trained(cfg, data_dir, split_dir, models_dir, budget):
         results: dict[str, dict[str, float]] = {"reused": {"finished_models": 1.0}}
+        for name in ESTIMATORS:
+            export_estimator(models_dir, name)
     else:
         results = fit(
             cfg,
@@ -54,9 +62,8 @@ def run_train(
             resume=resume,
             progress=progress,
             budget=budget,
+            on_trained=exporter(models_dir),
         )
-    for name in ESTIMATORS:
-        export_checkpoint(models_dir / name / f"{LATEST}.ckpt", models_dir / f"{name}.ckpt")
     return {f"{name}/{key}": value for name, m in results.items() for key, value in m.items()}
 
 
@@ -84,6 +91,35 @@ def export_checkpoint(source: Path, target: Path) -> None:
     buf = io.BytesIO()  # a buffer, so the archive's inner name does not depend on `target`
     torch.save({k: ckpt[k] for k in EXPORTED_KEYS if k in ckpt}, buf)
     write_bytes(target, buf.getvalue())
+
+
+def export_estimator(models_dir: Path, name: str) -> Path:
+    """models/<name>/latest.ckpt → models/<name>.ckpt (path-free) and models/<name>.estimator;
+    returns the estimator file."""
+    from drillpinn.estimator import SUFFIX, Estimator
+    from drillpinn.training.fit import LATEST
+
+    checkpoint = models_dir / f"{name}.ckpt"
+    export_checkpoint(models_dir / name / f"{LATEST}.ckpt", checkpoint)
+    target = models_dir / f"{name}{SUFFIX}"
+    Estimator.from_lightning_checkpoint(checkpoint).save(target)
+    return target
+
+
+def exporter(models_dir: Path, registered_name: str | None = None) -> Callable[[str], None]:
+    """`fit`'s `on_trained` hook: export estimator `name` and log it as an MLflow model in the
+    active (its nested) run; the dual PINN is registered as `registered_name` (default
+    serving.REGISTERED_MODEL)."""
+
+    def on_trained(name: str) -> None:
+        from drillpinn.estimator import Estimator
+        from drillpinn.serving import REGISTERED_MODEL, log_estimator
+
+        path = export_estimator(models_dir, name)
+        register = (registered_name or REGISTERED_MODEL) if name == "dual_pinn" else None
+        log_estimator(path, Estimator.load(path).seq_len, registered_name=register)
+
+    return on_trained
 
 
 def run(params: Params, work: Path, uri: str, resume: bool = True) -> dict[str, float]:

@@ -13,7 +13,7 @@ import contextlib
 import hashlib
 import json
 import shutil
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -24,9 +24,6 @@ from drillpinn.config import SimulateConfig, TrainConfig
 
 ESTIMATORS = ("dual_pinn", "cnn")
 LATEST = "latest"  # models/<name>/latest.ckpt: the end of the last completed epoch
-# The train stage registers the dual PINN under this name; `models:/<name>@latest` (MLflow's
-# reserved alias, always the newest version) is what `drillpinn estimate` and serving load.
-REGISTERED_MODEL = "drillpinn-dual-pinn"
 
 
 @dataclass(frozen=True)
@@ -175,16 +172,15 @@ def fit(
     budget: FitBudget | None = None,
     estimators: tuple[str, ...] = ESTIMATORS,
     extra_callbacks: list | None = None,
-    log_model: bool = True,
     nested_run: bool = True,
-    registered_name: str | None = REGISTERED_MODEL,
+    on_trained: Callable[[str], None] | None = None,
 ) -> dict[str, dict[str, float]]:
     """Train each estimator; returns its final validation metrics {name: {key: value}}.
 
     Must run inside an active MLflow run (the stage's); each estimator gets a nested run, or
     with `nested_run=False` (one estimator only: an Optuna trial's run) logs into the active run.
-    With `log_model`, the dual PINN's pyfunc model is also registered as a new version of
-    `registered_name` in the MLflow model registry (None: not registered).
+    `on_trained(name)` runs inside that run once estimator `name` is complete in `models_dir`
+    (the pipeline's model export: `drillpinn.pipeline.train.exporter`).
     """
     import lightning.pytorch as pl
     import mlflow
@@ -276,10 +272,7 @@ def fit(
             if ckpt.best_model_path:
                 mlflow.log_artifact(ckpt.best_model_path, artifact_path="checkpoints")
                 mlflow.set_tag("best_checkpoint", Path(ckpt.best_model_path).name)
-            if log_model:
-                from drillpinn.serving import log_estimator
-
-                register = registered_name if name == "dual_pinn" else None
-                log_estimator(final, module.seq_len, registered_name=register)
+            if on_trained is not None:
+                on_trained(name)
         results[name] = metrics
     return results

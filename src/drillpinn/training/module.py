@@ -23,10 +23,9 @@ from torch import Tensor
 
 from drillpinn.data.split import Normaliser
 from drillpinn.evaluation.metrics import field_errors, mu_metrics, score
-from drillpinn.models.cnn import CNNBaseline, CNNBaselineConfig
-from drillpinn.models.dual import DualPINN, DualPINNConfig
-from drillpinn.models.parameter import ParameterTransformerConfig
-from drillpinn.models.state import StateTransformerConfig
+from drillpinn.models.cnn import CNNBaseline
+from drillpinn.models.configs import model_configs
+from drillpinn.models.dual import DualPINN
 from drillpinn.physics.collocation import interpolate_signal, sample_collocation
 from drillpinn.physics.profile import StringProfile
 from drillpinn.physics.residuals import FieldSample, physics_loss
@@ -35,28 +34,6 @@ from drillpinn.training.balancing import ReLoBRaLo
 
 TERMS = ("l2", "data", "pde", "bc")
 VAL_TIME_STRIDE = 5  # validation field metrics on every 5th label time (1 s): 5x cheaper
-
-
-def model_configs(train: dict[str, Any], seq_len: int) -> tuple[DualPINNConfig, CNNBaselineConfig]:
-    """Network configs from the `train` section of params.yaml."""
-    enc = dict(
-        seq_len=seq_len,
-        patch_len=train["patch_len"],
-        d_model=train["d_model"],
-        n_heads=train["n_heads"],
-        n_layers=train["n_layers"],
-        dim_ff=train["dim_ff"],
-        n_scalars=1,
-    )
-    dual = DualPINNConfig(
-        parameter=ParameterTransformerConfig(**enc),
-        state=StateTransformerConfig(**enc, n_modes=train["n_modes"]),
-        detach_mu=not train["physics_to_param_net"],
-    )
-    cnn = CNNBaselineConfig(
-        channels=tuple(train["cnn_channels"]), kernel_size=train["cnn_kernel"], n_scalars=1
-    )
-    return dual, cnn
 
 
 def _step_generator(seed: int, step: int) -> torch.Generator:

@@ -230,7 +230,6 @@ def make_objective(
                 budget=budget,
                 estimators=("dual_pinn",),
                 extra_callbacks=[PyTorchLightningPruningCallback(trial, monitor=OBJECTIVE_KEY)],
-                log_model=False,
                 nested_run=False,
             )
         value = objective(results["dual_pinn"])

@@ -1,5 +1,8 @@
 """Headline metrics as mean ± std over training seeds (`drillpinn evaluate --seeds N`).
 
+Pipeline-level: it trains (`training.fit`), exports like the train stage and evaluates
+(`evaluation.evaluate`), so it lives above both.
+
 Trains both estimators N times on the same dataset and split with `train.seed + i`, evaluates
 each run with the evaluate stage's code, and aggregates its test-set figures. Each seed's models
 and reports live in `<work_dir>/seed_<s>/`; the summary is written to `<work_dir>/seeds.json`
@@ -66,7 +69,8 @@ def evaluate_seeds(
 ) -> dict[str, Any]:
     """Train and evaluate `n_seeds` times; returns and writes the aggregate."""
     from drillpinn.evaluation.evaluate import evaluate
-    from drillpinn.training.fit import fit, is_trained
+    from drillpinn.pipeline.train import export_estimator
+    from drillpinn.training.fit import ESTIMATORS, fit, is_trained
 
     if n_seeds < 1:
         raise ValueError(f"--seeds {n_seeds} must be at least 1")
@@ -92,8 +96,9 @@ def evaluate_seeds(
                     out / "models",
                     uri,
                     progress=progress,
-                    log_model=False,
                 )
+            for name in ESTIMATORS:  # the files evaluate reads, as the train stage writes them
+                export_estimator(out / "models", name)
             evaluate(p, data_dir, test_dir, split_dir, out / "models", out / "reports")
             # the claims are test-set figures (design.md decision 13)
             full = json.loads((out / "reports" / "metrics_full.json").read_text())

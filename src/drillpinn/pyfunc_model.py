@@ -1,0 +1,7 @@
+"""The logged MLflow model's code (models-from-code): the wrapper from the installed package."""
+
+import mlflow.models
+
+from drillpinn.serving import EstimatorModel
+
+mlflow.models.set_model(EstimatorModel())

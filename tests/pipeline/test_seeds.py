@@ -1,0 +1,68 @@
+"""`drillpinn evaluate --seeds N`: the aggregate by hand, and two seeds on the shrunk pipeline."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+
+from drillpinn import tracking
+
+
+def test_seed_aggregate_by_hand():
+    from drillpinn.pipeline.seeds import aggregate
+
+    runs = [
+        {"dual_pinn": {"mu_k_rel_err": 0.02}, "cnn": {"mu_k_rel_err": 0.05}},
+        {"dual_pinn": {"mu_k_rel_err": 0.04}, "cnn": {"mu_k_rel_err": 0.07}},
+    ]
+    out = aggregate(runs)
+    assert out["dual_pinn"]["mu_k_rel_err"] == pytest.approx({"mean": 0.03, "std": 0.01, "n": 2})
+    assert "mu_s_rel_err" not in out["dual_pinn"] and out["model_based"] == {}
+
+
+@pytest.mark.slow
+def test_evaluate_two_seeds_on_shrunk_pipeline(
+    shrunk_params, shrunk_data, shrunk_test_set, tmp_path, monkeypatch
+):
+    from drillpinn.pipeline.seeds import evaluate_seeds, format_summary
+
+    data, split = shrunk_data
+    uri = f"sqlite:///{tmp_path / 'mlflow.db'}"
+    tracking.configure(uri, tmp_path)
+    with tracking.tracked_run("seeds"):
+        summary = evaluate_seeds(
+            shrunk_params, 2, data, shrunk_test_set, split, tmp_path / "seeds", uri, progress=False
+        )
+    assert summary["seeds"] == [shrunk_params.train.seed, shrunk_params.train.seed + 1]
+    stat = summary["metrics"]["dual_pinn"]["mu_k_rel_err"]
+    assert stat["n"] == 2 and stat["std"] > 0  # two seeds, two different models
+    assert json.loads((tmp_path / "seeds" / "seeds.json").read_text()) == summary
+    assert "dual_pinn" in format_summary(summary)
+    per_seed = [r["dual_pinn"]["mu_k_rel_err"] for r in summary["per_seed"]]
+    assert stat["mean"] == pytest.approx(sum(per_seed) / 2)
+    table = (tmp_path / "seeds" / "seeds.md").read_text()
+    row = next(
+        line for line in table.splitlines() if "| dual_pinn | μk mean relative error" in line
+    )
+    assert f"{100 * per_seed[0]:.2f} %" in row and f"{100 * per_seed[1]:.2f} %" in row
+    assert row.rstrip().endswith("| 2.30 % |")  # the paper's value
+    assert (tmp_path / "seeds" / "seeds.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+    # A repeated (or interrupted and restarted) run re-evaluates the finished seeds without
+    # training them again, and a changed training config is not mistaken for a finished one.
+    from drillpinn.training import fit as fit_module
+
+    def no_training(*args, **kwargs):
+        raise AssertionError("a finished seed was trained again")
+
+    monkeypatch.setattr(fit_module, "fit", no_training)
+    with tracking.tracked_run("seeds again"):
+        again = evaluate_seeds(
+            shrunk_params, 2, data, shrunk_test_set, split, tmp_path / "seeds", uri, progress=False
+        )
+    assert again == summary
+    seed_dir = tmp_path / "seeds" / f"seed_{shrunk_params.train.seed}" / "models"
+    changed = shrunk_params.train.model_copy(update={"lr": shrunk_params.train.lr / 2})
+    assert fit_module.is_trained(shrunk_params.train, data, split, seed_dir)
+    assert not fit_module.is_trained(changed, data, split, seed_dir)

@@ -1,0 +1,274 @@
+"""The `Estimator`: its file round trip, the same numbers as the LightningModule path it replaced,
+refusal of every file that is not an estimator (nothing in it runs), and inference without
+Lightning or the training code."""
+
+from __future__ import annotations
+
+import json
+import pathlib
+import pickle
+import subprocess
+import sys
+import textwrap
+
+import numpy as np
+import pandas as pd
+import pytest
+import torch
+
+from drillpinn import cli
+from drillpinn import estimate as est
+from drillpinn.data.dataset import read_dataset
+from drillpinn.errors import InputError
+from drillpinn.estimator import FORMAT_VERSION, MAGIC, Estimator
+from drillpinn.evaluation.predict import predict_cnn, predict_dual
+
+
+@pytest.fixture(scope="module")
+def wells(shrunk_data):
+    ds = read_dataset(shrunk_data[0])
+    ids = list(range(ds.n_wells))
+    return ds, ids, np.asarray(ds.surface[ids]), ds.manifest["length_m"].to_numpy()[ids]
+
+
+def test_file_round_trip_is_exact_and_deterministic(shrunk_models, wells, tmp_path):
+    models, _ = shrunk_models
+    _, _, surface, length = wells
+    for name in ("dual_pinn", "cnn"):
+        original = models / f"{name}.estimator"
+        estimator = Estimator.load(original)
+        estimator.save(tmp_path / "copy.estimator")
+        assert (tmp_path / "copy.estimator").read_bytes() == original.read_bytes()
+        state = Estimator.from_lightning_checkpoint(models / f"{name}.ckpt").network.state_dict()
+        for key, value in estimator.network.state_dict().items():
+            assert torch.equal(value, state[key]) and value.dtype == state[key].dtype, key
+        assert not estimator.network.training
+        assert estimator.kind == name and estimator.seq_len == surface.shape[1]
+    dual = Estimator.load(models / "dual_pinn.estimator")
+    assert dual.envelope.well.name == "wellB" and dual.envelope.length_source == "checkpoint"
+    assert dual.rate_hz == pytest.approx(20.0) and dual.duration == pytest.approx(4.0)
+    with pytest.raises(ValueError, match="μ only"):
+        Estimator.load(models / "cnn.estimator").field(surface, length)
+
+
+# ---------------------------------------------------------------------------------------------
+# the old path, kept here as the reference: the LightningModule and the formulas that
+# serving.py, estimate.py and evaluation/predict.py each wrote before the Estimator
+
+
+def _old_module(path: pathlib.Path):
+    from drillpinn.training.module import CNNModule, DualPINNModule
+
+    hp = torch.load(path, map_location="cpu", weights_only=True)["hyper_parameters"]
+    cls = DualPINNModule if "duration" in hp else CNNModule
+    return cls.load_from_checkpoint(path, map_location="cpu").eval()
+
+
+@torch.no_grad()
+def _old_predict_dual(module, surface, length, n_x, chunk=16):
+    norm = module.norm
+    s = torch.as_tensor(norm.surface(surface), dtype=torch.float32)
+    lz = torch.as_tensor(norm.length(length)[:, None], dtype=torch.float32)
+    t_hat, x_hat = module.t_label.cpu(), torch.linspace(0, 1, n_x)
+    mus, fields = [], []
+    for i in range(0, len(surface), chunk):
+        out = module.model(s[i : i + chunk], lz[i : i + chunk])
+        mus.append(norm.mu_inverse(out.mu_hat.double()))
+        fields.append(norm.state_inverse(out.state.on_grid(t_hat, x_hat).double()))
+    return torch.cat(mus).numpy(), torch.cat(fields).numpy()
+
+
+@torch.no_grad()
+def _old_estimate_window(module, window_surface, length, n_depths):
+    norm = module.norm
+    s = torch.as_tensor(norm.surface(window_surface[None]), dtype=torch.float32)
+    lz = torch.as_tensor(norm.length(np.array([[float(length)]])), dtype=torch.float32)
+    mu_only = norm.mu_inverse(module.model.parameter(s, lz).double())[0].numpy()
+    out = module.model(s, lz)
+    mu = norm.mu_inverse(out.mu_hat.double())[0].numpy()
+    t_hat = np.asarray(module.t_label.cpu(), dtype=np.float64)
+    t_hat[-1] = 1.0
+    values = out.state.on_grid(
+        torch.as_tensor(t_hat, dtype=torch.float32), torch.linspace(0.0, 1.0, n_depths)
+    )
+    return mu_only, mu, norm.state_inverse(values.double())[0].numpy()
+
+
+def test_same_numbers_as_the_lightning_module_path(shrunk_models, wells):
+    models, _ = shrunk_models
+    ds, ids, surface, length = wells
+    dual = Estimator.load(models / "dual_pinn.estimator")
+    old = _old_module(models / "dual_pinn.ckpt")
+
+    # evaluation: μ and the field of every well on the label grid, bit for bit
+    new = predict_dual(dual, ds, ids, repeats=1)
+    mu, field = _old_predict_dual(old, surface, length, ds.omega.shape[2])
+    np.testing.assert_array_equal(new.mu, mu)
+    np.testing.assert_array_equal(new.omega, field[..., 0])
+    np.testing.assert_array_equal(new.tau, field[..., 1])
+
+    # estimate: one window, μ only and μ + field
+    record = est.surface_record(np.asarray(ds.t_surface), surface[1, :, 0], surface[1, :, 1])
+    window = est.select_window(record, dual.seq_len, dual.duration)
+    mu_only, mu, state = _old_estimate_window(old, window.surface, length[1], 30)
+    only = est.estimate_window(dual, window, length[1], None)
+    assert (only.mu_k, only.mu_s) == tuple(mu_only)
+    full = est.estimate_window(dual, window, length[1], 30)
+    assert (full.mu_k, full.mu_s) == tuple(mu)
+    np.testing.assert_array_equal(full.omega, state[..., 0])
+    np.testing.assert_array_equal(full.tau, state[..., 1])
+
+    # the CNN baseline
+    cnn_old = _old_module(models / "cnn.ckpt")
+    with torch.no_grad():
+        s = torch.as_tensor(cnn_old.norm.surface(surface), dtype=torch.float32)
+        lz = torch.as_tensor(cnn_old.norm.length(length)[:, None], dtype=torch.float32)
+        mu_cnn = cnn_old.norm.mu_inverse(cnn_old.model(s, lz).double()).numpy()
+    cnn = predict_cnn(Estimator.load(models / "cnn.estimator"), ds, ids, repeats=1)
+    np.testing.assert_array_equal(cnn.mu, mu_cnn)
+
+
+# ---------------------------------------------------------------------------------------------
+# refusal: nothing in a foreign file runs
+
+
+class _Plant:
+    """Unpickling this creates `target` (a stand-in for arbitrary code)."""
+
+    def __init__(self, target: pathlib.Path):
+        self.target = target
+
+    def __reduce__(self):
+        return (pathlib.Path.touch, (self.target,))
+
+
+def _surface_csv(path: pathlib.Path) -> pathlib.Path:
+    t = np.arange(0, 10, 0.05)
+    pd.DataFrame({"t_s": t, "rpm": 60 + 0 * t, "tau_m_kNm": 10 + 0 * t}).to_csv(path, index=False)
+    return path
+
+
+def _planted_files(tmp_path: pathlib.Path, target: pathlib.Path) -> dict[str, pathlib.Path]:
+    files = {"pickle": tmp_path / "evil.estimator", "torch zip": tmp_path / "evil.ckpt"}
+    files["pickle"].write_bytes(pickle.dumps(_Plant(target)))
+    torch.save({"state_dict": {}, "x": _Plant(target)}, files["torch zip"])
+    return files
+
+
+def test_the_planted_pickle_is_live(tmp_path):
+    """The payload does create its file when unpickled: the refusals below test something."""
+    target = tmp_path / "ran"
+    pickle.loads(pickle.dumps(_Plant(target)))
+    assert target.exists()
+
+
+def test_load_refuses_pickles_and_checkpoints_without_running_them(tmp_path, shrunk_models):
+    models, _ = shrunk_models
+    target = tmp_path / "code_ran"
+    files = _planted_files(tmp_path, target)
+    files["lightning"] = models / "dual_pinn.ckpt"  # a real checkpoint: not the safe format
+    for kind, path in files.items():
+        with pytest.raises(InputError) as err:
+            Estimator.load(path)
+        message = str(err.value)
+        assert "\n" not in message and str(path) in message
+        assert "not a drillpinn estimator" in message
+        assert ("pickle" if kind == "pickle" else "checkpoint") in message, kind
+    assert not target.exists()
+
+
+def test_load_refuses_other_versions_and_damaged_files(tmp_path, shrunk_models):
+    models, _ = shrunk_models
+    data = (models / "dual_pinn.estimator").read_bytes()
+    start = len(MAGIC) + 8
+    size = int.from_bytes(data[len(MAGIC) : start], "little")
+    header = json.loads(data[start : start + size])
+    header["format_version"] = FORMAT_VERSION + 1
+    text = json.dumps(header).encode()
+    cases = {
+        "version": MAGIC + len(text).to_bytes(8, "little") + text + data[start + size :],
+        "truncated": data[: len(data) // 2],
+        "header": data[:start] + b"{" * size + data[start + size :],
+        "empty": b"",
+    }
+    expected = {
+        "version": f"format version {FORMAT_VERSION + 1}",
+        "truncated": "damaged",
+        "header": "damaged",
+        "empty": "it is empty",
+    }
+    for case, content in cases.items():
+        path = tmp_path / f"{case}.estimator"
+        path.write_bytes(content)
+        with pytest.raises(InputError, match=expected[case]) as err:
+            Estimator.load(path)
+        assert "\n" not in str(err.value) and str(path) in str(err.value)
+    with pytest.raises(InputError, match="does not exist"):
+        Estimator.load(tmp_path / "missing.estimator")
+
+
+def test_estimate_command_refuses_a_planted_pickle(tmp_path, capsys):
+    target = tmp_path / "code_ran"
+    csv = _surface_csv(tmp_path / "surface.csv")
+    for path in _planted_files(tmp_path, target).values():
+        argv = ["estimate", "--input", csv, "--length", "3000", "--model", path]
+        assert cli.main([str(a) for a in argv]) == 2
+        err = capsys.readouterr().err
+        assert err.count("\n") == 1 and err.startswith("drillpinn: error: ") and str(path) in err
+    assert not target.exists()
+
+
+@pytest.mark.slow
+def test_estimate_process_refuses_a_planted_pickle(tmp_path):
+    """The installed command, as a user runs it."""
+    target = tmp_path / "code_ran"
+    csv = _surface_csv(tmp_path / "surface.csv")
+    evil = _planted_files(tmp_path, target)["pickle"]
+    argv = ["estimate", "--input", str(csv), "--length", "3000", "--model", str(evil)]
+    done = subprocess.run(
+        [sys.executable, "-m", "drillpinn.cli", *argv], capture_output=True, text=True, timeout=120
+    )
+    assert done.returncode == 2, done.stderr
+    assert done.stderr.count("\n") == 1 and "is not a drillpinn estimator" in done.stderr
+    assert done.stdout == "" and not target.exists()
+
+
+# ---------------------------------------------------------------------------------------------
+# inference without Lightning
+
+
+def test_inference_imports_neither_lightning_nor_training(shrunk_models, tmp_path):
+    models, _ = shrunk_models
+    script = textwrap.dedent(
+        f"""
+        import sys
+        import numpy as np
+        import drillpinn.estimator, drillpinn.estimate, drillpinn.serving
+        import drillpinn.evaluation.predict, drillpinn.cli
+        from drillpinn.estimator import Estimator
+        e = Estimator.load({str(models / "dual_pinn.estimator")!r})
+        e.field(np.zeros((1, e.seq_len, 2)), np.array([3000.0]), None, 5)
+        bad = sorted(m for m in sys.modules
+                     if m.split(".")[0] in ("lightning", "pytorch_lightning")
+                     or m.startswith("drillpinn.training"))
+        print(bad)
+        """
+    )
+    done = subprocess.run(
+        [sys.executable, "-c", script], capture_output=True, text=True, timeout=120, cwd=tmp_path
+    )
+    assert done.returncode == 0, done.stderr
+    assert done.stdout.strip() == "[]"
+
+
+def test_old_checkpoint_takes_the_range_from_the_normaliser(shrunk_models, tmp_path):
+    models, _ = shrunk_models
+    ckpt = torch.load(models / "dual_pinn.ckpt", map_location="cpu", weights_only=True)
+    for key in ("length_range", "well"):
+        ckpt["hyper_parameters"].pop(key)
+    torch.save(ckpt, tmp_path / "old.ckpt")
+    envelope = Estimator.from_lightning_checkpoint(tmp_path / "old.ckpt").envelope
+    assert envelope.length_source.startswith("normaliser") and envelope.well.name == "wellB"
+    lo, hi = envelope.length_range
+    norm = Estimator.load(models / "dual_pinn.estimator").norm
+    assert lo < norm.length_mean < hi
