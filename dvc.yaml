@@ -8,6 +8,7 @@ stages:
       - src/drillpinn/config.py
       - src/drillpinn/data/__init__.py
       - src/drillpinn/data/dataset.py
+      - src/drillpinn/errors.py
       - src/drillpinn/io.py
       - src/drillpinn/paths.py
       - src/drillpinn/pipeline/__init__.py
@@ -50,6 +51,7 @@ stages:
       - src/drillpinn/config.py
       - src/drillpinn/data/__init__.py
       - src/drillpinn/data/dataset.py
+      - src/drillpinn/errors.py
       - src/drillpinn/io.py
       - src/drillpinn/paths.py
       - src/drillpinn/pipeline/__init__.py
@@ -91,6 +93,7 @@ stages:
       - src/drillpinn/data/__init__.py
       - src/drillpinn/data/dataset.py
       - src/drillpinn/data/split.py
+      - src/drillpinn/errors.py
       - src/drillpinn/io.py
       - src/drillpinn/paths.py
       - src/drillpinn/pipeline/__init__.py
@@ -122,9 +125,9 @@ stages:
       - src/drillpinn/argtypes.py
       - src/drillpinn/config.py
       - src/drillpinn/data
-      - src/drillpinn/evaluation/__init__.py
-      - src/drillpinn/evaluation/metrics.py
+      - src/drillpinn/errors.py
       - src/drillpinn/io.py
+      - src/drillpinn/metrics.py
       - src/drillpinn/models
       - src/drillpinn/paths.py
       - src/drillpinn/physics/__init__.py
@@ -135,7 +138,6 @@ stages:
       - src/drillpinn/pipeline/__init__.py
       - src/drillpinn/pipeline/tune.py
       - src/drillpinn/provenance.py
-      - src/drillpinn/serving.py
       - src/drillpinn/sim/__init__.py
       - src/drillpinn/sim/grid.py
       - src/drillpinn/sim/kernel.py
@@ -163,9 +165,10 @@ stages:
       - src/drillpinn/__init__.py
       - src/drillpinn/config.py
       - src/drillpinn/data
-      - src/drillpinn/evaluation/__init__.py
-      - src/drillpinn/evaluation/metrics.py
+      - src/drillpinn/errors.py
+      - src/drillpinn/estimator.py
       - src/drillpinn/io.py
+      - src/drillpinn/metrics.py
       - src/drillpinn/models
       - src/drillpinn/paths.py
       - src/drillpinn/physics/__init__.py
@@ -196,6 +199,10 @@ stages:
           persist: true
       - models/cnn.ckpt:
           persist: true
+      - models/dual_pinn.estimator:
+          persist: true
+      - models/cnn.estimator:
+          persist: true
       - models/dual_pinn/history.csv:
           persist: true
       - models/cnn/history.csv:
@@ -211,17 +218,11 @@ stages:
       - src/drillpinn/data/__init__.py
       - src/drillpinn/data/dataset.py
       - src/drillpinn/data/split.py
-      - src/drillpinn/evaluation/__init__.py
-      - src/drillpinn/evaluation/evaluate.py
-      - src/drillpinn/evaluation/metrics.py
-      - src/drillpinn/evaluation/plots.py
-      - src/drillpinn/evaluation/predict.py
-      - src/drillpinn/evaluation/regimes.py
-      - src/drillpinn/evaluation/report.py
-      - src/drillpinn/evaluation/residual.py
-      - src/drillpinn/evaluation/torque_drag.py
-      - src/drillpinn/evaluation/uncertainty.py
+      - src/drillpinn/errors.py
+      - src/drillpinn/estimator.py
+      - src/drillpinn/evaluation
       - src/drillpinn/io.py
+      - src/drillpinn/metrics.py
       - src/drillpinn/models
       - src/drillpinn/paths.py
       - src/drillpinn/physics/__init__.py
@@ -232,7 +233,6 @@ stages:
       - src/drillpinn/pipeline/__init__.py
       - src/drillpinn/pipeline/evaluate.py
       - src/drillpinn/pipeline/stage.py
-      - src/drillpinn/serving.py
       - src/drillpinn/sim/__init__.py
       - src/drillpinn/sim/grid.py
       - src/drillpinn/sim/kernel.py
@@ -240,14 +240,11 @@ stages:
       - src/drillpinn/sim/simulate.py
       - src/drillpinn/sim/well.py
       - src/drillpinn/tracking.py
-      - src/drillpinn/training/__init__.py
-      - src/drillpinn/training/balancing.py
-      - src/drillpinn/training/module.py
       - data/sim
       - data/test
       - data/split
-      - models/dual_pinn.ckpt
-      - models/cnn.ckpt
+      - models/dual_pinn.estimator
+      - models/cnn.estimator
       - models/dual_pinn/history.csv
       - models/cnn/history.csv
     params:

@@ -150,6 +150,7 @@ def test_dvc_repro_on_shrunk_params(tmp_path, repo_root, shrunk_mapping):
     assert set(metrics) == {"val", "test"}
     assert metrics["test"]["dual_pinn"]["n_wells"] == shrunk_mapping["test"]["n_wells"]
     assert (proj / "models" / "dual_pinn.ckpt").is_file()
+    assert (proj / "models" / "dual_pinn.estimator").is_file()
     assert "Running stage" not in _dvc(proj, env, "repro", "evaluate")
     shown = _dvc(proj, env, "metrics", "show")
     assert "test.dual_pinn.mu_k_rel_err" in shown and "val.cnn.mu_s_rel_err" in shown

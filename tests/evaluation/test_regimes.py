@@ -7,7 +7,6 @@ import matplotlib.pyplot as plt
 import numpy as np
 import pytest
 
-from drillpinn.evaluation.metrics import field_metrics
 from drillpinn.evaluation.regimes import (
     quantile_bins,
     regime_markdown,
@@ -15,6 +14,7 @@ from drillpinn.evaluation.regimes import (
     regime_table,
 )
 from drillpinn.evaluation.uncertainty import per_well_field_terms
+from drillpinn.metrics import field_metrics
 
 N_WELLS = 80
 

@@ -5,7 +5,6 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from drillpinn.evaluation.metrics import field_metrics, mu_metrics
 from drillpinn.evaluation.uncertainty import (
     Interval,
     bootstrap_mean,
@@ -14,6 +13,7 @@ from drillpinn.evaluation.uncertainty import (
     per_well_field_terms,
     per_well_mu_errors,
 )
+from drillpinn.metrics import field_metrics, mu_metrics
 
 
 def test_mu_errors_match_mu_metrics():

@@ -10,7 +10,7 @@ import pytest
 from optuna.trial import FixedTrial
 
 from drillpinn.config import load_params
-from drillpinn.evaluation.metrics import score
+from drillpinn.metrics import score
 from drillpinn.tuning.sampler import TrialSeededTPESampler
 from drillpinn.tuning.space import WEIGHTS, objective, suggest
 

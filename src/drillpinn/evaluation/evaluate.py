@@ -29,7 +29,6 @@ from drillpinn.config import Params
 from drillpinn.data.dataset import Dataset, read_dataset
 from drillpinn.data.split import read_split
 from drillpinn.evaluation import plots
-from drillpinn.evaluation.metrics import field_metrics, mu_metrics
 from drillpinn.evaluation.predict import (
     Prediction,
     predict_cnn,
@@ -47,6 +46,7 @@ from drillpinn.evaluation.uncertainty import (
     per_well_mu_errors,
 )
 from drillpinn.io import directory_hash
+from drillpinn.metrics import field_metrics, mu_metrics
 
 SPLITS = ("val", "test")
 HEADLINE = ("mu_k_rel_err", "mu_s_rel_err", "omega_rel_l2", "tau_rel_l2")

@@ -29,7 +29,7 @@ import numpy as np
 
 from drillpinn.config import SimulateConfig
 from drillpinn.data.dataset import STARTUP_S, Dataset
-from drillpinn.evaluation.metrics import MU_NAMES
+from drillpinn.metrics import MU_NAMES
 from drillpinn.physics.profile import StringProfile
 from drillpinn.sim.well import resolve_well
 

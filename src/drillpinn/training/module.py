@@ -22,7 +22,7 @@ import torch
 from torch import Tensor
 
 from drillpinn.data.split import Normaliser
-from drillpinn.evaluation.metrics import field_errors, mu_metrics, score
+from drillpinn.metrics import field_errors, mu_metrics, score
 from drillpinn.models.cnn import CNNBaseline
 from drillpinn.models.configs import model_configs
 from drillpinn.models.dual import DualPINN

@@ -19,7 +19,7 @@ Two rules keep every sampled configuration valid and the search meaningful:
   refuses any pair of choices (or a choice and the fixed `train` value) where the head count does
   not divide `d_model`, so no trial can draw an invalid attention layout.
 
-Objective (lower is better): `evaluation.metrics.score` of the dual PINN's validation metrics
+Objective (lower is better): `metrics.score` of the dual PINN's validation metrics
 after its last epoch, the same function the LightningModule logs as `val/score` every
 validation epoch (the intermediate values the pruner sees) and the evaluate stage ranks by:
 
@@ -34,7 +34,7 @@ from __future__ import annotations
 from typing import Any
 
 from drillpinn.config import TrainConfig, TuneConfig
-from drillpinn.evaluation.metrics import score
+from drillpinn.metrics import score
 
 WEIGHTS = ("w_l2", "w_data", "w_pde", "w_bc")
 OBJECTIVE_KEY = "val/score"  # the metric the pruner watches; objective() recomputes it

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 import torch
 
-from drillpinn.evaluation.metrics import (
+from drillpinn.metrics import (
     field_errors,
     field_metrics,
     mu_metrics,

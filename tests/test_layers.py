@@ -1,0 +1,55 @@
+"""The package's layers point down (docs/architecture.md), checked from the import statements."""
+
+from __future__ import annotations
+
+from drillpinn.provenance import PACKAGE_DIR, _imported_modules
+
+# docs/architecture.md: unit -> layer (a unit is a top-level module or sub-package)
+LAYERS = {
+    **dict.fromkeys(
+        ("__init__", "errors", "paths", "provenance", "argtypes", "io", "metrics", "tracking"), 0
+    ),
+    "sim": 1,
+    "config": 2,
+    **dict.fromkeys(("physics", "data", "models"), 3),
+    "estimator": 4,
+    **dict.fromkeys(("estimate", "serving", "evaluation", "training"), 5),
+    **dict.fromkeys(("plotting", "pyfunc_model", "tuning"), 6),
+    "pipeline": 7,
+    "cli": 8,
+}
+
+
+def _unit_of_file(path) -> str:
+    rel = path.relative_to(PACKAGE_DIR).with_suffix("")
+    return rel.parts[0]
+
+
+def _unit_of_module(name: str) -> str | None:
+    """`drillpinn.a.b` -> "a"; `drillpinn` or a name that is no module (`__version__`) -> …"""
+    parts = name.split(".")
+    if len(parts) == 1:
+        return "__init__"
+    unit = parts[1]
+    return unit if unit in LAYERS else None
+
+
+def test_every_unit_has_a_layer():
+    units = {_unit_of_file(p) for p in PACKAGE_DIR.rglob("*.py")}
+    assert units == set(LAYERS), "add the new module to docs/architecture.md and LAYERS"
+
+
+def test_imports_point_down_only():
+    upward = []
+    for path in sorted(PACKAGE_DIR.rglob("*.py")):
+        unit = _unit_of_file(path)
+        for name in sorted(_imported_modules(path)):
+            target = _unit_of_module(name)
+            if target is None or target == unit:
+                continue
+            if LAYERS[target] >= LAYERS[unit]:
+                upward.append(
+                    f"{path.relative_to(PACKAGE_DIR)} ({unit}, layer {LAYERS[unit]})"
+                    f" imports {name} (layer {LAYERS[target]})"
+                )
+    assert not upward, "\n".join(upward)
