@@ -214,3 +214,48 @@ def test_help_lists_options_and_needs_no_heavy_import(capsys):
 def test_no_command_is_a_usage_error(capsys):
     assert run_cli([]) == 2
     assert "COMMAND" in capsys.readouterr().err
+
+
+def test_only_input_errors_become_exit_2(monkeypatch, capsys):
+    """An InputError is the user's: one line, exit 2. Any other exception is a bug and is
+    raised as such, not reported as invalid input."""
+    import argparse
+
+    from drillpinn.errors import InputError
+
+    def run_with(exc):
+        def raising(args):
+            raise exc
+
+        class Parser:
+            def parse_args(self, argv=None):
+                return argparse.Namespace(run=raising)
+
+        monkeypatch.setattr(cli, "build_parser", Parser)
+        return cli.main([])
+
+    assert run_with(InputError("input file 'x.csv' does not exist")) == 2
+    assert capsys.readouterr().err == "drillpinn: error: input file 'x.csv' does not exist\n"
+    with pytest.raises(ValueError, match="an internal bug"):
+        run_with(ValueError("an internal bug"))
+
+
+def test_stage_main_reports_input_errors_and_raises_bugs(tmp_path, monkeypatch, capsys):
+    from drillpinn.errors import InputError
+    from drillpinn.pipeline.stage import stage_main
+
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "params.yaml").write_text("simulate: {}\n")  # invalid: a ConfigError
+    assert stage_main("split", lambda *a: {}, []) == 2  # it lists every bad key, a line each
+    assert capsys.readouterr().err.startswith("split: error: ")
+
+    def run_raising(exc):
+        from drillpinn.pipeline import stage
+
+        monkeypatch.setattr(stage, "run_tracked", lambda *a, **k: (_ for _ in ()).throw(exc))
+        return stage_main("split", lambda *a: {}, [])
+
+    assert run_raising(InputError("dataset data/sim is incomplete")) == 2
+    assert capsys.readouterr().err == "split: error: dataset data/sim is incomplete\n"
+    with pytest.raises(ValueError, match="bug"):
+        run_raising(ValueError("bug"))

@@ -6,17 +6,16 @@ from drillpinn.provenance import PACKAGE_DIR, _imported_modules
 
 # docs/architecture.md: unit -> layer (a unit is a top-level module or sub-package)
 LAYERS = {
-    **dict.fromkeys(
-        ("__init__", "errors", "paths", "provenance", "argtypes", "io", "metrics", "tracking"), 0
-    ),
-    "sim": 1,
-    "config": 2,
-    **dict.fromkeys(("physics", "data", "models"), 3),
-    "estimator": 4,
-    **dict.fromkeys(("estimate", "serving", "evaluation", "training"), 5),
-    **dict.fromkeys(("plotting", "pyfunc_model", "tuning"), 6),
-    "pipeline": 7,
-    "cli": 8,
+    **dict.fromkeys(("__init__", "errors"), 0),
+    **dict.fromkeys(("paths", "provenance", "argtypes", "io", "metrics", "tracking"), 1),
+    "sim": 2,
+    "config": 3,
+    **dict.fromkeys(("physics", "data", "models"), 4),
+    "estimator": 5,
+    **dict.fromkeys(("estimate", "serving", "evaluation", "training"), 6),
+    **dict.fromkeys(("plotting", "pyfunc_model", "tuning"), 7),
+    "pipeline": 8,
+    "cli": 9,
 }
 
 

@@ -139,12 +139,12 @@ def run_simulate(args: argparse.Namespace) -> int:
 
     # --- validation, all of it before any work ----------------------------------------------
     if args.mu_k > args.mu_s:
-        raise ValueError(
+        raise InputError(
             f"--mu-k {args.mu_k:g} exceeds --mu-s {args.mu_s:g}; kinetic friction must not "
             "exceed static friction"
         )
     if args.out.suffix.lower() != ".npz":
-        raise ValueError(f"--out {str(args.out)!r} must end in .npz")
+        raise InputError(f"--out {str(args.out)!r} must end in .npz")
     io.check_writable(args.out)
     if args.plot is not None:
         from drillpinn.plotting import check_format
@@ -157,11 +157,11 @@ def run_simulate(args: argparse.Namespace) -> int:
     n_steps = steps_for(args.duration, dt_out)
     field_stride = round(args.field_dt / dt_out)
     if field_stride < 1 or not math.isclose(field_stride * dt_out, args.field_dt, rel_tol=1e-9):
-        raise ValueError(f"--field-dt {args.field_dt:g} must be a multiple of {dt_out:g} s")
+        raise InputError(f"--field-dt {args.field_dt:g} must be a multiple of {dt_out:g} s")
     t_field = np.arange(0, n_steps, field_stride) * dt_out
     field_bytes = 2 * t_field.size * params.numerics.n_cells * 4  # ω and τ, float32
     if field_bytes > MAX_FIELD_BYTES:
-        raise ValueError(
+        raise InputError(
             f"--duration {args.duration:g} with --field-dt {args.field_dt:g} would store "
             f"{field_bytes / 1e9:.1f} GB of fields (limit {MAX_FIELD_BYTES / 1e9:g} GB); "
             "raise --field-dt"
@@ -327,7 +327,7 @@ def _estimate(args: argparse.Namespace) -> int:
     outputs = [(args.out, ".json", "--out"), (args.state_out, ".npz", "--state-out")]
     for path, suffix, flag in outputs:
         if path is not None and path.suffix.lower() != suffix:
-            raise ValueError(f"{flag} {str(path)!r} must end in {suffix}")
+            raise InputError(f"{flag} {str(path)!r} must end in {suffix}")
     if args.plot is not None:
         from drillpinn.plotting import check_format
 
@@ -339,7 +339,7 @@ def _estimate(args: argparse.Namespace) -> int:
     for path, flag in given:
         key = path.resolve()
         if key in seen:
-            raise ValueError(f"{flag} {str(path)!r} is the same file as {seen[key]}")
+            raise InputError(f"{flag} {str(path)!r} is the same file as {seen[key]}")
         seen[key] = flag
         io.check_writable(path)
     record = est.read_surface_csv(args.input)
@@ -511,7 +511,7 @@ def run_ablate(args: argparse.Namespace) -> int:
     variants = tuple(args.variants or VARIANTS)
     unknown = [v for v in variants if v not in VARIANTS]
     if unknown:
-        raise ValueError(f"unknown variant {unknown[0]!r}; allowed: {', '.join(VARIANTS)}")
+        raise InputError(f"unknown variant {unknown[0]!r}; allowed: {', '.join(VARIANTS)}")
     work = Path.cwd()
     params = load_params(work / PARAMS_FILE)
     root = tracking.project_root(work)
@@ -567,7 +567,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     try:
         return args.run(args)
-    except ValueError as err:
+    except InputError as err:  # ConfigError is one; any other exception is a bug: traceback
         print(f"drillpinn: error: {err}", file=sys.stderr)
         return EXIT_INPUT
     except CommandFailed as err:

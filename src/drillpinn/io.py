@@ -22,6 +22,8 @@ from collections.abc import Iterator, Mapping
 from pathlib import Path
 from typing import IO, Any
 
+from drillpinn.errors import InputError
+
 __all__ = [
     "atomic_dir",
     "atomic_open",
@@ -38,7 +40,7 @@ def check_writable(path: str | os.PathLike[str]) -> Path:
     """Check, before any work, that a file can be written at `path`.
 
     Raises:
-        ValueError: naming the path, if it is a directory or a special file, or if its parent
+        InputError: naming the path, if it is a directory or a special file, or if its parent
             directory is missing, not a directory or not writable.
 
     Returns:
@@ -47,20 +49,20 @@ def check_writable(path: str | os.PathLike[str]) -> Path:
     path = Path(path)
     shown = str(path)
     if path.is_dir():
-        raise ValueError(f"output path {shown!r} is a directory; give a file name")
+        raise InputError(f"output path {shown!r} is a directory; give a file name")
     if path.exists() and not path.is_file():
-        raise ValueError(f"output path {shown!r} exists and is not a regular file")
+        raise InputError(f"output path {shown!r} exists and is not a regular file")
     parent = path.parent
     if not parent.exists():
-        raise ValueError(f"cannot write {shown!r}: directory {str(parent)!r} does not exist")
+        raise InputError(f"cannot write {shown!r}: directory {str(parent)!r} does not exist")
     if not parent.is_dir():
-        raise ValueError(f"cannot write {shown!r}: {str(parent)!r} is not a directory")
+        raise InputError(f"cannot write {shown!r}: {str(parent)!r} is not a directory")
     # Permission bits do not decide it (root ignores them; ACLs and read-only mounts override
     # them), so try: create and remove an empty temporary file.
     try:
         fd, probe = _create_temp_file(_real_target(path))
     except OSError as err:
-        raise ValueError(
+        raise InputError(
             f"cannot write {shown!r}: cannot create a file in directory {str(parent)!r} "
             f"({err.strerror})"
         ) from err
@@ -152,9 +154,9 @@ def atomic_dir(path: str | os.PathLike[str]) -> Iterator[Path]:
     """
     path = Path(path)
     if path.exists() and not path.is_dir():
-        raise ValueError(f"output path {str(path)!r} exists and is not a directory")
+        raise InputError(f"output path {str(path)!r} exists and is not a directory")
     if not path.parent.is_dir():
-        raise ValueError(
+        raise InputError(
             f"cannot write {str(path)!r}: directory {str(path.parent)!r} does not exist"
         )
     tmp = _create_temp_dir(path)

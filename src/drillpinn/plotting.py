@@ -14,6 +14,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from drillpinn.errors import InputError
 from drillpinn.io import write_bytes
 
 if TYPE_CHECKING:
@@ -209,7 +210,7 @@ def check_format(path: str | os.PathLike[str]) -> str:
     """
     fmt = os.path.splitext(os.fspath(path))[1].lstrip(".").lower()
     if fmt not in SAVE_FORMATS:
-        raise ValueError(
+        raise InputError(
             f"plot path {os.fspath(path)!r} must end in one of "
             f"{', '.join('.' + f for f in SAVE_FORMATS)}"
         )

@@ -7,6 +7,7 @@ import pytest
 
 from drillpinn.data.dataset import directory_hash, generate, read_dataset, write_dataset
 from drillpinn.data.split import Normaliser, split_wells
+from drillpinn.errors import InputError
 
 
 @pytest.fixture(scope="module")
@@ -63,7 +64,7 @@ def test_same_params_give_byte_identical_files(shrunk_params, dataset, tmp_path)
 
 
 def test_read_incomplete_dataset_refused(tmp_path):
-    with pytest.raises(FileNotFoundError, match="incomplete"):
+    with pytest.raises(InputError, match="incomplete"):
         read_dataset(tmp_path)
 
 

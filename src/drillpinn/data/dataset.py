@@ -26,6 +26,7 @@ import numpy as np
 import pandas as pd
 
 from drillpinn.config import SimulateConfig
+from drillpinn.errors import InputError
 from drillpinn.io import directory_hash  # noqa: F401 (the dataset's identity, re-exported)
 from drillpinn.sim.simulate import SimulationResult, simulate
 from drillpinn.sim.well import resolve_well
@@ -87,7 +88,7 @@ def generate(
     params = cfg.string_params()
     well = resolve_well(cfg.well)
     if cfg.length_max > well.max_depth:
-        raise ValueError(
+        raise InputError(
             f"simulate.length_max = {cfg.length_max} m is beyond the survey {well.name!r} "
             f"(0–{well.max_depth:g} m)"
         )
@@ -167,7 +168,7 @@ def read_dataset(directory: str | Path, mmap: bool = True) -> Dataset:
         if not (directory / f).is_file()
     ]
     if missing:
-        raise FileNotFoundError(
+        raise InputError(
             f"dataset {directory} is incomplete (missing {', '.join(missing)}); "
             "run the simulate stage (dvc repro simulate)"
         )

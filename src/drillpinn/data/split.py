@@ -14,6 +14,7 @@ from pathlib import Path
 import numpy as np
 
 from drillpinn.data.dataset import Dataset
+from drillpinn.errors import InputError
 
 
 @dataclass(frozen=True)
@@ -36,7 +37,7 @@ def split_wells(n_wells: int, val_fraction: float, seed: int) -> SplitIndices:
     """Random permutation of the wells (seeded); the first round(f·n) are validation."""
     n_val = round(val_fraction * n_wells)
     if n_wells < 2 or not 1 <= n_val < n_wells:
-        raise ValueError(
+        raise InputError(
             f"val_fraction {val_fraction} of {n_wells} wells gives {n_val} validation wells; "
             "need at least one well in each split"
         )
@@ -141,7 +142,7 @@ def read_split(directory: str | Path) -> tuple[SplitIndices, Normaliser]:
     directory = Path(directory)
     for name in ("indices.json", "stats.json"):
         if not (directory / name).is_file():
-            raise FileNotFoundError(
+            raise InputError(
                 f"split {directory} lacks {name}; run the split stage (dvc repro split)"
             )
     return (

@@ -206,6 +206,17 @@ def _latencies(estimates: dict[str, Prediction]) -> dict[str, dict[str, float]]:
     return out
 
 
+def _load(path: Path):
+    from drillpinn.errors import InputError
+    from drillpinn.estimator import Estimator
+
+    if not path.is_file():
+        raise InputError(
+            f"model file {str(path)!r} does not exist; run the train stage (dvc repro train)"
+        )
+    return Estimator.load(path)
+
+
 @torch.no_grad()
 def evaluate(
     params: Params,
@@ -218,7 +229,6 @@ def evaluate(
 ) -> dict[str, Any]:
     """Run the comparison on both splits and write every report file; returns the headline
     metrics (metrics.json's content: {split: {estimator: {key: value, "n_wells": n}}})."""
-    from drillpinn.estimator import Estimator
     from drillpinn.evaluation.torque_drag import TorqueDragBaseline
 
     cfg = params.evaluate
@@ -229,8 +239,7 @@ def evaluate(
         "val": Wells("val", dev, split.val),
         "test": Wells("test", test, list(range(test.n_wells))),
     }
-    dual = Estimator.load(models_dir / "dual_pinn.estimator")
-    cnn = Estimator.load(models_dir / "cnn.estimator")
+    dual, cnn = (_load(models_dir / f"{name}.estimator") for name in ("dual_pinn", "cnn"))
     engineer = TorqueDragBaseline.from_dataset(dev, split.train, params.simulate)
 
     full: dict[str, Any] = {"paired": {}, "truth": {}}

@@ -28,6 +28,7 @@ import numpy as np
 
 from drillpinn import io as dio
 from drillpinn.config import Params, TrainConfig
+from drillpinn.errors import InputError
 
 VARIANTS: dict[str, dict[str, Any]] = {
     "default": {},
@@ -42,7 +43,7 @@ FIELD_KEYS = ("omega_rel_l2", "tau_rel_l2")
 
 def variant_config(base: TrainConfig, name: str, seed: int, epochs: int) -> TrainConfig:
     if name not in VARIANTS:
-        raise ValueError(f"unknown ablation variant {name!r}; allowed: {', '.join(VARIANTS)}")
+        raise InputError(f"unknown ablation variant {name!r}; allowed: {', '.join(VARIANTS)}")
     return base.model_copy(update={**VARIANTS[name], "seed": seed, "epochs": epochs})
 
 

@@ -12,6 +12,7 @@ from pathlib import Path
 
 from drillpinn import tracking
 from drillpinn.config import Params
+from drillpinn.errors import InputError
 from drillpinn.paths import DATA_DIR, MODELS_DIR, REPORTS_DIR, SPLIT_DIR, TEST_DIR
 from drillpinn.pipeline.stage import set_threads, stage_main
 
@@ -48,7 +49,7 @@ def run_evaluate(
 
 def run(params: Params, work: Path, uri: str, resume: bool = True) -> dict[str, float]:
     if not (work / TEST_DIR / "manifest.parquet").is_file():
-        raise FileNotFoundError(
+        raise InputError(
             f"the test wells {work / TEST_DIR} are missing; run `dvc repro simulate_test`"
         )
     return run_evaluate(

@@ -6,6 +6,7 @@ from __future__ import annotations
 import importlib
 from pathlib import Path
 
+from drillpinn.errors import InputError
 from drillpinn.paths import DATA_DIR, TEST_DIR
 from drillpinn.pipeline.stage import run_tracked
 
@@ -26,7 +27,7 @@ def run_stage(
     """Run one DVC stage of the project at `work` (its params.yaml, data, models, reports),
     tracked in MLflow; the same work as `stages/<stage>.py`."""
     if stage not in STAGES:
-        raise ValueError(f"unknown stage {stage!r}; allowed: {', '.join(MAIN_STAGES)}")
+        raise InputError(f"unknown stage {stage!r}; allowed: {', '.join(MAIN_STAGES)}")
     module, func, section, data = STAGES[stage]
     run = getattr(importlib.import_module(f"drillpinn.pipeline.{module}"), func)
     return run_tracked(stage, run, work, uri_override, resume, section, work / data)

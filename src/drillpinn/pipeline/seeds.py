@@ -23,6 +23,7 @@ import numpy as np
 from drillpinn import io as dio
 from drillpinn import tracking
 from drillpinn.config import Params
+from drillpinn.errors import InputError
 from drillpinn.evaluation.report import PAPER, ROWS, fmt_value
 
 HEADLINE = {
@@ -73,7 +74,7 @@ def evaluate_seeds(
     from drillpinn.training.fit import ESTIMATORS, fit, is_trained
 
     if n_seeds < 1:
-        raise ValueError(f"--seeds {n_seeds} must be at least 1")
+        raise InputError(f"--seeds {n_seeds} must be at least 1")
     runs = []
     seeds = [params.train.seed + i for i in range(n_seeds)]
     for seed in seeds:

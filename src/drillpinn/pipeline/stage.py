@@ -9,7 +9,8 @@ from pathlib import Path
 from typing import Any
 
 from drillpinn import tracking
-from drillpinn.config import ConfigError, Params, load_params
+from drillpinn.config import Params, load_params
+from drillpinn.errors import InputError
 from drillpinn.io import directory_hash
 from drillpinn.paths import PARAMS_FILE
 
@@ -67,8 +68,8 @@ def run_tracked(
 ) -> dict[str, float]:
     """Validate params.yaml at `work`, then run one stage inside its MLflow run.
 
-    Raises ConfigError for invalid params (before any work) and ValueError/FileNotFoundError
-    for missing or bad inputs.
+    Raises ConfigError for invalid params (before any work) and InputError for missing or bad
+    inputs; anything else is a bug.
     """
     params = load_params(work / PARAMS_FILE)
     root = tracking.project_root(work)
@@ -111,7 +112,7 @@ def stage_main(
             section=section,
             data_dir=work / data_dir if data_dir else None,
         )
-    except (ConfigError, ValueError, FileNotFoundError) as err:
+    except InputError as err:  # ConfigError is one; any other exception is a bug: traceback
         print(f"{stage}: error: {err}", file=sys.stderr)
         return 2
     if summary is not None:

@@ -79,8 +79,6 @@ def run_tune(args: argparse.Namespace) -> int:
             args.timeout,
             args.heartbeat,
         )
-    except FileNotFoundError as err:
-        raise ValueError(str(err)) from None
     except NoCompletedTrial as err:
         raise CommandFailed(str(err)) from err
     for key, value in summary(result.study).items():
@@ -92,7 +90,7 @@ def run_tune(args: argparse.Namespace) -> int:
 
 def main(argv: list[str] | None = None) -> int:
     """`stages/tune.py`: the same options and behaviour as `drillpinn tune`."""
-    from drillpinn.config import ConfigError
+    from drillpinn.errors import InputError
 
     parser = Parser(prog="stages/tune.py")
     sub = parser.add_subparsers(dest="command", required=True, parser_class=Parser)
@@ -100,7 +98,7 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(["tune", *(sys.argv[1:] if argv is None else argv)])
     try:
         return args.run(args)
-    except (ConfigError, ValueError) as err:
+    except InputError as err:  # ConfigError is one; any other exception is a bug: traceback
         print(f"tune: error: {err}", file=sys.stderr)
         return EXIT_INPUT
     except CommandFailed as err:

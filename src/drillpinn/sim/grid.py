@@ -12,6 +12,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from drillpinn.errors import InputError
 from drillpinn.sim.params import StringParams
 from drillpinn.sim.well import WellProfile
 
@@ -78,9 +79,9 @@ def build_grid(params: StringParams, length: float, well: WellProfile) -> WellGr
     """Discretise a well of measured depth `length` [m] on `well`'s inclination profile."""
     bha_len = params.bha.length
     if not (math.isfinite(length) and length > bha_len):
-        raise ValueError(f"length {length} m must be finite and longer than the BHA ({bha_len} m)")
+        raise InputError(f"length {length} m must be finite and longer than the BHA ({bha_len} m)")
     if length > well.max_depth:
-        raise ValueError(
+        raise InputError(
             f"length {length} m is beyond the survey {well.name!r}, which covers "
             f"0–{well.max_depth:g} m"
         )
@@ -92,7 +93,7 @@ def build_grid(params: StringParams, length: float, well: WellProfile) -> WellGr
     n_pipe = round_half_away(num.n_cells * lp / length)
     n_collar = num.n_cells - n_pipe
     if n_pipe < 2 or n_collar < 2:
-        raise ValueError(
+        raise InputError(
             f"n_cells {num.n_cells} leaves {n_pipe} pipe and {n_collar} collar cells for "
             f"L = {length} m; each section needs at least 2"
         )
@@ -152,7 +153,7 @@ def interpolation_weights(nodes: np.ndarray, depths: np.ndarray) -> tuple[np.nda
     """
     depths = np.asarray(depths, dtype=float)
     if depths.size and (depths.min() < nodes[0] or depths.max() > nodes[-1]):
-        raise ValueError(
+        raise InputError(
             f"requested depths span {depths.min():g}–{depths.max():g} m, outside the string "
             f"0–{nodes[-1]:g} m"
         )

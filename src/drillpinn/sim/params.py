@@ -14,6 +14,8 @@ import math
 from dataclasses import dataclass, field, replace
 from typing import Literal
 
+from drillpinn.errors import InputError
+
 VARIANTS = ("reference", "corrected")
 Variant = Literal["reference", "corrected"]
 
@@ -130,7 +132,7 @@ class ModelOptions:
     def for_variant(cls, variant: str) -> ModelOptions:
         """All quirks kept (`reference`) or all fixed (`corrected`)."""
         if variant not in VARIANTS:
-            raise ValueError(f"unknown variant {variant!r}; allowed: {', '.join(VARIANTS)}")
+            raise InputError(f"unknown variant {variant!r}; allowed: {', '.join(VARIANTS)}")
         if variant == "reference":
             return cls()
         return cls(

@@ -8,6 +8,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from drillpinn.errors import InputError
 from drillpinn.sim import kernel
 from drillpinn.sim.grid import WellGrid, build_grid, interpolation_weights
 from drillpinn.sim.params import StringParams
@@ -56,7 +57,7 @@ def _as_batch(name: str, value: float | np.ndarray, n: int) -> np.ndarray:
     arr = np.broadcast_to(np.asarray(value, dtype=float), (n,)).copy()
     if not np.all(np.isfinite(arr)):
         bad = int(np.argmax(~np.isfinite(arr)))
-        raise ValueError(f"{name} of well {bad} is {arr[bad]}; must be finite")
+        raise InputError(f"{name} of well {bad} is {arr[bad]}; must be finite")
     return arr
 
 
@@ -64,7 +65,7 @@ def steps_for(duration: float, dt_out: float) -> int:
     """Number of outer samples t_0 … t_end for a duration that is a multiple of Δt_out."""
     n = round(duration / dt_out)
     if not math.isclose(n * dt_out, duration, rel_tol=1e-9, abs_tol=1e-12):
-        raise ValueError(f"duration {duration} s must be a multiple of dt_out = {dt_out} s")
+        raise InputError(f"duration {duration} s must be a multiple of dt_out = {dt_out} s")
     return n + 1
 
 
@@ -79,10 +80,10 @@ def validate_wells(lengths, mu_s, mu_k, rpm, duration) -> None:
     ):
         if np.any(arr <= low):
             bad = int(np.argmax(arr <= low))
-            raise ValueError(f"{name} of well {bad} is {arr[bad]}; must be > {low:g}")
+            raise InputError(f"{name} of well {bad} is {arr[bad]}; must be > {low:g}")
     if np.any(mu_k > mu_s):
         bad = int(np.argmax(mu_k > mu_s))
-        raise ValueError(
+        raise InputError(
             f"mu_k {mu_k[bad]} of well {bad} exceeds mu_s {mu_s[bad]}; need mu_k <= mu_s"
         )
 
@@ -134,9 +135,9 @@ def simulate(
     t_field = np.asarray(t_field, dtype=float)
     field_steps = np.rint(t_field / dt_out).astype(np.int64)
     if np.any(np.abs(field_steps * dt_out - t_field) > 1e-9) or np.any(np.diff(field_steps) <= 0):
-        raise ValueError(f"t_field must be increasing multiples of dt_out = {dt_out} s")
+        raise InputError(f"t_field must be increasing multiples of dt_out = {dt_out} s")
     if field_steps.size and (field_steps[0] < 0 or field_steps[-1] >= n_max):
-        raise ValueError(f"t_field must lie in [0, {t[-1]:g}] s")
+        raise InputError(f"t_field must lie in [0, {t[-1]:g}] s")
     if depths is None:
         depths = np.stack([g.x for g in grids])
         x_idx = np.tile(np.arange(grids[0].n_cells - 1), (n, 1))
@@ -151,7 +152,7 @@ def simulate(
     if motor_torque is not None:
         motor_torque = np.asarray(motor_torque, dtype=float).reshape(n, -1)
         if motor_torque.shape[1] < n_max or not np.all(np.isfinite(motor_torque[:, :n_max])):
-            raise ValueError(f"motor_torque must be finite with at least {n_max} samples a well")
+            raise InputError(f"motor_torque must be finite with at least {n_max} samples a well")
 
     wp = np.stack(
         [

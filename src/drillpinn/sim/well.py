@@ -13,6 +13,8 @@ from pathlib import Path
 
 import numpy as np
 
+from drillpinn.errors import InputError
+
 NAMED_WELLS = ("wellB",)
 
 
@@ -34,24 +36,24 @@ class WellProfile:
         md = np.asarray(self.md, dtype=float)
         inc = np.asarray(self.inclination_deg, dtype=float)
         if md.ndim != 1 or md.size < 2 or md.shape != inc.shape:
-            raise ValueError(
+            raise InputError(
                 f"survey {self.name!r}: needs at least 2 stations with one inclination each, "
                 f"got {md.size} depths and {inc.size} inclinations"
             )
         if not (np.all(np.isfinite(md)) and np.all(np.isfinite(inc))):
-            raise ValueError(f"survey {self.name!r}: depths and inclinations must be finite")
+            raise InputError(f"survey {self.name!r}: depths and inclinations must be finite")
         if md[0] != 0.0:
-            raise ValueError(f"survey {self.name!r}: first station must be at MD 0 m, got {md[0]}")
+            raise InputError(f"survey {self.name!r}: first station must be at MD 0 m, got {md[0]}")
         steps = np.diff(md)
         if np.any(steps <= 0):
             bad = int(np.argmax(steps <= 0)) + 1
-            raise ValueError(
+            raise InputError(
                 f"survey {self.name!r}: measured depth must strictly increase; station {bad} "
                 f"({md[bad]} m) follows {md[bad - 1]} m"
             )
         if np.any((inc < 0) | (inc > 180)):
             bad = int(np.argmax((inc < 0) | (inc > 180)))
-            raise ValueError(
+            raise InputError(
                 f"survey {self.name!r}: inclination {inc[bad]} deg at station {bad} is outside "
                 "[0, 180] deg"
             )
@@ -64,7 +66,7 @@ class WellProfile:
         """θ(depth) [rad] by linear interpolation; raises for depths outside [0, max_depth]."""
         depth = np.asarray(depth, dtype=float)
         if depth.size and (depth.min() < 0 or depth.max() > self.max_depth):
-            raise ValueError(
+            raise InputError(
                 f"depth {float(depth.max()):.6g} m is beyond the survey {self.name!r}, which "
                 f"covers 0–{self.max_depth:g} m"
             )
@@ -85,16 +87,16 @@ def read_survey(path: str | Path) -> WellProfile:
 
     path = Path(path)
     if not path.is_file():
-        raise ValueError(f"survey file {str(path)!r} does not exist")
+        raise InputError(f"survey file {str(path)!r} does not exist")
     try:
         table = pd.read_csv(path)
     except Exception as err:  # pandas raises several parser error types
-        raise ValueError(f"survey file {str(path)!r} is not a readable CSV: {err}") from err
+        raise InputError(f"survey file {str(path)!r} is not a readable CSV: {err}") from err
     cols = {c.strip().lower(): c for c in table.columns}
     md_col = next((cols[c] for c in ("md_m", "md", "measured_depth_m") if c in cols), None)
     inc_col = next((cols[c] for c in ("inc_deg", "inclination_deg", "inc") if c in cols), None)
     if md_col is None or inc_col is None:
-        raise ValueError(
+        raise InputError(
             f"survey file {str(path)!r} has columns {list(table.columns)}; expected a depth column "
             "(md_m, md, measured_depth_m) and an inclination column (inc_deg, inclination_deg, inc)"
         )
@@ -102,7 +104,7 @@ def read_survey(path: str | Path) -> WellProfile:
         md = pd.to_numeric(table[md_col], errors="raise").to_numpy(float)
         inc = pd.to_numeric(table[inc_col], errors="raise").to_numpy(float)
     except (ValueError, TypeError) as err:
-        raise ValueError(f"survey file {str(path)!r} has a non-numeric value: {err}") from err
+        raise InputError(f"survey file {str(path)!r} has a non-numeric value: {err}") from err
     return WellProfile(path.stem, tuple(md.tolist()), tuple(inc.tolist()))
 
 
@@ -114,6 +116,6 @@ def resolve_well(well: str | WellProfile) -> WellProfile:
         return wellB()
     if str(well).lower().endswith(".csv"):
         return read_survey(well)
-    raise ValueError(
+    raise InputError(
         f"unknown well {well!r}; allowed: {', '.join(NAMED_WELLS)} or a path to a survey .csv"
     )

@@ -48,6 +48,7 @@ from optuna.trial import FrozenTrial, TrialState
 from drillpinn import io as dio
 from drillpinn import tracking
 from drillpinn.config import Params, TrainConfig
+from drillpinn.errors import InputError
 from drillpinn.paths import TUNING_DIR
 from drillpinn.tuning.sampler import TrialSeededTPESampler
 from drillpinn.tuning.space import OBJECTIVE_KEY, objective, suggest
@@ -128,7 +129,7 @@ def load_study(
     if known is None:
         study.set_user_attr(FINGERPRINT_KEY, fingerprint)
     elif known != fingerprint:
-        raise ValueError(
+        raise InputError(
             f"study {study_name!r} was created for another search space, per-trial budget, "
             f"train section or dataset (fingerprint {known} != {fingerprint}); its values "
             "would not be comparable: choose a new tune.study_name (or --study-name)"
@@ -296,7 +297,7 @@ def run_study(
 
     for directory in (data_dir, split_dir):
         if not Path(directory).is_dir():
-            raise FileNotFoundError(f"{directory} not found; run `dvc repro split` first")
+            raise InputError(f"{directory} not found; run `dvc repro split` first")
     name = study_name or params.tune.study_name
     tracking.configure(uri, root)
     store = open_storage(storage, heartbeat_interval, grace_period, on_stale=close_stale_run)
