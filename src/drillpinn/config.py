@@ -22,7 +22,7 @@ from pydantic import (
 )
 
 from drillpinn.errors import InputError
-from drillpinn.sim.params import ModelOptions, NumericsParams, StringParams
+from drillpinn.sim.params import NumericsParams, StringParams
 from drillpinn.sim.well import NAMED_WELLS
 
 PositiveFloat = Annotated[float, Field(gt=0)]
@@ -98,10 +98,6 @@ class SimulateConfig(Section):
             omega_c=self.omega_c,
             numerics=NumericsParams(n_cells=self.n_cells),
         )
-
-    @property
-    def options(self) -> ModelOptions:
-        return self.string_params().options
 
 
 class SplitConfig(Section):

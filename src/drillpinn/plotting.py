@@ -15,7 +15,6 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from drillpinn.errors import InputError
-from drillpinn.io import write_bytes
 
 if TYPE_CHECKING:
     from matplotlib.figure import Figure
@@ -196,17 +195,11 @@ def figure_estimate(
     return fig
 
 
-def plot_run(path: str | os.PathLike[str], **run: object) -> None:
-    """Draw `figure_run(**run)` and save it atomically to `path` (see `save_figure`)."""
-    check_format(path)
-    save_figure(figure_run(**run), path)  # type: ignore[arg-type]
-
-
 def check_format(path: str | os.PathLike[str]) -> str:
     """The figure format implied by the suffix of `path`.
 
     Raises:
-        ValueError: if the suffix is not one of SAVE_FORMATS.
+        InputError: if the suffix is not one of SAVE_FORMATS.
     """
     fmt = os.path.splitext(os.fspath(path))[1].lstrip(".").lower()
     if fmt not in SAVE_FORMATS:
@@ -222,11 +215,6 @@ def figure_bytes(fig: Figure, path: str | os.PathLike[str]) -> bytes:
     buffer = io.BytesIO()
     fig.savefig(buffer, format=check_format(path), dpi=120)
     return buffer.getvalue()
-
-
-def save_figure(fig: Figure, path: str | os.PathLike[str]) -> None:
-    """Save `fig` atomically; the format follows the suffix of `path`."""
-    write_bytes(path, figure_bytes(fig, path))
 
 
 def _space_time_map(ax, t_field: np.ndarray, x: np.ndarray, values: np.ndarray):

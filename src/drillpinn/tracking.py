@@ -77,6 +77,24 @@ def flatten(d: Mapping[str, Any], prefix: str = "") -> dict[str, Any]:
     return out
 
 
+PARAM_BATCH = 100  # MLflow's limit of params per logging call
+
+
+def log_params(params: Mapping[str, Any], run_id: str | None = None) -> None:
+    """Log a nested mapping as flattened params, in batches of MLflow's limit: into the active
+    run, or with `run_id` into that run through the client (it need not be active)."""
+    import mlflow
+
+    items = list(flatten(params).items())
+    for i in range(0, len(items), PARAM_BATCH):
+        batch = items[i : i + PARAM_BATCH]
+        if run_id is None:
+            mlflow.log_params(dict(batch))
+        else:
+            entities = [mlflow.entities.Param(k, str(v)) for k, v in batch]
+            mlflow.MlflowClient().log_batch(run_id, params=entities)
+
+
 def git_commit(root: str | Path) -> str:
     """HEAD's commit, with `-dirty` when the tree has changes; `unknown` outside git."""
     try:
@@ -132,10 +150,7 @@ def tracked_run(
         run = mlflow.start_run(run_id=run_id, run_name=name, nested=nested, tags=dict(tags or {}))
         try:
             if params:
-                flat = flatten(params)
-                items = list(flat.items())
-                for i in range(0, len(items), 100):  # MLflow's batch limit
-                    mlflow.log_params(dict(items[i : i + 100]))
+                log_params(params)
             yield run
         except BaseException:
             mlflow.end_run(status="FAILED")

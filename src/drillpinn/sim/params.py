@@ -17,7 +17,6 @@ from typing import Literal
 from drillpinn.errors import InputError
 
 VARIANTS = ("reference", "corrected")
-Variant = Literal["reference", "corrected"]
 
 
 @dataclass(frozen=True)

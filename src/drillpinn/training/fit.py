@@ -153,9 +153,7 @@ def _active_run(params: dict[str, Any], tags: dict[str, str]) -> Iterator[Any]:
     run = mlflow.active_run()
     if run is None:
         raise RuntimeError("fit(nested_run=False) needs an active MLflow run")
-    items = list(tracking.flatten(params).items())
-    for i in range(0, len(items), 100):  # MLflow's batch limit
-        mlflow.log_params(dict(items[i : i + 100]))
+    tracking.log_params(params)
     mlflow.set_tags(tags)
     yield run
 

@@ -168,16 +168,9 @@ def _parent_run_id(study: optuna.Study, storage_label: str, params: Params, root
             "git_commit": tracking.git_commit(root),
         },
     )
-    items = list(
-        tracking.flatten(
-            {"tune": params.tune.model_dump(), "train": params.train.model_dump()}
-        ).items()
+    tracking.log_params(
+        {"tune": params.tune.model_dump(), "train": params.train.model_dump()}, mine.info.run_id
     )
-    for i in range(0, len(items), 100):  # MLflow's batch limit
-        client.log_batch(
-            mine.info.run_id,
-            params=[mlflow.entities.Param(k, str(v)) for k, v in items[i : i + 100]],
-        )
     winner = earliest()
     if winner.info.run_id != mine.info.run_id:
         client.delete_run(mine.info.run_id)
