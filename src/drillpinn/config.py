@@ -21,14 +21,15 @@ from pydantic import (
     model_validator,
 )
 
-from drillpinn.sim.params import ModelOptions, NumericsParams, StringParams
+from drillpinn.errors import InputError
+from drillpinn.sim.params import NumericsParams, StringParams
 from drillpinn.sim.well import NAMED_WELLS
 
 PositiveFloat = Annotated[float, Field(gt=0)]
 Fraction = Annotated[float, Field(gt=0, lt=1)]
 
 
-class ConfigError(ValueError):
+class ConfigError(InputError):
     """Invalid parameters; the message names each bad key, its value and what is allowed."""
 
 
@@ -97,10 +98,6 @@ class SimulateConfig(Section):
             omega_c=self.omega_c,
             numerics=NumericsParams(n_cells=self.n_cells),
         )
-
-    @property
-    def options(self) -> ModelOptions:
-        return self.string_params().options
 
 
 class SplitConfig(Section):
