@@ -39,7 +39,8 @@ train:
   w_pde: 0.001         # the raw PDE residual of an untrained field is O(1e3-1e4) (wave fronts
   w_bc: 0.01           # in a 100-s window): small weights keep it from drowning L_L2 and L_D
   balancing: none       # none | relobralo (adaptive weights on top of w_*)
-  physics_to_param_net: true  # do state/physics losses back-propagate into network 1?
+  physics_to_param_net: false # state/physics losses reach network 1? false since the ablation
+                              # (reports/ablation: coupled training cost μ accuracy; paper: true)
   n_data_points: 1024   # label points per well per step
   n_collocation: 1024   # residual points per well per step
   patch_len: 20         # 1 s at 20 Hz -> 101 tokens

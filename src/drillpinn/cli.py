@@ -495,7 +495,7 @@ def _register_ablate(subparsers: argparse._SubParsersAction) -> None:
         "--variants",
         nargs="+",
         metavar="NAME",
-        help="default: all (default, no_physics, detached, param_net_only)",
+        help="default: all (default, no_physics, coupled, detached, param_net_only)",
     )
     p.set_defaults(run=run_ablate)
 

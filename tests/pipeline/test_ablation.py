@@ -59,9 +59,13 @@ def test_ablate_writes_tables_and_reuses_runs(shrunk_params, shrunk_data, tmp_pa
     uri = f"sqlite:///{tmp_path / 'mlflow.db'}"
     tracking.configure(uri, tmp_path)
     out = tmp_path / "ablation"
-    variants = ("default", "param_net_only")
+    asked = ("default", "param_net_only", "coupled", "detached")
     with tracking.tracked_run("ablation"):
-        summary = ablate(shrunk_params, data, split, out, uri, 1, 2, variants, progress=False)
+        summary = ablate(shrunk_params, data, split, out, uri, 1, 2, asked, progress=False)
+    # the variant equal to the default is not trained twice
+    same = "detached" if not shrunk_params.train.physics_to_param_net else "coupled"
+    assert summary["protocol"]["same_as_default"] == [same]
+    variants = tuple(v for v in asked if v != same)
     assert json.loads((out / "ablation.json").read_text()) == summary
     res = summary["results"]
     assert set(res) == set(variants)
@@ -80,5 +84,5 @@ def test_ablate_writes_tables_and_reuses_runs(shrunk_params, shrunk_data, tmp_pa
 
     monkeypatch.setattr(fit_module, "fit", no_training)
     with tracking.tracked_run("ablation again"):
-        again = ablate(shrunk_params, data, split, out, uri, 1, 2, variants, progress=False)
+        again = ablate(shrunk_params, data, split, out, uri, 1, 2, asked, progress=False)
     assert again == summary

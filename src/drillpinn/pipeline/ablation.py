@@ -6,15 +6,19 @@ the validation wells only (the test wells are never read; design.md decision 13)
 
     default          params.yaml as it is
     no_physics       w_pde = w_bc = 0 (data losses only)
-    detached         physics_to_param_net = false: state and physics losses do not reach
-                     network 1, which also detaches M̂ from network 2's input
+    coupled          physics_to_param_net = true: state and physics losses reach network 1
+                     (the paper's training, the default until this ablation)
+    detached         physics_to_param_net = false: they do not, which also detaches M̂ from
+                     network 2's input (the default since this ablation)
     param_net_only   w_data = w_pde = w_bc = 0: network 1 trained on L_L2 alone. Network 2 then
                      gets no gradient and nothing reaches network 1 through it, so the μ
                      estimate is exactly that of the parameter network alone; no field metrics
 
 For every variant: μk, μs relative error and the field relative L2 with 95 % bootstrap
 intervals over the validation wells (per-well errors averaged over the seeds), mean ± std over
-the seeds, and the per-well paired difference against `default` with its interval. Written to
+the seeds, and the per-well paired difference against `default` with its interval. A variant
+whose config equals the default's (`detached` or `coupled`, whichever the default is) is not
+trained again: it is listed in the protocol's `same_as_default`. Written to
 `reports/ablation/ablation.json`, `ablation.md` and `ablation.png`; each run's models stay in
 `reports/ablation/runs/` (git-ignored) and a finished run with the same fingerprint is reused.
 """
@@ -33,6 +37,7 @@ from drillpinn.errors import InputError
 VARIANTS: dict[str, dict[str, Any]] = {
     "default": {},
     "no_physics": {"w_pde": 0.0, "w_bc": 0.0},
+    "coupled": {"physics_to_param_net": True},
     "detached": {"physics_to_param_net": False},
     "param_net_only": {"w_data": 0.0, "w_pde": 0.0, "w_bc": 0.0},
 }
@@ -146,6 +151,14 @@ def ablate(
     set_threads(params.train.num_threads)
     budget = FitBudget(limit_val_batches=2)  # the per-epoch validation is not the score
     per_run: dict[str, list[dict]] = {}
+    default_cfg = variant_config(params.train, "default", params.train.seed, epochs)
+    same = tuple(
+        v
+        for v in variants
+        if v != "default"
+        and variant_config(params.train, v, params.train.seed, epochs) == default_cfg
+    )
+    variants = tuple(v for v in variants if v not in same)
     for name in variants:
         per_run[name] = []
         for seed in range(params.train.seed, params.train.seed + n_seeds):
@@ -181,6 +194,7 @@ def ablate(
             "scored_on": "validation wells",
             "n_val": len(next(iter(per_run.values()))[0]["mu_k_rel_err"]),
             "variants": {k: VARIANTS[k] for k in variants},
+            "same_as_default": list(same),
         },
         "results": summarise(per_run, ev.bootstrap_resamples, ev.bootstrap_seed),
     }
@@ -197,6 +211,20 @@ def _cell(stats: dict) -> str:
     return f"{100 * stats['estimate']:.2f} % [{100 * stats['low']:.2f}, {100 * stats['high']:.2f}]"
 
 
+def _seed_deltas(summary: dict[str, Any], name: str) -> list[str]:
+    """Variant − default per training seed (same seed, same wells), in pp."""
+    out = []
+    for key in MU_KEYS + FIELD_KEYS:
+        mine = summary["results"][name].get(key)
+        base = summary["results"]["default"].get(key)
+        if mine is None or base is None:
+            out.append("–")
+            continue
+        diffs = [100 * (a - b) for a, b in zip(mine["per_seed"], base["per_seed"], strict=True)]
+        out.append(" / ".join(f"{d:+.2f}" for d in diffs) + " pp")
+    return out
+
+
 def ablation_markdown(summary: dict[str, Any]) -> str:
     p = summary["protocol"]
     lines = [
@@ -208,7 +236,10 @@ def ablation_markdown(summary: dict[str, Any]) -> str:
         "(never the test wells). Each cell: the error of the per-well errors averaged over the "
         "seeds, with its 95 % bootstrap interval over wells; below it the mean ± std over "
         "seeds. Δ vs default: per-well paired difference (variant − default) with its 95 % "
-        "interval; 'better'/'worse' only where the interval excludes zero.",
+        "interval; 'better'/'worse' only where the interval excludes zero. That interval is "
+        "over wells for these trained models: it does not contain the spread between "
+        "training seeds, which the 'same-seed Δ' row shows (variant − default, one value per "
+        "seed); a difference whose sign changes between seeds is not established.",
         "",
         "| variant | " + " | ".join(MU_KEYS + FIELD_KEYS) + " |",
         "|---|" + "---|" * (len(MU_KEYS) + len(FIELD_KEYS)),
@@ -235,5 +266,6 @@ def ablation_markdown(summary: dict[str, Any]) -> str:
         lines.append("| over seeds | " + " | ".join(seeds) + " |")
         if name != "default":
             lines.append("| Δ vs default | " + " | ".join(deltas) + " |")
+            lines.append("| same-seed Δ | " + " | ".join(_seed_deltas(summary, name)) + " |")
     lines += ["", "![ablation](ablation.png)", ""]
     return "\n".join(lines)
