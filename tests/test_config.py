@@ -55,6 +55,11 @@ def test_real_params_load():
         ("train", "balancing", "gradnorm", "train.balancing = 'gradnorm'"),
         ("train", "cnn_kernel", 4, "cnn_kernel = 4 must be odd"),
         ("train", "epochs", 0, "train.epochs = 0"),
+        ("train", "num_threads", 0, "train.num_threads = 0"),
+        ("test", "n_wells", 0, "test.n_wells = 0"),
+        ("test", "seed", 2024, "test.seed = 2024 equals simulate.seed"),
+        ("simulate", "n_wells", 2, "gives 0 validation wells"),
+        ("evaluate", "bootstrap_resamples", 10, "evaluate.bootstrap_resamples = 10"),
     ],
 )
 def test_bad_values_name_the_key(raw, section, key, value, expected):
@@ -81,3 +86,23 @@ def test_unknown_and_missing_keys(raw):
 def test_missing_file(tmp_path):
     with pytest.raises(ConfigError, match="not found"):
         load_params(tmp_path / "params.yaml")
+
+
+def test_duplicate_key_is_refused_with_its_line(tmp_path):
+    text = (ROOT / "params.yaml").read_text().replace("  seed: 42\n", "  seed: 42\n  seed: 43\n")
+    assert text.count("seed: 43") == 1
+    path = tmp_path / "params.yaml"
+    path.write_text(text)
+    with pytest.raises(ConfigError) as err:
+        load_params(path)
+    msg = str(err.value)
+    assert "duplicate key 'seed'" in msg and "line" in msg and "\n" not in msg
+
+
+def test_yaml_syntax_error_is_one_line(tmp_path):
+    path = tmp_path / "params.yaml"
+    path.write_text("simulate:\n  seed: [1, 2\n")
+    with pytest.raises(ConfigError) as err:
+        load_params(path)
+    msg = str(err.value)
+    assert msg.startswith(f"{path}: not valid YAML (line") and "\n" not in msg
