@@ -181,6 +181,7 @@ stages:
       - src/drillpinn/pipeline/train.py
       - src/drillpinn/provenance.py
       - src/drillpinn/serving.py
+      - src/drillpinn/shipped/__init__.py
       - src/drillpinn/sim/__init__.py
       - src/drillpinn/sim/grid.py
       - src/drillpinn/sim/kernel.py
@@ -206,6 +207,10 @@ stages:
       - models/dual_pinn/history.csv:
           persist: true
       - models/cnn/history.csv:
+          persist: true
+      - src/drillpinn/shipped/dual_pinn.estimator:
+          # the trained default that ships (design.md decision 18): in git, not in the cache
+          cache: false
           persist: true
   evaluate:
     # timings (latency, wall times) go to reports/timings.json, deliberately not an output:

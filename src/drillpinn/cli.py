@@ -31,6 +31,7 @@ from drillpinn.argtypes import positive_int as _positive_int
 from drillpinn.errors import InputError
 from drillpinn.sim.params import VARIANTS  # pure Python, cheap
 
+DEFAULT_MODEL = "models/dual_pinn.estimator"
 MAX_FIELD_BYTES = 4e9  # fields this large are a typo in --duration or --field-dt, not a plan
 
 
@@ -289,10 +290,11 @@ def _register_estimate(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument(
         "--model",
         "-m",
-        default="models/dual_pinn.estimator",
+        default=DEFAULT_MODEL,
         metavar="FILE|URI",
         help="dual PINN estimator file or MLflow model URI (default: %(default)s, from "
-        "`dvc repro`); pickles and checkpoints are refused",
+        "`dvc repro`, else the trained default shipped with the package); pickles and "
+        "checkpoints are refused",
     )
     p.add_argument("--out", "-o", type=Path, metavar="EST.json", help="write the estimate (JSON)")
     p.add_argument(
@@ -348,7 +350,17 @@ def _estimate(args: argparse.Namespace) -> int:
         uri = tracking.tracking_uri(
             tracking.project_root(Path.cwd()), os.environ.get("MLFLOW_TRACKING_URI")
         )
-    elif not Path(args.model).is_file():
+    elif args.model == DEFAULT_MODEL and not Path(args.model).is_file():
+        from drillpinn.shipped import ESTIMATOR
+
+        if ESTIMATOR.is_file():  # no model of this project: the trained default that ships
+            args.model = str(ESTIMATOR)
+            print(
+                f"no {DEFAULT_MODEL} here: using the trained default shipped with drillpinn "
+                f"({ESTIMATOR})",
+                file=sys.stderr,
+            )
+    if uri is None and not Path(args.model).is_file():
         raise InputError(
             f"model file {args.model!r} does not exist; train one with `dvc repro train` or "
             "pass --model PATH or an MLflow URI such as models:/drillpinn-dual-pinn@latest"

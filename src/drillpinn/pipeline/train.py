@@ -22,6 +22,7 @@ from pathlib import Path
 from drillpinn.config import Params
 from drillpinn.paths import DATA_DIR, MODELS_DIR, SPLIT_DIR, TUNED_FILE
 from drillpinn.pipeline.stage import set_threads, stage_main
+from drillpinn.shipped import PROJECT_PATH as SHIPPED_FILE
 
 
 def run_train(
@@ -34,6 +35,7 @@ def run_train(
     progress: bool = True,
     budget=None,
     tuned_file: Path = TUNED_FILE,
+    shipped_file: Path | None = None,
 ) -> dict[str, float]:
     """Train both estimators (inside the stage's MLflow run); flat `estimator/split/key` dict."""
     from drillpinn.training.fit import fit
@@ -64,7 +66,17 @@ def run_train(
             budget=budget,
             on_trained=exporter(models_dir),
         )
+    if shipped_file is not None:
+        ship(models_dir / "dual_pinn.estimator", shipped_file)
     return {f"{name}/{key}": value for name, m in results.items() for key, value in m.items()}
+
+
+def ship(estimator_file: Path, target: Path) -> None:
+    """Copy the trained dual PINN to the package's shipped default (atomically)."""
+    from drillpinn.io import write_bytes
+
+    target.parent.mkdir(parents=True, exist_ok=True)
+    write_bytes(target, estimator_file.read_bytes())
 
 
 # What `load_from_checkpoint` needs; the rest (optimiser, loops, callbacks with this machine's
@@ -131,6 +143,7 @@ def run(params: Params, work: Path, uri: str, resume: bool = True) -> dict[str, 
         uri,
         resume=resume,
         tuned_file=work / TUNED_FILE,
+        shipped_file=work / SHIPPED_FILE,
     )
 
 
