@@ -1,4 +1,29 @@
 stages:
+  validate:
+    # every params section is checked here first: a refused value stops dvc repro before
+    # any stage removes its outputs (every stage below depends on the stamp)
+    cmd: python stages/validate.py
+    deps:
+      - stages/validate.py
+      - src/drillpinn/__init__.py
+      - src/drillpinn/config.py
+      - src/drillpinn/errors.py
+      - src/drillpinn/io.py
+      - src/drillpinn/paths.py
+      - src/drillpinn/pipeline/__init__.py
+      - src/drillpinn/pipeline/validate.py
+      - src/drillpinn/sim/__init__.py
+      - src/drillpinn/sim/params.py
+      - src/drillpinn/sim/well.py
+    params:
+      - simulate
+      - test
+      - split
+      - train
+      - evaluate
+      - tune
+    outs:
+      - data/params_ok.json
   simulate:
     # train + validation wells
     cmd: python stages/simulate.py
@@ -21,6 +46,7 @@ stages:
       - src/drillpinn/sim/simulate.py
       - src/drillpinn/sim/well.py
       - src/drillpinn/tracking.py
+      - data/params_ok.json
     params:
       - simulate.seed
       - simulate.n_wells
@@ -64,6 +90,7 @@ stages:
       - src/drillpinn/sim/simulate.py
       - src/drillpinn/sim/well.py
       - src/drillpinn/tracking.py
+      - data/params_ok.json
     params:
       - simulate.length_min
       - simulate.length_max
@@ -106,6 +133,7 @@ stages:
       - src/drillpinn/sim/simulate.py
       - src/drillpinn/sim/well.py
       - src/drillpinn/tracking.py
+      - data/params_ok.json
       - data/sim
     params:
       - split.seed
@@ -147,6 +175,7 @@ stages:
       - src/drillpinn/tracking.py
       - src/drillpinn/training
       - src/drillpinn/tuning
+      - data/params_ok.json
       - data/sim
       - data/split
     params:
@@ -190,6 +219,7 @@ stages:
       - src/drillpinn/sim/well.py
       - src/drillpinn/tracking.py
       - src/drillpinn/training
+      - data/params_ok.json
       - data/sim
       - data/split
     params:
@@ -245,6 +275,7 @@ stages:
       - src/drillpinn/sim/simulate.py
       - src/drillpinn/sim/well.py
       - src/drillpinn/tracking.py
+      - data/params_ok.json
       - data/sim
       - data/test
       - data/split

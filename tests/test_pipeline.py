@@ -162,3 +162,20 @@ def test_dvc_repro_on_shrunk_params(tmp_path, repo_root, shrunk_mapping):
     assert "Running stage 'train'" in again and "Running stage 'simulate_test'" not in again
     state = json.loads((proj / "models" / "cnn" / "state.json").read_text())
     assert state["complete"]
+
+    # a refused value stops dvc repro at the validate stage, before any output is removed
+    kept = {p: (proj / p).read_bytes() for p in ("reports/metrics.json", "reports/report.md")}
+    raw["evaluate"]["latency_repeats"] = 0
+    (proj / "params.yaml").write_text(yaml.safe_dump(raw, sort_keys=False))
+    refused = subprocess.run(
+        [str(Path(sys.executable).parent / "dvc"), "repro", "evaluate"],
+        cwd=proj,
+        env=env,
+        capture_output=True,
+        text=True,
+    )
+    assert refused.returncode != 0
+    assert "evaluate.latency_repeats = 0" in refused.stderr + refused.stdout
+    assert "Running stage 'evaluate'" not in refused.stdout
+    assert {p: (proj / p).read_bytes() for p in kept} == kept
+    assert (proj / "reports" / "figures").is_dir() and (proj / "models" / "cnn.ckpt").is_file()
