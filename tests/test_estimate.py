@@ -245,6 +245,7 @@ def _model_files(folder: Path, models: Path) -> dict[str, tuple[Path, str]]:
     torch.save({"state_dict": {}}, folder / "other.ckpt")
     return {
         "missing": (folder / "nope.ckpt", "does not exist; train one with `dvc repro train`"),
+        "directory": (folder, "is a directory; pass its .estimator file"),
         "random": (folder / "random.ckpt", "is not a drillpinn estimator"),
         "empty": (folder / "empty.ckpt", "is not a drillpinn estimator (it is empty)"),
         "text": (folder / "text.ckpt", "is not a drillpinn estimator"),
@@ -253,13 +254,25 @@ def _model_files(folder: Path, models: Path) -> dict[str, tuple[Path, str]]:
     }
 
 
-@pytest.mark.parametrize("case", ["missing", "random", "empty", "text", "other_torch", "lightning"])
+@pytest.mark.parametrize(
+    "case", ["missing", "directory", "random", "empty", "text", "other_torch", "lightning"]
+)
 def test_bad_model_file_is_refused(trained, tmp_path, capsys, case):
     csv = write_csv(tmp_path / "surface.csv", si_columns(trained))
     models = tmp_path / "m"
     models.mkdir()
     model, expected = _model_files(models, trained.models)[case]
     argv = ["estimate", "-i", csv, "-L", 3000, "-m", model, "-o", tmp_path / "e.json"]
+    _refused(argv, capsys, tmp_path, expected)
+
+
+@pytest.mark.parametrize(
+    ("name", "expected"),
+    [("in_dir", "is a directory; pass the CSV file"), ("nope.csv", "does not exist")],
+)
+def test_input_that_is_no_file_is_refused(trained, tmp_path, capsys, name, expected):
+    (tmp_path / "in_dir").mkdir()
+    argv = ["estimate", "-i", tmp_path / name, "-L", 3000, "-m", trained.model]
     _refused(argv, capsys, tmp_path, expected)
 
 

@@ -360,6 +360,11 @@ def _estimate(args: argparse.Namespace) -> int:
                 f"({ESTIMATOR})",
                 file=sys.stderr,
             )
+    if uri is None and Path(args.model).is_dir():
+        raise InputError(
+            f"model {args.model!r} is a directory; pass its .estimator file (e.g. "
+            "models/dual_pinn.estimator)"
+        )
     if uri is None and not Path(args.model).is_file():
         raise InputError(
             f"model file {args.model!r} does not exist; train one with `dvc repro train` or "

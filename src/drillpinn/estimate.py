@@ -91,6 +91,8 @@ def read_surface_csv(path: str | Path) -> SurfaceRecord:
 
     path = Path(path)
     shown = str(path)
+    if path.is_dir():
+        raise InputError(f"input {shown!r} is a directory; pass the CSV file of surface data")
     if not path.is_file():
         raise InputError(f"input file {shown!r} does not exist")
     try:
