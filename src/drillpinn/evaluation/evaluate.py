@@ -39,11 +39,12 @@ from drillpinn.evaluation.regimes import regime_markdown, regime_plot, regime_ta
 from drillpinn.evaluation.report import write_report
 from drillpinn.evaluation.residual import grid_residuals
 from drillpinn.evaluation.uncertainty import (
-    bootstrap_mean,
-    bootstrap_pooled_ratio,
+    PerWell,
+    bootstrap,
     paired_difference,
     per_well_field_terms,
     per_well_mu_errors,
+    per_well_values,
 )
 from drillpinn.io import directory_hash
 from drillpinn.metrics import field_metrics, mu_metrics
@@ -87,7 +88,7 @@ class Wells:
         return np.asarray(getattr(self.ds, name)[self.ids], np.float64)
 
 
-def per_well(wells: Wells, est: Prediction, with_mu: bool) -> dict[str, Any]:
+def per_well(wells: Wells, est: Prediction, with_mu: bool) -> dict[str, PerWell]:
     """Per-well errors: arrays (well,) for means, (sq_err, sq_ref) pairs for pooled L2."""
     out: dict[str, Any] = {}
     if with_mu:
@@ -102,24 +103,8 @@ def per_well(wells: Wells, est: Prediction, with_mu: bool) -> dict[str, Any]:
     return out
 
 
-def intervals(values: dict[str, Any], n_boot: int, seed: int) -> dict[str, dict]:
-    out = {}
-    for key, v in values.items():
-        iv = (
-            bootstrap_pooled_ratio(*v, n_boot=n_boot, seed=seed)
-            if isinstance(v, tuple)
-            else bootstrap_mean(v, n_boot=n_boot, seed=seed)
-        )
-        out[key] = iv.as_dict()
-    return out
-
-
-def _per_well_ratio(v) -> np.ndarray:
-    """A per-well quantity to pair: the well's own relative L2 for (sq_err, sq_ref) pairs."""
-    if not isinstance(v, tuple):
-        return v
-    num, den = v
-    return np.sqrt(num / np.where(den > 0, den, 1.0))
+def intervals(values: dict[str, PerWell], n_boot: int, seed: int) -> dict[str, dict]:
+    return {key: bootstrap(v, n_boot=n_boot, seed=seed).as_dict() for key, v in values.items()}
 
 
 def comparisons(errors: dict[str, dict], n_boot: int, seed: int) -> dict[str, dict]:
@@ -131,8 +116,8 @@ def comparisons(errors: dict[str, dict], n_boot: int, seed: int) -> dict[str, di
         for key in keys:
             if key in errors[a] and key in errors[b]:
                 d = paired_difference(
-                    _per_well_ratio(errors[a][key]),
-                    _per_well_ratio(errors[b][key]),
+                    per_well_values(errors[a][key]),
+                    per_well_values(errors[b][key]),
                     n_boot=n_boot,
                     seed=seed,
                 )

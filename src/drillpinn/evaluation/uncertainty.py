@@ -15,6 +15,10 @@ from dataclasses import asdict, dataclass
 import numpy as np
 
 Seed = int | np.random.Generator
+# One error of one estimator over a set of wells, as evaluate and the ablation hold it: (well,)
+# values whose mean is the error, or a pair ((well,) Σ(ŝ − s)², (well,) Σ s²) pooled into a
+# relative L2.
+PerWell = np.ndarray | tuple[np.ndarray, np.ndarray]
 
 
 @dataclass(frozen=True)
@@ -170,3 +174,25 @@ def paired_difference(
     d = a - b
     idx = _resample_index(len(d), n_boot, seed)
     return _interval(Difference, d.mean(), d[idx].mean(axis=1), len(d), level)
+
+
+def bootstrap(values: PerWell, n_boot: int = 2000, seed: Seed = 0, level: float = 0.95) -> Interval:
+    """`bootstrap_mean` of per-well values, or `bootstrap_pooled_ratio` of a (num, den) pair."""
+    if isinstance(values, tuple):
+        return bootstrap_pooled_ratio(*values, n_boot=n_boot, seed=seed, level=level)
+    return bootstrap_mean(values, n_boot=n_boot, seed=seed, level=level)
+
+
+def point(values: PerWell) -> float:
+    """The error itself: the mean of per-well values, or the pooled ratio of a pair."""
+    if isinstance(values, tuple):
+        return float(_pooled(np.array(values[0].sum()), np.array(values[1].sum())))
+    return float(np.mean(values))
+
+
+def per_well_values(values: PerWell) -> np.ndarray:
+    """(well,) values to pair between estimators: a pair becomes each well's own relative L2."""
+    if not isinstance(values, tuple):
+        return values
+    num, den = values
+    return np.sqrt(num / np.where(den > 0, den, 1.0))

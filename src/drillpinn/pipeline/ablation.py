@@ -52,47 +52,28 @@ def variant_config(base: TrainConfig, name: str, seed: int, epochs: int) -> Trai
     return base.model_copy(update={**VARIANTS[name], "seed": seed, "epochs": epochs})
 
 
-def _per_well(params: Params, data_dir: Path, split_dir: Path, models_dir: Path) -> dict:
-    """Per-well μ relative errors and field terms of one trained dual PINN on the val wells."""
+def _per_well(data_dir: Path, split_dir: Path, models_dir: Path) -> dict:
+    """Per-well errors (evaluate's `per_well`) of one trained dual PINN on the val wells."""
     from drillpinn.data.dataset import read_dataset
     from drillpinn.data.split import read_split
     from drillpinn.estimator import Estimator
+    from drillpinn.evaluation.evaluate import Wells, per_well
     from drillpinn.evaluation.predict import predict_dual
-    from drillpinn.evaluation.uncertainty import per_well_field_terms, per_well_mu_errors
 
     ds = read_dataset(data_dir)
     split, _ = read_split(split_dir)
-    ids = split.val
-    mu_true = ds.manifest.iloc[ids][["mu_k", "mu_s"]].to_numpy()
     dual = Estimator.from_lightning_checkpoint(models_dir / "dual_pinn.ckpt")
-    est = predict_dual(dual, ds, ids, repeats=1)
-    rel = per_well_mu_errors(mu_true, est.mu)
-    out = {"mu_k_rel_err": rel[:, 0], "mu_s_rel_err": rel[:, 1]}
-    for key, name in (("omega_rel_l2", "omega"), ("tau_rel_l2", "tau")):
-        terms = per_well_field_terms(
-            np.asarray(getattr(ds, name)[ids], np.float64), est.__dict__[name]
-        )
-        out[key] = (terms["sq_err"], terms["sq_ref"])
-    return out
-
-
-def _interval(values, n_boot: int, seed: int) -> dict[str, float]:
-    from drillpinn.evaluation.uncertainty import bootstrap_mean, bootstrap_pooled_ratio
-
-    if isinstance(values, tuple):
-        return bootstrap_pooled_ratio(*values, n_boot=n_boot, seed=seed).as_dict()
-    return bootstrap_mean(values, n_boot=n_boot, seed=seed).as_dict()
-
-
-def _value(values) -> float:
-    if isinstance(values, tuple):
-        return float(np.sqrt(values[0].sum() / values[1].sum()))
-    return float(values.mean())
+    return per_well(Wells("val", ds, split.val), predict_dual(dual, ds, split.val, repeats=1), True)
 
 
 def summarise(per_run: dict[str, list[dict]], n_boot: int = 2000, seed: int = 0) -> dict[str, Any]:
     """{variant: {key: {estimate, low, high, n, seed_mean, seed_std, per_seed, vs_default}}}."""
-    from drillpinn.evaluation.uncertainty import paired_difference
+    from drillpinn.evaluation.uncertainty import (
+        bootstrap,
+        paired_difference,
+        per_well_values,
+        point,
+    )
 
     def seed_avg(runs: list[dict], key: str):
         vals = [r[key] for r in runs]
@@ -100,29 +81,22 @@ def summarise(per_run: dict[str, list[dict]], n_boot: int = 2000, seed: int = 0)
             return tuple(np.mean([v[i] for v in vals], axis=0) for i in range(2))
         return np.mean(vals, axis=0)
 
-    def per_well_rel(values):
-        return (
-            np.sqrt(values[0] / np.where(values[1] > 0, values[1], 1.0))
-            if isinstance(values, tuple)
-            else values
-        )
-
     out: dict[str, Any] = {}
     for name, runs in per_run.items():
         keys = MU_KEYS + (() if name in FIELD_FREE else FIELD_KEYS)
         block = {}
         for key in keys:
             avg = seed_avg(runs, key)
-            stats = _interval(avg, n_boot, seed)
-            per_seed = [_value(r[key]) for r in runs]
+            stats = bootstrap(avg, n_boot=n_boot, seed=seed).as_dict()
+            per_seed = [point(r[key]) for r in runs]
             stats.update(
                 seed_mean=float(np.mean(per_seed)),
                 seed_std=float(np.std(per_seed)),
                 per_seed=per_seed,
             )
             if name != "default" and "default" in per_run:
-                base = per_well_rel(seed_avg(per_run["default"], key))
-                diff = paired_difference(per_well_rel(avg), base, n_boot=n_boot, seed=seed)
+                base = per_well_values(seed_avg(per_run["default"], key))
+                diff = paired_difference(per_well_values(avg), base, n_boot=n_boot, seed=seed)
                 stats["vs_default"] = {
                     **diff.as_dict(),
                     "verdict": diff.verdict(name, "default"),
@@ -184,7 +158,7 @@ def ablate(
                         budget=budget,
                         estimators=("dual_pinn",),
                     )
-                per_run[name].append(_per_well(params, data_dir, split_dir, models))
+                per_run[name].append(_per_well(data_dir, split_dir, models))
     ev = params.evaluate
     summary = {
         "protocol": {

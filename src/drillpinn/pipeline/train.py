@@ -38,14 +38,13 @@ def run_train(
     shipped_file: Path | None = None,
 ) -> dict[str, float]:
     """Train both estimators (inside the stage's MLflow run); flat `estimator/split/key` dict."""
-    from drillpinn.training.fit import fit
+    from drillpinn.training.fit import ESTIMATORS, fit, is_trained
 
     cfg = params.train
     if cfg.use_tuned:
         from drillpinn.config import apply_tuned
 
         cfg = apply_tuned(cfg, tuned_file)
-    from drillpinn.training.fit import ESTIMATORS, is_trained
 
     set_threads(cfg.num_threads)
     models_dir.mkdir(parents=True, exist_ok=True)
