@@ -48,7 +48,11 @@ train:
   n_heads: 4
   n_layers: 2
   dim_ff: 128
-  n_modes: 32
+  state_head: local     # local: time-local decoder over a depth basis, exact surface/bit BCs
+                        # (models/local.py); fourier: the paper's global Fourier head
+  n_modes: 32           # fourier head: modes
+  n_basis: 16           # local head: depth basis functions per channel (ω, τ)
+  knots_per_patch: 5    # local head: B-spline time controls per token (1 s / 5 = 0.2 s)
   cnn_channels: [32, 64, 64, 128]
   cnn_kernel: 7
   accelerator: cpu      # cpu | gpu | auto

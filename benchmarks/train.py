@@ -20,9 +20,13 @@ import torch
 
 from drillpinn.config import load_params
 from drillpinn.data.split import Normaliser
+from drillpinn.models.cnn import CNNBaseline
+from drillpinn.models.configs import model_configs
+from drillpinn.models.dual import DualPINN
 from drillpinn.physics.profile import StringProfile
 from drillpinn.sim.well import resolve_well
-from drillpinn.training.module import CNNModule, DualPINNModule, norm_dict
+from drillpinn.training.fit import surface_lift
+from drillpinn.training.module import CNNModule, DualPINNModule
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -61,12 +65,12 @@ def main() -> None:
     if args.threads:
         torch.set_num_threads(args.threads)
     params = load_params(ROOT / "params.yaml")
-    sim, train = params.simulate, params.train.model_dump()
+    sim, cfg = params.simulate, params.train
     seq_len = params.seq_len
     n_t = round(sim.duration / sim.label_dt) + 1
     n_x = sim.label_depths
     n_train = round(sim.n_wells * (1 - params.split.val_fraction))
-    b = train["batch_size"]
+    b = cfg.batch_size
     norm = Normaliser((6.3, 2e4), (1.0, 5e3), 3250.0, 430.0, (0.25, 0.5), (0.12, 0.17), 4.0, 2e4)
     g = torch.Generator().manual_seed(0)
     batch = synthetic_batch(b, seq_len, n_t, n_x, g)
@@ -75,21 +79,24 @@ def main() -> None:
     # Silence Lightning's "no trainer attached" logging: these modules run outside a Trainer.
     DualPINNModule.log_dict = CNNModule.log_dict = lambda *a, **k: None
     CNNModule.log = lambda *a, **k: None
-    dual = DualPINNModule(train, norm_dict(norm), seq_len, sim.duration, t_label)
+    dual_cfg, cnn_cfg = model_configs(
+        cfg, seq_len, surface_lift(norm, sim.string_params(), sim.duration)
+    )
+    dual = DualPINNModule(DualPINN(dual_cfg), cfg, norm, seq_len, sim.duration, t_label)
     lengths = np.linspace(sim.length_min, sim.length_max, b)
     dual.attach_physics(
         StringProfile.from_params(sim.string_params(), lengths, resolve_well(sim.well))
     )
-    cnn = CNNModule(train, norm_dict(norm), seq_len)
+    cnn = CNNModule(CNNBaseline(cnn_cfg), cfg, norm, seq_len)
     t_dual = time_steps(dual, batch, args.steps)
     t_cnn = time_steps(cnn, batch, args.steps)
     steps_epoch = math.ceil(n_train / b)
-    total = train["epochs"] * steps_epoch * (t_dual + t_cnn)
+    total = cfg.epochs * steps_epoch * (t_dual + t_cnn)
     n_par = sum(p.numel() for p in dual.parameters())
     print(
         f"threads: {torch.get_num_threads()}, batch {b}, seq_len {seq_len}, "
-        f"label grid {n_t}x{n_x}, {train['n_data_points']} data + "
-        f"{train['n_collocation']} collocation points per well"
+        f"label grid {n_t}x{n_x}, {cfg.n_data_points} data + "
+        f"{cfg.n_collocation} collocation points per well"
     )
     print(f"dual PINN: {n_par} parameters, {t_dual * 1e3:.1f} ms/step = {1 / t_dual:.2f} steps/s")
     print(
@@ -97,7 +104,7 @@ def main() -> None:
         f"{t_cnn * 1e3:.1f} ms/step = {1 / t_cnn:.2f} steps/s"
     )
     print(
-        f"projected default training ({train['epochs']} epochs x {steps_epoch} steps, both "
+        f"projected default training ({cfg.epochs} epochs x {steps_epoch} steps, both "
         f"estimators, validation excluded): {total / 60:.1f} min"
     )
 

@@ -57,11 +57,21 @@ def test_file_round_trip_is_exact_and_deterministic(shrunk_models, wells, tmp_pa
 
 
 def _old_module(path: pathlib.Path):
+    from drillpinn.config import TrainConfig
+    from drillpinn.data.split import Normaliser
+    from drillpinn.estimator import _network
     from drillpinn.training.module import CNNModule, DualPINNModule
 
-    hp = torch.load(path, map_location="cpu", weights_only=True)["hyper_parameters"]
-    cls = DualPINNModule if "duration" in hp else CNNModule
-    return cls.load_from_checkpoint(path, map_location="cpu").eval()
+    ckpt = torch.load(path, map_location="cpu", weights_only=True)
+    hp = ckpt["hyper_parameters"]
+    network = _network(hp["kind"], hp["network_config"])
+    args = (network, TrainConfig(**hp["train"]), Normaliser.from_dict(hp["norm"]), hp["seq_len"])
+    if hp["kind"] == "dual_pinn":
+        module = DualPINNModule(*args, hp["duration"], hp["t_label"])
+    else:
+        module = CNNModule(*args)
+    module.load_state_dict(ckpt["state_dict"])
+    return module.eval()
 
 
 @torch.no_grad()

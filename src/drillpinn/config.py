@@ -146,7 +146,12 @@ class TrainConfig(Section):
     n_heads: int = Field(ge=1)
     n_layers: int = Field(ge=1)
     dim_ff: int = Field(ge=1)
-    n_modes: int = Field(ge=1)
+    state_head: Literal["local", "fourier"] = Field(
+        description="state network head: local (time-local decoder, exact BCs) | fourier (paper)"
+    )
+    n_modes: int = Field(ge=1, description="Fourier head: modes")
+    n_basis: int = Field(ge=1, description="local head: depth basis functions per channel")
+    knots_per_patch: int = Field(ge=1, description="local head: time controls per token")
     cnn_channels: list[Annotated[int, Field(ge=1)]] = Field(min_length=1)
     cnn_kernel: int = Field(ge=1)
     # hardware / scale-out (design.md decision 11)
@@ -216,6 +221,7 @@ class IntRangeSpace(_Space):
 
     n_layers: IntRange | None = None
     n_modes: IntRange | None = None
+    n_basis: IntRange | None = None
     patch_len: IntRange | None = None
     n_collocation: IntRange | None = None
 
@@ -228,6 +234,9 @@ class ChoiceSpace(_Space):
     n_heads: IntChoices | None = None
     n_layers: IntChoices | None = None
     n_modes: IntChoices | None = None
+    n_basis: IntChoices | None = None
+    knots_per_patch: IntChoices | None = None
+    state_head: Annotated[list[Literal["local", "fourier"]], Field(min_length=1)] | None = None
     patch_len: IntChoices | None = None
     n_collocation: IntChoices | None = None
 

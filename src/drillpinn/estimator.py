@@ -33,11 +33,9 @@ from torch import nn
 
 from drillpinn.data.split import Normaliser
 from drillpinn.errors import InputError
-from drillpinn.models.cnn import CNNBaseline, CNNBaselineConfig
-from drillpinn.models.configs import model_configs
-from drillpinn.models.dual import DualPINN, DualPINNConfig
-from drillpinn.models.parameter import ParameterTransformerConfig
-from drillpinn.models.state import StateTransformerConfig
+from drillpinn.models.cnn import CNNBaseline
+from drillpinn.models.configs import cnn_config_from_dict, dual_config_from_dict
+from drillpinn.models.dual import DualPINN
 from drillpinn.sim.params import BHAParams
 from drillpinn.sim.well import WellProfile, wellB
 
@@ -287,20 +285,7 @@ class Estimator:
     def from_metadata(cls, meta: dict[str, Any]) -> Estimator:
         """An estimator with freshly initialised weights from `metadata()`'s content."""
         kind = meta["kind"]
-        network: nn.Module
-        if kind == "dual_pinn":
-            c = meta["config"]
-            network = DualPINN(
-                DualPINNConfig(
-                    parameter=ParameterTransformerConfig(**c["parameter"]),
-                    state=StateTransformerConfig(**c["state"]),
-                    detach_mu=c["detach_mu"],
-                )
-            )
-        elif kind == "cnn":
-            network = CNNBaseline(CNNBaselineConfig(**meta["config"]))
-        else:
-            raise ValueError(f"unknown estimator kind {kind!r}")
+        network = _network(kind, meta["config"])
         env = meta["envelope"]
         well = env["well"]
         envelope = Envelope(
@@ -332,17 +317,30 @@ class Estimator:
         hp = ckpt.get("hyper_parameters") if isinstance(ckpt, dict) else None
         if not isinstance(hp, dict) or "train" not in hp or "norm" not in hp:
             raise InputError(f"{shown} is not a drillpinn Lightning checkpoint")
+        if "network_config" not in hp:
+            raise InputError(
+                f"{shown} was written by an older drillpinn (no network config recorded); "
+                "retrain it (dvc repro train)"
+            )
         norm = Normaliser.from_dict(hp["norm"])
         seq_len = int(hp["seq_len"])
-        dual_cfg, cnn_cfg = model_configs(hp["train"], seq_len)
-        kind: Kind = "dual_pinn" if "duration" in hp else "cnn"
-        network = DualPINN(dual_cfg) if kind == "dual_pinn" else CNNBaseline(cnn_cfg)
+        kind: Kind = hp["kind"]
+        network = _network(kind, hp["network_config"])
         prefix = "model."
         state = {k[len(prefix) :]: v for k, v in ckpt["state_dict"].items() if k.startswith(prefix)}
         network.load_state_dict(state, strict=True)
         duration = float(hp["duration"]) if "duration" in hp else None
         t_label = tuple(float(t) for t in hp.get("t_label", ()))
         return cls(kind, network, norm, seq_len, duration, t_label, _envelope(hp, norm))
+
+
+def _network(kind: str, config: dict[str, Any]) -> nn.Module:
+    """A freshly initialised network of `kind` from its config as a dict."""
+    if kind == "dual_pinn":
+        return DualPINN(dual_config_from_dict(config))
+    if kind == "cnn":
+        return CNNBaseline(cnn_config_from_dict(config))
+    raise ValueError(f"unknown estimator kind {kind!r}")
 
 
 def _envelope(hp: dict[str, Any], norm: Normaliser) -> Envelope:

@@ -1,8 +1,9 @@
-"""The networks' configs from the `train` section of params.yaml (a plain mapping).
+"""The networks' configs: from the typed `train` section, and back from a saved config.
 
-Both the LightningModules (training) and `Estimator.from_lightning_checkpoint` (inference,
-which reads the section back from a checkpoint's hyper-parameters) build the networks from
-here, so the two cannot disagree on what a key means.
+`model_configs` turns a `TrainConfig` (typed, validated) into the networks' frozen dataclasses;
+the LightningModules are then handed networks built from them, and the `Estimator` stores
+`asdict(network.config)`, which `dual_config_from_dict` / `cnn_config_from_dict` read back. So a
+key means one thing in training and in inference, and no network is built from the raw section.
 """
 
 from __future__ import annotations
@@ -10,31 +11,62 @@ from __future__ import annotations
 from collections.abc import Mapping
 from typing import Any
 
+from drillpinn.config import TrainConfig
 from drillpinn.models.cnn import CNNBaselineConfig
 from drillpinn.models.dual import DualPINNConfig
+from drillpinn.models.local import SurfaceLift
 from drillpinn.models.parameter import ParameterTransformerConfig
 from drillpinn.models.state import StateTransformerConfig
 
 
 def model_configs(
-    train: Mapping[str, Any], seq_len: int
+    train: TrainConfig, seq_len: int, lift: SurfaceLift | None = None
 ) -> tuple[DualPINNConfig, CNNBaselineConfig]:
-    """(dual PINN config, CNN config) for `seq_len` surface samples per window."""
+    """(dual PINN config, CNN config) for `seq_len` surface samples per window.
+
+    Args:
+        train: the validated `train` section.
+        seq_len: surface samples per window.
+        lift: the physical constants of the local state head (required when
+            `train.state_head` is "local"; see `models.local.SurfaceLift`).
+    """
     enc = dict(
         seq_len=seq_len,
-        patch_len=train["patch_len"],
-        d_model=train["d_model"],
-        n_heads=train["n_heads"],
-        n_layers=train["n_layers"],
-        dim_ff=train["dim_ff"],
+        patch_len=train.patch_len,
+        d_model=train.d_model,
+        n_heads=train.n_heads,
+        n_layers=train.n_layers,
+        dim_ff=train.dim_ff,
         n_scalars=1,
+    )
+    state = StateTransformerConfig(
+        **enc,
+        n_modes=train.n_modes,
+        head=train.state_head,
+        n_basis=train.n_basis,
+        knots_per_patch=train.knots_per_patch,
+        lift=lift if train.state_head == "local" else None,
     )
     dual = DualPINNConfig(
         parameter=ParameterTransformerConfig(**enc),
-        state=StateTransformerConfig(**enc, n_modes=train["n_modes"]),
-        detach_mu=not train["physics_to_param_net"],
+        state=state,
+        detach_mu=not train.physics_to_param_net,
     )
     cnn = CNNBaselineConfig(
-        channels=tuple(train["cnn_channels"]), kernel_size=train["cnn_kernel"], n_scalars=1
+        channels=tuple(train.cnn_channels), kernel_size=train.cnn_kernel, n_scalars=1
     )
     return dual, cnn
+
+
+def dual_config_from_dict(config: Mapping[str, Any]) -> DualPINNConfig:
+    """`asdict(DualPINNConfig)` (e.g. from a saved estimator's JSON) → the config."""
+    return DualPINNConfig(
+        parameter=ParameterTransformerConfig(**config["parameter"]),
+        state=StateTransformerConfig(**config["state"]),
+        detach_mu=config["detach_mu"],
+    )
+
+
+def cnn_config_from_dict(config: Mapping[str, Any]) -> CNNBaselineConfig:
+    """`asdict(CNNBaselineConfig)` → the config (JSON's list for the channel tuple)."""
+    return CNNBaselineConfig(**{**config, "channels": tuple(config["channels"])})

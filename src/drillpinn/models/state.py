@@ -16,21 +16,29 @@ Typical use in training::
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import dataclass
+from typing import Literal
 
 from torch import Tensor, nn
 
 from drillpinn.models.encoder import EncoderConfig, SurfaceEncoder
 from drillpinn.models.fourier import FourierHead, StateField
+from drillpinn.models.local import LocalField, LocalHead, SurfaceLift, check_local_sizes
 from drillpinn.models.parameter import N_FRICTION
 from drillpinn.models.validation import require_float, require_int
+
+HEADS = ("fourier", "local")
 
 
 @dataclass(frozen=True)
 class StateTransformerConfig(EncoderConfig):
-    """Sizes of the state transformer: ``EncoderConfig`` fields plus the Fourier head's.
+    """Sizes of the state transformer: ``EncoderConfig`` fields plus its head's.
 
     Attributes:
+        head: "local" (time-local decoder over a depth basis with exact boundary conditions,
+            ``local.py``) or "fourier" (the paper's global Fourier head, ``fourier.py``).
+            Configs saved before the local head existed have no key and mean "fourier".
         n_modes: Fourier modes M (frequencies shared by ω and τ, amplitude and phase per channel).
         coord_hidden: width of the coordinate branch (tanh MLP of (t, x)).
         coord_layers: hidden layers of the coordinate branch.
@@ -45,9 +53,26 @@ class StateTransformerConfig(EncoderConfig):
     coord_layers: int = 2
     max_freq_t: float = 64.0
     max_freq_x: float = 4.0
+    head: Literal["fourier", "local"] = "fourier"
+    n_basis: int = 16
+    knots_per_patch: int = 5
+    trunk_hidden: int = 64
+    trunk_layers: int = 2
+    lift: SurfaceLift | None = None
 
     def __post_init__(self) -> None:
         super().__post_init__()
+        if self.head not in HEADS:
+            raise ValueError(
+                f"StateTransformerConfig.head must be one of {', '.join(HEADS)}, got {self.head!r}"
+            )
+        if isinstance(self.lift, Mapping):  # read back from a saved estimator's JSON
+            object.__setattr__(self, "lift", SurfaceLift(**self.lift))
+        if self.head == "local" and not isinstance(self.lift, SurfaceLift):
+            raise ValueError("StateTransformerConfig.lift is required by the local head")
+        check_local_sizes(
+            self, self.n_basis, self.knots_per_patch, self.trunk_hidden, self.trunk_layers
+        )
         require_int(self, "n_modes", self.n_modes, 1)
         require_int(self, "coord_hidden", self.coord_hidden, 1)
         require_int(self, "coord_layers", self.coord_layers, 1)
@@ -62,6 +87,19 @@ class StateTransformer(nn.Module):
         super().__init__()
         self.config = config
         self.encoder = SurfaceEncoder(config, n_context=N_FRICTION)
+        if config.head == "local":
+            assert config.lift is not None  # __post_init__
+            self.head: nn.Module = LocalHead(
+                d_model=config.d_model,
+                n_basis=config.n_basis,
+                knots_per_patch=config.knots_per_patch,
+                patch_len=config.patch_len,
+                seq_len=config.seq_len,
+                trunk_hidden=config.trunk_hidden,
+                trunk_layers=config.trunk_layers,
+                lift=config.lift,
+            )
+            return
         self.head = FourierHead(
             d_model=config.d_model,
             n_modes=config.n_modes,
@@ -71,7 +109,7 @@ class StateTransformer(nn.Module):
             max_freq_x=config.max_freq_x,
         )
 
-    def encode(self, surface: Tensor, scalars: Tensor, mu_hat: Tensor) -> StateField:
+    def encode(self, surface: Tensor, scalars: Tensor, mu_hat: Tensor) -> StateField | LocalField:
         """Run the encoder once per well.
 
         Args:
@@ -80,9 +118,14 @@ class StateTransformer(nn.Module):
             mu_hat: (batch, 2) normalised (μk, μs) estimate.
 
         Returns:
-            The wells' ``StateField``, to evaluate on any number of coordinates.
+            The wells' field (``StateField`` or ``LocalField``: the same interface), to
+            evaluate on any number of coordinates.
         """
-        latent = self.encoder(surface, scalars, context=mu_hat)[:, 0]  # CLS, (batch, d_model)
+        tokens = self.encoder(surface, scalars, context=mu_hat)
+        if isinstance(self.head, LocalHead):
+            patches = tokens[:, self.encoder.n_special :]  # (batch, n_patches, d_model)
+            return self.head.field(patches, surface, scalars, mu_hat)
+        latent = tokens[:, 0]  # CLS, (batch, d_model)
         return StateField(self.head, self.head.coefficients(latent))
 
     def forward(self, surface: Tensor, scalars: Tensor, mu_hat: Tensor, coords: Tensor) -> Tensor:

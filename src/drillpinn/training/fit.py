@@ -120,20 +120,44 @@ def _resume_path(ckpt_dir: Path, fp: str, resume: bool) -> Path | None:
     return None
 
 
-def build_module(name: str, cfg: dict[str, Any], dm, sim_cfg: SimulateConfig):
-    """The LightningModule of estimator `name` for the data module's dataset."""
+def surface_lift(norm, params, duration: float):
+    """The local state head's physical constants: the normaliser of the training wells, the
+    simulated string's top-drive inertia and BHA length, the window (`models.local.SurfaceLift`).
+    """
+    from drillpinn.models.local import SurfaceLift
+
+    return SurfaceLift(
+        surface_mean=norm.surface_mean,
+        surface_std=norm.surface_std,
+        omega_ref=norm.omega_ref,
+        tau_ref=norm.tau_ref,
+        length_mean=norm.length_mean,
+        length_std=norm.length_std,
+        top_inertia=params.top_drive.inertia,
+        bha_length=params.bha.length,
+        duration=duration,
+    )
+
+
+def build_module(name: str, cfg: TrainConfig, dm, sim_cfg: SimulateConfig):
+    """The LightningModule of estimator `name`, handed its network, for the data module's data."""
+    from drillpinn.models.cnn import CNNBaseline
+    from drillpinn.models.configs import model_configs
+    from drillpinn.models.dual import DualPINN
     from drillpinn.physics.profile import StringProfile
     from drillpinn.sim.well import resolve_well
-    from drillpinn.training.module import CNNModule, DualPINNModule, norm_dict
+    from drillpinn.training.module import CNNModule, DualPINNModule
 
     seq_len = int(dm.train_set.surface.shape[1])
-    norm = norm_dict(dm.norm)
+    params = sim_cfg.string_params()
+    dual_cfg, cnn_cfg = model_configs(cfg, seq_len, surface_lift(dm.norm, params, dm.duration))
     if name == "cnn":
-        return CNNModule(cfg, norm, seq_len)
+        return CNNModule(CNNBaseline(cnn_cfg), cfg, dm.norm, seq_len)
     well = resolve_well(sim_cfg.well)
     module = DualPINNModule(
+        DualPINN(dual_cfg),
         cfg,
-        norm,
+        dm.norm,
         seq_len,
         dm.duration,
         dm.t_label.tolist(),
@@ -141,7 +165,7 @@ def build_module(name: str, cfg: dict[str, Any], dm, sim_cfg: SimulateConfig):
         well={"name": well.name, "md": [*well.md], "inclination_deg": [*well.inclination_deg]},
     )
     lengths = dm.dataset.manifest["length_m"].to_numpy()
-    module.attach_physics(StringProfile.from_params(sim_cfg.string_params(), lengths, well))
+    module.attach_physics(StringProfile.from_params(params, lengths, well))
     return module
 
 
@@ -191,7 +215,7 @@ def fit(
     if not nested_run and len(estimators) != 1:
         raise ValueError(f"nested_run=False needs exactly one estimator, got {estimators}")
     budget = budget or FitBudget()
-    train = cfg.model_dump()
+    logged = cfg.model_dump(mode="json")  # MLflow params; the networks are built from cfg
     dm = WellDataModule(
         data_dir, split_dir, cfg.batch_size, cfg.seed, cfg.num_workers, budget.max_wells
     )
@@ -204,9 +228,9 @@ def fit(
         ckpt_dir = models_dir / name
         resume_from = _resume_path(ckpt_dir, fp, resume)
         pl.seed_everything(cfg.seed, workers=True, verbose=False)
-        module = build_module(name, train, dm, sim_cfg)
+        module = build_module(name, cfg, dm, sim_cfg)
         run_args = (
-            {"train": train},
+            {"train": logged},
             {"estimator": name, "resumed": str(bool(resume_from))},
         )
         with (

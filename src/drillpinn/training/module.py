@@ -19,12 +19,11 @@ from typing import Any
 
 import lightning.pytorch as pl
 import torch
-from torch import Tensor
+from torch import Tensor, nn
 
+from drillpinn.config import TrainConfig
 from drillpinn.data.split import Normaliser
 from drillpinn.metrics import field_errors, mu_metrics, score
-from drillpinn.models.cnn import CNNBaseline
-from drillpinn.models.configs import model_configs
 from drillpinn.models.dual import DualPINN
 from drillpinn.physics.collocation import interpolate_signal, sample_collocation
 from drillpinn.physics.profile import StringProfile
@@ -41,30 +40,52 @@ def _step_generator(seed: int, step: int) -> torch.Generator:
 
 
 class _EstimatorModule(pl.LightningModule):
-    """What both estimators share: optimiser, normaliser, μ metrics, the shared step."""
+    """What both estimators share: optimiser, normaliser, μ metrics, the shared step.
 
-    def __init__(self, train: dict[str, Any], norm: dict[str, Any], seq_len: int):
+    Handed its network (built by the caller from `models.configs.model_configs`) and the typed
+    `train` section. The checkpoint's hyper-parameters record them as plain data (the train
+    section, the normaliser, the network's config dataclass as a dict, `kind`), which is what
+    `Estimator.from_lightning_checkpoint` rebuilds the network from; a checkpoint therefore
+    loads with `torch.load(weights_only=True)`.
+    """
+
+    kind = ""
+
+    def __init__(
+        self,
+        network: nn.Module,
+        train: TrainConfig,
+        norm: Normaliser,
+        seq_len: int,
+        record: dict[str, Any] | None = None,
+    ):
         super().__init__()
-        self.save_hyperparameters()
+        self.model = network
         self.train_cfg = train
-        self.norm = Normaliser(
-            **{k: tuple(v) if isinstance(v, list) else v for k, v in norm.items()}
-        )
+        self.norm = norm
         self.seq_len = seq_len
+        self.save_hyperparameters(
+            {
+                "kind": self.kind,
+                "train": train.model_dump(mode="json"),
+                "norm": asdict(norm),
+                "seq_len": seq_len,
+                "network_config": asdict(network.config),
+                **(record or {}),
+            }
+        )
         self._val: list[dict[str, Tensor]] = []
 
     def configure_optimizers(self):
         cfg = self.train_cfg
-        cls = torch.optim.AdamW if cfg["optimizer"] == "adamw" else torch.optim.Adam
-        opt = cls(self.parameters(), lr=cfg["lr"], weight_decay=cfg["weight_decay"])
-        if cfg.get("lr_schedule", "constant") == "constant":
+        cls = torch.optim.AdamW if cfg.optimizer == "adamw" else torch.optim.Adam
+        opt = cls(self.parameters(), lr=cfg.lr, weight_decay=cfg.weight_decay)
+        if cfg.lr_schedule == "constant":
             return opt
         # The paper gives an *initial* learning rate; a cosine decay to lr/100 over the run
         # (per step) settles the estimates instead of leaving them at a noisy last step.
         steps = max(1, int(self.trainer.estimated_stepping_batches))
-        sched = torch.optim.lr_scheduler.CosineAnnealingLR(
-            opt, T_max=steps, eta_min=cfg["lr"] / 100
-        )
+        sched = torch.optim.lr_scheduler.CosineAnnealingLR(opt, T_max=steps, eta_min=cfg.lr / 100)
         return {"optimizer": opt, "lr_scheduler": {"scheduler": sched, "interval": "step"}}
 
     def predict_mu(self, surface: Tensor, scalars: Tensor) -> Tensor:
@@ -99,30 +120,41 @@ class _EstimatorModule(pl.LightningModule):
 class DualPINNModule(_EstimatorModule):
     """Parameter transformer + state transformer with the physics-informed loss.
 
-    `length_range` ([min, max] trained L [m]) and `well` (the training wells' survey:
-    name, md, inclination_deg) only describe where the model is valid; `drillpinn estimate`
-    reads them from the checkpoint's hyper-parameters (older checkpoints lack them).
+    Args:
+        network: the `DualPINN` to train.
+        train, norm, seq_len: as `_EstimatorModule`.
+        duration: the window T [s]; t_label: the label times [s].
+        length_range: [min, max] trained L [m]; well: the training wells' survey (name, md,
+            inclination_deg). Both only describe where the model is valid; the exported
+            `Estimator` carries them as its envelope.
     """
+
+    kind = "dual_pinn"
 
     def __init__(
         self,
-        train: dict[str, Any],
-        norm: dict[str, Any],
+        network: DualPINN,
+        train: TrainConfig,
+        norm: Normaliser,
         seq_len: int,
         duration: float,
         t_label: list[float],
         length_range: list[float] | None = None,
         well: dict[str, Any] | None = None,
     ):
-        super().__init__(train, norm, seq_len)
-        dual_cfg, _ = model_configs(train, seq_len)
-        self.model = DualPINN(dual_cfg)
+        record = {
+            "duration": duration,
+            "t_label": list(t_label),
+            "length_range": length_range,
+            "well": well,
+        }
+        super().__init__(network, train, norm, seq_len, record)
         self.duration = duration
         self.register_buffer(
             "t_label", torch.tensor(t_label, dtype=torch.float32) / duration, persistent=False
         )
         self.profile: StringProfile | None = None
-        self.balancer = ReLoBRaLo(len(TERMS)) if train["balancing"] == "relobralo" else None
+        self.balancer = ReLoBRaLo(len(TERMS)) if train.balancing == "relobralo" else None
 
     def attach_physics(self, profile: StringProfile) -> None:
         """The physics residuals need every well's string profile (indexed by well id)."""
@@ -149,16 +181,16 @@ class DualPINNModule(_EstimatorModule):
         cfg = self.train_cfg
         out = self.model(batch["surface"], batch["scalars"])
         losses = {"l2": torch.mean((out.mu_hat - batch["mu"]) ** 2)}
-        coords, target = self._label_points(batch["state"], cfg["n_data_points"], g)
+        coords, target = self._label_points(batch["state"], cfg.n_data_points, g)
         losses["data"] = torch.mean((out.state(coords) - target) ** 2)
-        if self.profile is None or (cfg["w_pde"] == 0 and cfg["w_bc"] == 0):
+        if self.profile is None or (cfg.w_pde == 0 and cfg.w_bc == 0):
             zero = losses["l2"].new_zeros(())
             losses.update(pde=zero, bc=zero)
             return losses
         profile = self.profile.select(batch["well"].cpu()).to(device=self.device)
         scales = self._scales(profile)
-        mu_hat = out.mu_hat if cfg["physics_to_param_net"] else out.mu_hat.detach()
-        col = sample_collocation(len(batch["well"]), cfg["n_collocation"], g)
+        mu_hat = out.mu_hat if cfg.physics_to_param_net else out.mu_hat.detach()
+        col = sample_collocation(len(batch["well"]), cfg.n_collocation, g)
         col_int, col_top, col_bit = (c.to(self.device) for c in (col.interior, col.top, col.bit))
         v, d_t, d_x = out.state.with_derivatives(col_int)
         v_top, dt_top, _ = out.state.with_derivatives(col_top)
@@ -179,10 +211,10 @@ class DualPINNModule(_EstimatorModule):
         return losses
 
     def _shared_step(self, batch: dict[str, Tensor], split: str) -> Tensor:
-        g = _step_generator(self.train_cfg["seed"], self.global_step)
+        g = _step_generator(self.train_cfg.seed, self.global_step)
         losses = self._losses(batch, g)
         cfg = self.train_cfg
-        weights = torch.tensor([cfg[f"w_{t}"] for t in TERMS])
+        weights = torch.tensor([getattr(cfg, f"w_{t}") for t in TERMS])
         if self.balancer is not None and split == "train":
             stacked = torch.stack([losses[t].detach() for t in TERMS])
             weights = weights * self.balancer.update(stacked, g)
@@ -228,10 +260,7 @@ class DualPINNModule(_EstimatorModule):
 class CNNModule(_EstimatorModule):
     """The CNN baseline: (μk, μs) from the same inputs, L2 loss on normalised μ."""
 
-    def __init__(self, train: dict[str, Any], norm: dict[str, Any], seq_len: int):
-        super().__init__(train, norm, seq_len)
-        _, cnn_cfg = model_configs(train, seq_len)
-        self.model = CNNBaseline(cnn_cfg)
+    kind = "cnn"
 
     def predict_mu(self, surface: Tensor, scalars: Tensor) -> Tensor:
         return self.norm.mu_inverse(self.model(surface, scalars))
@@ -251,7 +280,3 @@ class CNNModule(_EstimatorModule):
                 }
             )
         return loss
-
-
-def norm_dict(norm: Normaliser) -> dict[str, Any]:
-    return asdict(norm)
