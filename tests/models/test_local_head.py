@@ -1,0 +1,132 @@
+"""The time-local state head: exact boundary conditions, exact derivatives, the BHA kink."""
+
+import math
+
+import pytest
+import torch
+
+from drillpinn.models import StateTransformer, StateTransformerConfig
+from drillpinn.models.local import LocalField, SurfaceLift, bspline_weights
+
+SEQ_LEN, PATCH = 50, 8
+MEAN, STD = (5.0, 8000.0), (2.0, 4000.0)
+LIFT = SurfaceLift(MEAN, STD, 6.0, 9000.0, 3250.0, 430.0, 2900.0, 230.0, 4.9)
+CONFIG = dict(
+    seq_len=SEQ_LEN, patch_len=PATCH, d_model=16, n_heads=2, n_layers=1, dim_ff=32, n_scalars=1
+)
+
+
+def _field(dtype=torch.float64, batch=3, scale=0.3) -> tuple[LocalField, torch.Tensor]:
+    """A local field of a randomly initialised head (weights large enough to matter)."""
+    cfg = StateTransformerConfig(
+        **CONFIG, head="local", lift=LIFT, n_basis=4, knots_per_patch=3, trunk_hidden=8
+    )
+    net = StateTransformer(cfg).to(dtype)
+    for p in net.parameters():
+        torch.nn.init.normal_(p, std=scale)
+    surface = torch.randn(batch, SEQ_LEN, 2, dtype=dtype)
+    scalars = torch.randn(batch, 1, dtype=dtype)
+    mu = torch.randn(batch, 2, dtype=dtype)
+    return net.encode(surface, scalars, mu), surface
+
+
+def _physical(surface: torch.Tensor) -> torch.Tensor:
+    return surface * surface.new_tensor(STD) + surface.new_tensor(MEAN)
+
+
+def test_bspline_weights_are_a_partition_of_unity_with_exact_derivatives():
+    u = torch.linspace(0.01, 7.9, 97, dtype=torch.float64, requires_grad=True)
+    _, w, dw = bspline_weights(u)
+    torch.testing.assert_close(w.sum(-1), torch.ones_like(u))
+    assert float(w.min()) >= 0
+    for i in range(4):
+        (g,) = torch.autograd.grad(w[:, i].sum(), u, retain_graph=True)
+        torch.testing.assert_close(g, dw[:, i])
+
+
+def test_surface_speed_is_the_measured_one_and_the_bit_is_free():
+    field, surface = _field()
+    t = torch.linspace(0, 1, SEQ_LEN, dtype=torch.float64)  # the sample times
+    x = torch.linspace(0, 1, 9, dtype=torch.float64)
+    grid = field.on_grid(t, x)  # (batch, time, depth, 2)
+    omega_td = _physical(surface)[..., 0]
+    torch.testing.assert_close(grid[:, :, 0, 0] * LIFT.omega_ref, omega_td)
+    assert float(grid[:, :, -1, 1].abs().max()) == 0.0
+    assert float(grid[:, :, 1:, 0].sub(grid[:, :, :1, 0]).abs().max()) > 1e-2  # ω varies in x
+
+
+def test_surface_torque_is_what_the_top_drive_transmits():
+    """τ(t, 0) = τ_m − J_TD dω_TD/dt, the top drive's equation of motion solved for τ(t, 0)."""
+    field, surface = _field()
+    phys = _physical(surface)
+    dt = LIFT.duration / (SEQ_LEN - 1)
+    expected = phys[..., 1] - LIFT.top_inertia * torch.gradient(phys[..., 0], spacing=dt, dim=1)[0]
+    t = torch.linspace(0, 1, SEQ_LEN, dtype=torch.float64)
+    tau_top = field.on_grid(t, torch.zeros(1, dtype=torch.float64))[:, :, 0, 1] * LIFT.tau_ref
+    torch.testing.assert_close(tau_top, expected)
+
+
+def test_derivatives_match_autograd():
+    field, _ = _field()
+    coords = torch.rand(3, 40, 2, dtype=torch.float64, requires_grad=True)
+    values, d_dt, d_dx = field.with_derivatives(coords)
+    torch.testing.assert_close(field(coords), values)
+    for c in range(2):
+        (g,) = torch.autograd.grad(values[..., c].sum(), coords, retain_graph=True)
+        torch.testing.assert_close(g[..., 0], d_dt[..., c])
+        torch.testing.assert_close(g[..., 1], d_dx[..., c])
+
+
+def test_grid_equals_pointwise_evaluation():
+    field, _ = _field(batch=2)
+    t = torch.linspace(0, 1, 11, dtype=torch.float64)
+    x = torch.linspace(0, 1, 7, dtype=torch.float64)
+    tt, xx = torch.meshgrid(t, x, indexing="ij")
+    points = torch.stack([tt.flatten(), xx.flatten()], dim=-1)[None]
+    torch.testing.assert_close(field(points).reshape(2, 11, 7, 2), field.on_grid(t, x))
+
+
+def test_depth_derivative_jumps_at_the_bha_but_the_field_is_continuous():
+    field, _ = _field(batch=1)
+    x_bha = float(field.x_bha[0])
+    eps = 1e-7
+    coords = torch.tensor([[[0.5, x_bha - eps], [0.5, x_bha + eps]]], dtype=torch.float64)
+    values, _, d_dx = field.with_derivatives(coords)
+    assert float((values[0, 0] - values[0, 1]).abs().max()) < 1e-4
+    assert float((d_dx[0, 0] - d_dx[0, 1]).abs().max()) > 1e-3
+
+
+def test_the_state_at_t_depends_on_the_tokens_around_t_only():
+    """Controls are local: changing the last second of the window leaves the head's share of
+    the field at the start untouched once attention is taken out (one patch token per control
+    group), which is what makes a stuck spell at t independent of a slip 50 s later."""
+    field, _ = _field(batch=1)
+    t = torch.tensor([[0.05, 0.95]], dtype=torch.float64)
+    c, _ = field._coefficients(t)
+    controls = field.controls.clone()
+    field.controls = controls.clone()
+    field.controls[:, -3:] += 1.0  # the last token's controls
+    c2, _ = field._coefficients(t)
+    torch.testing.assert_close(c[:, 0], c2[:, 0])
+    assert not torch.allclose(c[:, 1], c2[:, 1])
+
+
+def test_local_head_needs_its_lift_and_old_configs_mean_fourier():
+    with pytest.raises(ValueError, match="lift is required"):
+        StateTransformerConfig(**CONFIG, head="local")
+    with pytest.raises(ValueError, match="head must be one of"):
+        StateTransformerConfig(**CONFIG, head="spline")
+    assert StateTransformerConfig(**CONFIG).head == "fourier"
+    from dataclasses import asdict
+
+    cfg = StateTransformerConfig(**CONFIG, head="local", lift=LIFT)
+    again = StateTransformerConfig(**asdict(cfg))  # the saved estimator's JSON, read back
+    assert again == cfg and isinstance(again.lift, SurfaceLift)
+
+
+def test_bad_lift_values_name_the_field():
+    with pytest.raises(ValueError, match=r"SurfaceLift\.top_inertia"):
+        SurfaceLift(MEAN, STD, 6.0, 9000.0, 3250.0, 430.0, -1.0, 230.0, 4.9)
+    with pytest.raises(ValueError, match="surface_std"):
+        SurfaceLift(MEAN, (0.0, 1.0), 6.0, 9000.0, 3250.0, 430.0, 2900.0, 230.0, 4.9)
+    assert math.isclose(LIFT.duration, 4.9)
