@@ -65,7 +65,8 @@ def main() -> None:
     if args.threads:
         torch.set_num_threads(args.threads)
     params = load_params(ROOT / "params.yaml")
-    sim, cfg = params.simulate, params.train
+    # a step costs the same under any schedule; a cosine schedule needs a Trainer's step count
+    sim, cfg = params.simulate, params.train.model_copy(update={"lr_schedule": "constant"})
     seq_len = params.seq_len
     n_t = round(sim.duration / sim.label_dt) + 1
     n_x = sim.label_depths
