@@ -59,7 +59,7 @@ train:
   log_every_n_steps: 1
   use_tuned: false      # true: train with reports/tuning/best_params.yaml on top of these
 evaluate:
-  n_example_wells: 3    # validation wells drawn as space-time maps (stuck and free ones)
+  n_example_wells: 3    # test wells drawn as maps, one per role (<= 3): sticks hard, settles, in between
   latency_repeats: 20   # latency = median of this many single-well runs
   bootstrap_resamples: 2000  # 95 % percentile intervals over wells
   bootstrap_seed: 0

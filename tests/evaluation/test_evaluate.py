@@ -9,6 +9,7 @@ import pytest
 
 from drillpinn.data.dataset import read_dataset
 from drillpinn.data.split import read_split
+from drillpinn.evaluation import driller
 from drillpinn.evaluation.evaluate import evaluate
 from drillpinn.evaluation.predict import feasible_mu, predict_model_based
 
@@ -31,6 +32,8 @@ FULL_KEYS = {
     "torque_drag": ("mu_k_rel_err", "mu_s_rel_err"),
     "model_based": ("omega_mae", "tau_mae", "omega_rel_l2", "tau_rel_l2", "pde_residual"),
 }
+FIELD_ESTIMATORS = ("dual_pinn", "model_based", "model_based_cnn", "model_based_torque_drag")
+ESTIMATORS = {"dual_pinn", "cnn", "torque_drag", *FIELD_ESTIMATORS}
 
 
 def test_model_based_with_true_mu_reproduces_the_labels(shrunk_params, shrunk_data):
@@ -66,7 +69,7 @@ def test_evaluate_writes_every_key_and_figure(
     n = {"val": 2, "test": shrunk_params.test.n_wells}
     for split_name in ("val", "test"):
         block = metrics[split_name]
-        assert set(block) == {"dual_pinn", "cnn", "torque_drag", "model_based", "model_based_cnn"}
+        assert set(block) == ESTIMATORS
         for values in block.values():  # headline: μk, μs, field, n only
             assert values["n_wells"] == n[split_name]
             assert set(values) <= {
@@ -74,9 +77,14 @@ def test_evaluate_writes_every_key_and_figure(
                 "mu_s_rel_err",
                 "omega_rel_l2",
                 "tau_rel_l2",
+                *driller.ERROR_KEYS,
                 "n_wells",
             }
+        for name in FIELD_ESTIMATORS:  # what a driller reads, for every estimate of a field
+            for key in driller.ERROR_KEYS:
+                assert np.isfinite(block[name][key]) and block[name][key] >= 0, (name, key)
     assert "omega_rel_l2" not in metrics["test"]["cnn"]
+    assert "bit_rpm_mae" not in metrics["test"]["torque_drag"]
     assert "mu_k_rel_err" not in metrics["test"]["model_based"]
 
     full = json.loads((reports / "metrics_full.json").read_text())
@@ -93,6 +101,25 @@ def test_evaluate_writes_every_key_and_figure(
         assert diff["low"] <= diff["estimate"] <= diff["high"]
         assert diff["verdict"] in {"dual_pinn better", "cnn better", "no significant difference"}
         assert full["truth"][split_name]["pde_residual"] > 0
+        for name in FIELD_ESTIMATORS:
+            for key in driller.ERROR_KEYS:
+                iv = full[split_name][name]["intervals"][key]
+                assert iv["low"] <= iv["estimate"] <= iv["high"] and iv["n"] == n[split_name]
+                assert iv["estimate"] == pytest.approx(full[split_name][name][key])
+        truth = full["truth"][split_name]
+        assert 0 <= truth["stuck_fraction"] <= 1 and truth["peak_torque_Nm"] > 0
+    # the truth's stuck fraction is the manifest's
+    man = read_dataset(shrunk_test_set).manifest
+    assert full["truth"]["test"]["stuck_fraction"] == pytest.approx(
+        man["bit_stuck_fraction"].mean()
+    )
+    wells = full["example_wells"]
+    assert set(wells) == set(list(driller.ROLES)[: shrunk_params.evaluate.n_example_wells])
+    assert len({w["well_id"] for w in wells.values()}) == len(wells)
+    assert wells["sticks"]["bit_stuck_fraction"] == pytest.approx(man["bit_stuck_fraction"].max())
+    for name in FIELD_ESTIMATORS:
+        for key in ("settling_omega_rel_l2", "settling_tau_rel_l2"):
+            assert np.isfinite(full["test"][name][key]), (name, key)
     assert len(full["torque_drag_calibration"]) > 0
 
     timings = json.loads((reports / "timings.json").read_text())
@@ -106,12 +133,17 @@ def test_evaluate_writes_every_key_and_figure(
         "training_curves.png",
         "regimes.png",
         "intervals.png",
+        "bit_speed.png",
     } <= set(figures)
-    assert sum(f.startswith("state_test_well_") for f in figures) >= 1
+    maps = {f"state_test_well_{w['well_id']}.png" for w in wells.values()}
+    assert maps == {f for f in figures if f.startswith("state_test_well_")}
     for f in figures:
         assert (reports / "figures" / f).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     report = (reports / "report.md").read_text()
     assert "| μk mean relative error |" in report and "2.30 %" in report
+    assert "| bit speed MAE after start-up [RPM] |" in report
+    assert "| peak torque along the string, rel. error |" in report
+    assert "## What a driller reads (test wells)" in report and "settling well" in report
     assert "## Test wells (the claims)" in report and "latency" not in report.split("timings")[1]
     regimes = (reports / "regimes.md").read_text()
     assert "stuck_fraction" in regimes and "friction_ratio" in regimes

@@ -1,8 +1,8 @@
 """The evaluate stage: every estimator on the validation and the held-out test wells.
 
 Writes into `reports/`:
-    metrics.json       headline figures per split and estimator (μk, μs, field, n_wells): what
-                       `dvc metrics show/diff` prints
+    metrics.json       headline figures per split and estimator (μk, μs, field, what a driller
+                       reads, n_wells): what `dvc metrics show/diff` prints
     metrics_full.json  every metric with its 95 % bootstrap interval over wells, the paired
                        differences between estimators, the engineer's calibration
     regimes.md         errors by quartile of stuck fraction and of friction ratio (test wells)
@@ -28,7 +28,7 @@ from drillpinn import io as dio
 from drillpinn.config import Params
 from drillpinn.data.dataset import Dataset, read_dataset
 from drillpinn.data.split import read_split
-from drillpinn.evaluation import plots
+from drillpinn.evaluation import driller, plots
 from drillpinn.evaluation.predict import (
     Prediction,
     predict_cnn,
@@ -45,12 +45,13 @@ from drillpinn.evaluation.uncertainty import (
     per_well_field_terms,
     per_well_mu_errors,
     per_well_values,
+    point,
 )
 from drillpinn.io import directory_hash
 from drillpinn.metrics import field_metrics, mu_metrics
 
 SPLITS = ("val", "test")
-HEADLINE = ("mu_k_rel_err", "mu_s_rel_err", "omega_rel_l2", "tau_rel_l2")
+HEADLINE = ("mu_k_rel_err", "mu_s_rel_err", "omega_rel_l2", "tau_rel_l2", *driller.ERROR_KEYS)
 # estimator -> whether its μ is its own (the model-based rows borrow a network's μ)
 OWN_MU = {
     "dual_pinn": True,
@@ -58,7 +59,16 @@ OWN_MU = {
     "torque_drag": True,
     "model_based": False,
     "model_based_cnn": False,
+    "model_based_torque_drag": False,
 }
+# model-based estimator -> the estimator whose μ it re-simulates with
+MODEL_BASED = {
+    "model_based": "dual_pinn",
+    "model_based_cnn": "cnn",
+    "model_based_torque_drag": "torque_drag",
+}
+# label in the space-time maps -> dual-PINN estimator drawn (one column pair each)
+STATE_MAPS = {"dual PINN": "dual_pinn"}
 # (a, b, keys): per-well paired differences a − b reported for each split
 COMPARISONS = (
     ("dual_pinn", "cnn", ("mu_k_rel_err", "mu_s_rel_err")),
@@ -87,6 +97,16 @@ class Wells:
     def field(self, name: str) -> np.ndarray:
         return np.asarray(getattr(self.ds, name)[self.ids], np.float64)
 
+    @property
+    def t(self) -> np.ndarray:
+        """(label_time,) [s]."""
+        return np.asarray(self.ds.t_label, np.float64)
+
+    @property
+    def omega_c(self) -> float:
+        """The stick threshold [rad/s] the wells were simulated (and their manifest counts) with."""
+        return float(self.ds.meta["config"]["omega_c"])
+
 
 def per_well(wells: Wells, est: Prediction, with_mu: bool) -> dict[str, PerWell]:
     """Per-well errors: arrays (well,) for means, (sq_err, sq_ref) pairs for pooled L2."""
@@ -100,6 +120,8 @@ def per_well(wells: Wells, est: Prediction, with_mu: bool) -> dict[str, PerWell]
             for part in ("", "_surface", "_bit"):
                 out[f"{name}_rel_l2{part}"] = (t[f"sq_err{part}"], t[f"sq_ref{part}"])
             out[f"{name}_mae"] = t["abs_err_mean"]
+        truth = (wells.field("omega"), wells.field("tau"))
+        out.update(driller.per_well_errors(truth, (est.omega, est.tau), wells.t, wells.omega_c))
     return out
 
 
@@ -171,7 +193,7 @@ def run_estimators(params: Params, wells: Wells, dual, cnn, engineer) -> dict[st
     est["torque_drag"] = Prediction(
         engineer.estimate(wells.ds, wells.ids, params.simulate), None, None, float("nan")
     )
-    for name, source in (("model_based", "dual_pinn"), ("model_based_cnn", "cnn")):
+    for name, source in MODEL_BASED.items():
         est[name] = predict_model_based(params.simulate, wells.ds, wells.ids, est[source].mu)
     return est
 
@@ -185,9 +207,10 @@ def _latencies(estimates: dict[str, Prediction]) -> dict[str, dict[str, float]]:
         if e.latency_field_ms is not None:
             block["latency_field_ms"] = e.latency_field_ms
         out[name] = block
-    for name, source in (("model_based", "dual_pinn"), ("model_based_cnn", "cnn")):
-        # μ comes from the network: its latency is part of the model-based estimate's
-        out[name]["latency_field_ms"] += out[source]["latency_ms"]
+    for name, source in MODEL_BASED.items():
+        # μ comes from the network: its latency is part of the model-based estimate's (the
+        # torque-and-drag formula is not timed)
+        out[name]["latency_field_ms"] += out[source].get("latency_ms", 0.0)
     return out
 
 
@@ -239,6 +262,7 @@ def evaluate(
         headline[name] = {}
         for e, est in estimates.items():
             block = _point_metrics(wells, est, OWN_MU[e], residual)
+            block |= {k: point(errors[e][k]) for k in driller.ERROR_KEYS if k in errors[e]}
             full[name][e] = {
                 **block,
                 "n_wells": len(wells.ids),
@@ -252,6 +276,7 @@ def evaluate(
         full["truth"][name] = {
             "pde_residual": float(r_true["pde"].mean()),
             "bc_residual": float(r_true["bc"].mean()),
+            **_driller_truth(wells),
         }
         timings["latency_ms"][name] = _latencies(estimates)
         errors_by_split[name], estimates_by_split[name] = errors, estimates
@@ -262,8 +287,12 @@ def evaluate(
     figures.mkdir(parents=True, exist_ok=True)
     plots.save(regime_plot(regimes), figures / "regimes.png")
     plots.save(plots.estimator_intervals(_interval_view(full)), figures / "intervals.png")
+    picks = pick_example_wells(splits["test"], cfg.n_example_wells)
+    full["example_wells"] = example_well_block(
+        splits["test"], estimates_by_split["test"], picks, full["test"]
+    )
     state_figures = _figures(
-        params, splits["test"], estimates_by_split["test"], full, models_dir, figures
+        params, splits["test"], estimates_by_split["test"], full, picks, models_dir, figures
     )
     _write_estimates_csv(splits["test"], estimates_by_split["test"], reports_dir)
 
@@ -321,7 +350,54 @@ def _regimes_doc(regimes: pd.DataFrame) -> str:
     )
 
 
-def _figures(params, wells: Wells, estimates, full, models_dir: Path, figures: Path) -> list[str]:
+def _driller_truth(wells: Wells) -> dict[str, float]:
+    """Means over the wells of the true driller's quantities: the scale of their errors."""
+    omega, t = wells.field("omega"), wells.t
+    return {
+        "stuck_fraction": float(driller.stuck_fraction(omega, t, wells.omega_c).mean()),
+        "severity_index": float(driller.severity_index(omega, t, wells.omega_c).mean()),
+        "peak_torque_Nm": float(driller.peak_torque(wells.field("tau")).mean()),
+    }
+
+
+def pick_example_wells(wells: Wells, n: int) -> dict[str, int]:
+    """Role -> position (into wells.ids) of the wells drawn as maps (`driller.example_wells`)."""
+    variation = driller.bit_speed_variation(wells.field("omega"), wells.t)
+    return driller.example_wells(wells.manifest["bit_stuck_fraction"].to_numpy(), variation, n)
+
+
+def example_well_block(
+    wells: Wells, estimates: dict[str, Prediction], picks: dict[str, int], split_block: dict
+) -> dict[str, dict]:
+    """metrics_full.json's `example_wells`; adds the settling well's field error over its last
+    `driller.SETTLE_S` seconds (`settling_omega_rel_l2`, `settling_tau_rel_l2`) to the block of
+    every estimator with a field in `split_block`."""
+    variation = driller.bit_speed_variation(wells.field("omega"), wells.t)
+    out = {}
+    for role, p in picks.items():
+        row = wells.manifest.iloc[p]
+        out[role] = {
+            "well_id": int(row.well_id),
+            "bit_stuck_fraction": float(row.bit_stuck_fraction),
+            "bit_rpm_variation_last_s": float(variation[p]),
+            "last_s": driller.SETTLE_S,
+        }
+    if "settles" in picks:
+        p = picks["settles"]
+        for e, est in estimates.items():
+            if est.omega is None:
+                continue
+            for name in ("omega", "tau"):
+                err = driller.rel_l2_last(
+                    wells.field(name)[p : p + 1], getattr(est, name)[p : p + 1], wells.t
+                )
+                split_block[e][f"settling_{name}_rel_l2"] = float(err[0])
+    return out
+
+
+def _figures(
+    params, wells: Wells, estimates, full, picks: dict[str, int], models_dir: Path, figures: Path
+) -> list[str]:
     man = wells.manifest
     mu_true = wells.mu_true
     test_full = full["test"]
@@ -333,31 +409,33 @@ def _figures(params, wells: Wells, estimates, full, models_dir: Path, figures: P
         ),
         figures / "mu_scatter.png",
     )
-    stuck = man["bit_stuck_fraction"].to_numpy() > 0
-    picks = example_wells(wells.ids, stuck, params.evaluate.n_example_wells)
-    t_label = np.asarray(wells.ds.t_label)
+    t_label = wells.t
     x_label = np.asarray(wells.ds.x_label[wells.ids])
     tau_m = np.asarray(wells.ds.tau_m_full[wells.ids])
     truth = {"omega": wells.field("omega"), "tau": wells.field("tau")}
-    series, names = [], []
-    for p in picks:
+    series, speeds, names = [], [], []
+    for role, p in picks.items():
         row = man.iloc[p]
         title = (
-            f"test well {int(row.well_id)}: L = {row.length_m:.0f} m, "
+            f"test well {int(row.well_id)} ({driller.ROLES[role]}): L = {row.length_m:.0f} m, "
             f"μs = {row.mu_s:.3f}, μk = {row.mu_k:.3f}, bit stuck "
-            f"{100 * row.bit_stuck_fraction:.0f} % of the time"
+            f"{100 * row.bit_stuck_fraction:.0f} % of the time after start-up"
         )
-        est = estimates["dual_pinn"]
         fig = plots.state_maps(
             t_label,
             x_label[p],
             {k: v[p] for k, v in truth.items()},
-            {"omega": est.omega[p], "tau": est.tau[p]},
+            {
+                label: {"omega": estimates[e].omega[p], "tau": estimates[e].tau[p]}
+                for label, e in STATE_MAPS.items()
+            },
             title,
+            t_mark=t_label[-1] - driller.SETTLE_S if role == "settles" else None,
         )
         name = f"state_test_well_{int(row.well_id)}.png"
         plots.save(fig, figures / name)
         names.append(f"figures/{name}")
+        est = estimates["dual_pinn"]
         series.append(
             {
                 "title": title,
@@ -369,8 +447,23 @@ def _figures(params, wells: Wells, estimates, full, models_dir: Path, figures: P
                 },
             }
         )
+        speeds.append(
+            {
+                "title": title,
+                "surface": truth["omega"][p, :, 0],
+                "series": {
+                    "true": truth["omega"][p, :, -1],
+                    **{label: estimates[e].omega[p, :, -1] for label, e in STATE_MAPS.items()},
+                    "model-based (re-simulated)": estimates["model_based"].omega[p, :, -1],
+                },
+            }
+        )
     t_motor = np.arange(tau_m.shape[1]) * params.simulate.string_params().numerics.dt_out
     plots.save(plots.surface_torque(t_label, series, t_motor), figures / "surface_torque.png")
+    plots.save(
+        plots.bit_speed(t_label, speeds, wells.omega_c, t_label[driller.after_startup(t_label)][0]),
+        figures / "bit_speed.png",
+    )
     histories = {
         n: pd.read_csv(models_dir / n / "history.csv")
         for n in ("dual_pinn", "cnn")
@@ -394,16 +487,6 @@ def _write_estimates_csv(wells: Wells, estimates, reports_dir: Path) -> None:
         table[f"mu_s_{name}"] = estimates[name].mu[:, 1]
     (reports_dir / "plots").mkdir(parents=True, exist_ok=True)
     dio.write_text(reports_dir / "plots" / "mu_estimates.csv", table.to_csv(index=False))
-
-
-def example_wells(ids: list[int], stuck: np.ndarray, n: int) -> list[int]:
-    """Positions (into ids) of up to n wells for the maps: stuck and not-stuck ones mixed."""
-    order = np.r_[np.flatnonzero(stuck), np.flatnonzero(~stuck)]
-    picks = [
-        int(order[i])
-        for i in np.linspace(0, len(order) - 1, min(n, len(order))).round().astype(int)
-    ]
-    return sorted(set(picks))
 
 
 def _params_hash(params: Params) -> str:

@@ -48,46 +48,82 @@ def state_maps(
     t: np.ndarray,
     x: np.ndarray,
     true: dict[str, np.ndarray],
-    est: dict[str, np.ndarray],
+    estimates: dict[str, dict[str, np.ndarray]],
     title: str,
-    est_name: str = "dual PINN",
+    t_mark: float | None = None,
 ):
-    """ω and τ over (t, x) for one well: true / estimated / error (the paper's Fig. 5).
+    """ω and τ over (t, x) for one well: the truth, then each estimate and its error (the
+    paper's Fig. 5, with one column pair per estimator so that state heads sit side by side).
 
     Args:
-        t: (time,) [s]. x: (depth,) [m]. true, est: {'omega': (time, depth) [rad/s],
-        'tau': (time, depth) [N m]}.
+        t: (time,) [s]. x: (depth,) [m]. true: {'omega': (time, depth) [rad/s],
+        'tau': (time, depth) [N m]}. estimates: {label: the same dict}, drawn in order.
+        t_mark: a time [s] to mark with a dashed line where it lies inside t (e.g. where a
+            settling well's tail starts).
     """
-    fig, axes = plt.subplots(2, 3, figsize=(15, 7.5), sharex=True, sharey=True)
+    n_cols = 1 + 2 * len(estimates)
+    fig, axes = plt.subplots(
+        2, n_cols, figsize=(5 * n_cols, 7.5), sharex=True, sharey=True, squeeze=False
+    )
     extent = (t[0], t[-1], x[-1], x[0])  # depth downward
     for row, (key, unit, scale) in enumerate(
         (("omega", "RPM", RAD_S_TO_RPM), ("tau", "kN·m", 1e-3))
     ):
-        a, b = true[key].T * scale, est[key].T * scale
-        vmin, vmax = min(a.min(), b.min()), max(a.max(), b.max())
-        err = b - a
-        emax = float(np.abs(err).max()) or 1.0
+        a = true[key].T * scale
+        est = {name: e[key].T * scale for name, e in estimates.items()}
+        # one colour scale for the truth and every estimate, one symmetric one for every error
+        vmin = min(a.min(), *(b.min() for b in est.values()))
+        vmax = max(a.max(), *(b.max() for b in est.values()))
+        emax = max(float(np.abs(b - a).max()) for b in est.values()) or 1.0
         label = "ω" if key == "omega" else "τ"
-        for col, (data, name, kw) in enumerate(
-            (
-                (a, f"true {label}", dict(vmin=vmin, vmax=vmax, cmap="turbo")),
-                (b, f"{est_name} {label}", dict(vmin=vmin, vmax=vmax, cmap="turbo")),
+        panels = [(a, f"true {label}", dict(vmin=vmin, vmax=vmax, cmap="turbo"))]
+        for name, b in est.items():
+            panels.append((b, f"{name} {label}", dict(vmin=vmin, vmax=vmax, cmap="turbo")))
+            panels.append(
                 (
-                    err,
-                    f"error {label} ({est_name} − true)",
+                    b - a,
+                    f"error {label} ({name} − true)",
                     dict(vmin=-emax, vmax=emax, cmap="RdBu_r"),
-                ),
+                )
             )
-        ):
+        for col, (data, name, kw) in enumerate(panels):
             ax = axes[row, col]
             im = ax.imshow(data, aspect="auto", extent=extent, interpolation="nearest", **kw)
             fig.colorbar(im, ax=ax, label=f"{label} [{unit}]")
+            if t_mark is not None and t[0] < t_mark < t[-1]:
+                ax.axvline(t_mark, color="k", ls="--", lw=0.8)
             ax.set_title(name)
             if row == 1:
                 ax.set_xlabel("time [s]")
             if col == 0:
                 ax.set_ylabel("measured depth [m]")
     fig.suptitle(title)
+    fig.tight_layout()
+    return fig
+
+
+def bit_speed(t: np.ndarray, wells: list[dict], omega_c: float, t_startup: float):
+    """Bit speed ω(t, L) against the surface speed ω(t, 0) per well, in RPM.
+
+    Each well dict: title, surface (time,) [rad/s] and series {name: (time,) bit speed
+    [rad/s]}, "true" drawn solid. The stick band |ω| < ω_c and the start-up (t < t_startup,
+    left out of the driller's statistics) are shaded.
+    """
+    fig, axes = plt.subplots(len(wells), 1, figsize=(12, 3.2 * len(wells)), squeeze=False)
+    band = omega_c * RAD_S_TO_RPM
+    for ax, w in zip(axes[:, 0], wells, strict=True):
+        ax.axhspan(-band, band, color="C3", alpha=0.12, lw=0, label="stuck (|ω| < ω_c)")
+        if t_startup > t[0]:  # a record shorter than the start-up keeps every time
+            ax.axvspan(t[0], t_startup, color="0.85", alpha=0.5, lw=0, label="start-up")
+        ax.plot(t, w["surface"] * RAD_S_TO_RPM, color="0.55", lw=1, label="surface (top drive)")
+        for name, series in w["series"].items():
+            style = "k-" if name == "true" else "--"
+            ax.plot(t, series * RAD_S_TO_RPM, style, lw=1.2, label=f"{name} bit")
+        ax.set_title(w["title"])
+        ax.set_ylabel("speed [RPM]")
+        ax.grid(alpha=0.3)
+        ax.legend(loc="upper right", fontsize=8, ncol=3)
+    axes[-1, 0].set_xlabel("time [s]")
     fig.tight_layout()
     return fig
 

@@ -6,6 +6,7 @@ from pathlib import Path
 from typing import Any
 
 from drillpinn import io as dio
+from drillpinn.evaluation import driller
 
 # Redaud et al. (IGARSS 2024) §3.3, on 200 validation wells. The paper gives the state error
 # as "an average absolute error of 2.3" without units or normalisation.
@@ -38,8 +39,21 @@ ROWS = (
     ("tau_mae", "τ MAE, field [N·m]", "num"),
     ("pde_residual", "PDE residual (RMS, dimensionless)", "sci"),
     ("bc_residual", "boundary residual (RMS, dimensionless)", "sci"),
+    ("bit_rpm_mae", "bit speed MAE after start-up [RPM]", "num"),
+    ("stuck_fraction_err_pp", "bit stuck fraction, abs. error [pp]", "num"),
+    ("severity_err", "stick-slip severity index, abs. error", "num"),
+    ("peak_torque_rel_err", "peak torque along the string, rel. error", "pct"),
+    ("settling_omega_rel_l2", f"ω relative L2, settling well, last {driller.SETTLE_S:g} s", "pct"),
+    ("settling_tau_rel_l2", f"τ relative L2, settling well, last {driller.SETTLE_S:g} s", "pct"),
 )
-ESTIMATORS = ("dual_pinn", "cnn", "torque_drag", "model_based", "model_based_cnn")
+ESTIMATORS = (
+    "dual_pinn",
+    "cnn",
+    "torque_drag",
+    "model_based",
+    "model_based_cnn",
+    "model_based_torque_drag",
+)
 
 
 def fmt_value(value: Any, kind: str) -> str:
@@ -132,6 +146,50 @@ def goal_lines(full: dict[str, Any]) -> list[str]:
     return out
 
 
+def driller_lines(full: dict[str, Any]) -> list[str]:
+    """The driller's quantities: definitions, the truth's scale and the example wells."""
+    truth = full["truth"].get("test", {})
+    lines = [
+        "From each estimated field and from the true one, per well: the bit speed ω(t, L) "
+        "(MAE in RPM), the bit's stuck fraction (times with |ω_bit| < ω_c; error in percentage "
+        "points), the stick-slip severity index (max − min) / (2 · mean) of the bit speed "
+        "(mean floored at ω_c; absolute error) — all three over the times after the "
+        f"{driller.STARTUP_S:g}-s start-up — and the peak torque along the string, max |τ| over "
+        "every time and depth (relative error). Rows in the tables above, intervals over "
+        "wells in brackets.",
+    ]
+    if "stuck_fraction" in truth:
+        lines += [
+            "",
+            f"True values, mean over the test wells: stuck fraction "
+            f"{100 * truth['stuck_fraction']:.1f} %, severity index "
+            f"{truth['severity_index']:.3g}, peak torque {truth['peak_torque_Nm'] / 1e3:.3g} kN·m.",
+        ]
+    wells = full.get("example_wells", {})
+    if wells:
+        lines += ["", "Wells drawn as space-time maps (figures below):", ""]
+        for role, w in wells.items():
+            lines.append(
+                f"- {driller.ROLES.get(role, role)}: test well {w['well_id']}, bit stuck "
+                f"{100 * w['bit_stuck_fraction']:.0f} % of the time, true bit speed varying by "
+                f"{w['bit_rpm_variation_last_s']:.3g} RPM over the last {w['last_s']:g} s"
+            )
+    if "settles" in wells:
+        errs = [
+            f"{e} ω {fmt_value(b.get('settling_omega_rel_l2'), 'pct')}, "
+            f"τ {fmt_value(b.get('settling_tau_rel_l2'), 'pct')}"
+            for e, b in full["test"].items()
+            if "settling_omega_rel_l2" in b
+        ]
+        lines += [
+            "",
+            f"Field relative L2 over the settling well's last {wells['settles']['last_s']:g} s: "
+            + "; ".join(errs)
+            + ".",
+        ]
+    return lines
+
+
 def write_report(
     path: Path,
     full: dict[str, Any],
@@ -153,8 +211,9 @@ def write_report(
         "interval over wells. `torque_drag` is the engineer's soft-string back-calculation "
         "(Johancsik et al. 1984) with one linear calibration fitted on the training wells; "
         "`model_based` re-simulates each well with the dual PINN's μ and the measured motor "
-        "torque, `model_based_cnn` with the CNN's μ. Latencies and wall times are in "
-        "timings.json (not hashed).",
+        "torque, `model_based_cnn` with the CNN's μ, `model_based_torque_drag` with the "
+        "torque-and-drag μ (the cnn and torque_drag rows estimate μ only: their fields are "
+        "those re-simulations). Latencies and wall times are in timings.json (not hashed).",
         "",
         "## Test wells (the claims)",
         "",
@@ -175,6 +234,10 @@ def write_report(
         "",
         paired_table(full["paired"]["val"]),
         "",
+        "## What a driller reads (test wells)",
+        "",
+        *driller_lines(full),
+        "",
         "## Error by regime (test wells)",
         "",
         regimes_md,
@@ -188,6 +251,8 @@ def write_report(
         "![errors by regime](figures/regimes.png)",
         "",
         *[f"![state maps]({f})\n" for f in state_figures],
+        "![bit speed](figures/bit_speed.png)",
+        "",
         "![surface torque](figures/surface_torque.png)",
         "",
         "![training curves](figures/training_curves.png)",
