@@ -124,6 +124,34 @@ def test_outputs_state_and_plot(trained, tmp_path):
         np.testing.assert_array_equal(z["tau_last"], z["tau"][-1])
         assert float(z["mu_k"]) == doc["mu_k"]
     assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    reads = doc["driller"]
+    with np.load(state) as z:  # the driller's quantities are those of the written field
+        bit = z["omega"][:, -1] * RPM  # a 4-s window: shorter than the start-up, every time
+        assert reads["t_from_s"] == pytest.approx(z["t"][0])
+        assert reads["bit_rpm_mean"] == pytest.approx(bit.mean())
+        assert reads["bit_rpm_min"] == pytest.approx(bit.min())
+        assert reads["bit_rpm_max"] == pytest.approx(bit.max())
+        assert reads["peak_torque_Nm"] == pytest.approx(np.abs(z["tau"]).max())
+        assert reads["peak_torque_depth_m"] in z["x"]
+        stuck = np.mean(np.abs(z["omega"][:, -1]) < reads["omega_c_rad_per_s"])
+        assert reads["stuck_fraction"] == pytest.approx(stuck)
+    assert np.isfinite(reads["severity_index"]) and reads["severity_index"] >= 0
+    assert reads["omega_c_rad_per_s"] == 1.5 and reads["startup_s"] == 20.0
+
+
+def test_driller_quantities_of_an_analytic_field():
+    t = 100.0 + np.arange(0.0, 100.01, 0.5)  # a window on the record's clock
+    x = np.linspace(0.0, 3000.0, 5)
+    omega = np.full((t.size, x.size), 2 * np.pi)  # 60 RPM everywhere
+    omega[t < 120.0, -1] = 0.0  # the bit stuck during start-up only: not counted
+    tau = np.outer(np.ones(t.size), np.linspace(1.0e4, 0.0, x.size))
+    tau[3, 1] = -2.0e4
+    reads = est.driller_quantities(est.Estimate(0.3, 0.5, t, x, omega, tau))
+    assert reads["t_from_s"] == 120.0 and reads["stuck_fraction"] == 0.0
+    assert reads["severity_index"] == pytest.approx(0.0, abs=1e-12)
+    assert reads["bit_rpm_min"] == pytest.approx(60.0) == reads["bit_rpm_max"]
+    assert reads["peak_torque_Nm"] == 2.0e4 and reads["peak_torque_depth_m"] == 750.0
+    assert est.driller_quantities(est.Estimate(0.3, 0.5)) is None
 
 
 def test_longer_record_uses_its_last_window(trained):

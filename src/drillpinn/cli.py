@@ -257,9 +257,11 @@ stage) or an MLflow model URI: models:/drillpinn-dual-pinn@latest (the newest re
 version) or runs:/<run id>/estimator, resolved against MLFLOW_TRACKING_URI or the project's
 sqlite:///<root>/mlflow.db. Pickles and checkpoints (.ckpt) are refused unread.
 
-outputs: --out JSON with mu_k, mu_s, the window, resampling and model used (also printed on
-stdout); --state-out .npz with t [s], x [m], omega (t, x) [rad/s], tau (t, x) [N m],
-omega_last (x,), tau_last (x,); --plot the profiles at the last time and the surface signals.
+outputs: --out JSON with mu_k, mu_s, what a driller reads (driller: bit RPM, stuck fraction,
+severity index, peak torque), the window, resampling and model used (also printed on stdout);
+--state-out .npz with t [s], x [m], omega (t, x) [rad/s], tau (t, x) [N m], omega_last (x,),
+tau_last (x,); --plot the surface signals, the bit speed against the surface speed and the
+profiles at the last time.
 Every output is checked before any work and written atomically.
 """
 

@@ -473,6 +473,50 @@ def estimate_window(
     return Estimate(mu_k, mu_s, t, x, out.omega[0], out.tau[0])
 
 
+def driller_quantities(
+    est: Estimate, omega_c: float | None = None, startup_s: float | None = None
+) -> dict[str, float] | None:
+    """What a driller reads off the estimated field (None when it holds no field).
+
+    The bit statistics use the window's times from `startup_s` after its start on (the
+    evaluate stage's rule, `evaluation.driller`: the model was trained on windows that start
+    from rest), peak torque every time and depth.
+
+    Args:
+        est: an estimate with its field. omega_c: stick threshold [rad/s] (default: the
+            reference's 1.5 rad/s, params.yaml simulate.omega_c). startup_s: default 20 s.
+
+    Returns:
+        bit_rpm_mean, bit_rpm_min, bit_rpm_max [RPM]; stuck_fraction (fraction of the times with
+        |ω_bit| < ω_c); severity_index ((max − min) / (2 · mean) of the bit speed);
+        peak_torque_Nm (max |τ|) and peak_torque_depth_m; and the omega_c_rad_per_s,
+        startup_s and t_from_s (first time counted, on the record's clock) used.
+    """
+    if est.omega is None or est.tau is None:
+        return None
+    from drillpinn.data.dataset import STARTUP_S
+    from drillpinn.evaluation import driller
+    from drillpinn.evaluation.torque_drag import OMEGA_C
+
+    omega_c = OMEGA_C if omega_c is None else float(omega_c)
+    startup_s = STARTUP_S if startup_s is None else float(startup_s)
+    omega, tau = est.omega[None], est.tau[None]  # (1, time, depth)
+    after = driller.after_startup(est.t, startup_s)
+    bit = driller.bit_rpm(omega)[0, after]
+    return {
+        "bit_rpm_mean": float(bit.mean()),
+        "bit_rpm_min": float(bit.min()),
+        "bit_rpm_max": float(bit.max()),
+        "stuck_fraction": float(driller.stuck_fraction(omega, est.t, omega_c, startup_s)[0]),
+        "severity_index": float(driller.severity_index(omega, est.t, omega_c, startup_s)[0]),
+        "peak_torque_Nm": float(driller.peak_torque(tau)[0]),
+        "peak_torque_depth_m": float(driller.peak_torque_depth(tau, est.x)[0]),
+        "omega_c_rad_per_s": omega_c,
+        "startup_s": startup_s,
+        "t_from_s": float(est.t[after][0]),
+    }
+
+
 def result_warnings(est: Estimate) -> list[str]:
     """Warnings about an estimate that is physically doubtful."""
     if est.mu_k > est.mu_s or est.mu_k <= 0:
@@ -528,6 +572,7 @@ def summary(
             "well": envelope.well.name,
             "well_source": envelope.well_source,
         },
+        "driller": driller_quantities(est),
         "state_out": state_out,
         "warnings": list(warnings),
         "drillpinn_version": __version__,

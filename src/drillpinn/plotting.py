@@ -1,5 +1,6 @@
 """Figures of a simulated run (surface signals and the ω(t, x) space-time map) and of an estimate
-(surface signals and the ω, τ profiles along the string).
+(surface signals, the estimated bit speed against the surface speed, and the ω, τ profiles along
+the string).
 
 matplotlib is imported inside the functions (the CLI must start fast) and figures are built on
 the Agg canvas directly, without pyplot, so no global backend or figure registry is involved.
@@ -112,7 +113,11 @@ def figure_estimate(
     bha_length: float | None = None,
     model: str = "",
 ) -> Figure:
-    """Surface signals of the window (left) and ω(x), τ(x) at its last time (right, depth down).
+    """Surface signals of the window with the estimated bit speed ω(t, L) against the surface
+    speed (left) and ω(x), τ(x) at its last time (right, depth down).
+
+    The speed panel shades the stick band |ω| < ω_c and the start-up that the driller's
+    statistics leave out (`estimate.driller_quantities`, quoted in its title).
 
     Args:
         record: the measured signals; only the samples inside the window are drawn (dots).
@@ -141,17 +146,39 @@ def figure_estimate(
             "color": "0.35",
         }
     )
-    rate = f"measured ({window.input_rate_hz:.3g} Hz)"
+    rate = f"top drive, measured ({window.input_rate_hz:.3g} Hz)"
     ax_w.plot(record.t[inside], record.omega_td[inside] * RAD_S_TO_RPM, label=rate, **style)
     ax_w.plot(
         window.t,
         window.surface[:, 0] * RAD_S_TO_RPM,
         lw=0.9,
         color="C0",
-        label=f"model input ({window.rate_hz:.3g} Hz, linear interpolation)",
+        label=f"top drive, model input ({window.rate_hz:.3g} Hz, linear interpolation)",
     )
-    ax_w.legend(loc="lower right", fontsize="small")
-    ax_w.set_ylabel("top-drive speed [RPM]")
+    from drillpinn.estimate import driller_quantities
+
+    reads = driller_quantities(estimate)
+    if reads is not None:
+        band = reads["omega_c_rad_per_s"] * RAD_S_TO_RPM
+        ax_w.axhspan(-band, band, color="C3", alpha=0.1, lw=0, label="bit stuck (|ω| < ω_c)")
+        if reads["t_from_s"] > window.t_start:
+            ax_w.axvspan(window.t_start, reads["t_from_s"], color="0.85", alpha=0.5, lw=0)
+        ax_w.plot(
+            estimate.t,
+            estimate.omega[:, -1] * RAD_S_TO_RPM,
+            lw=1.1,
+            color="C1",
+            label="estimated bit ω(t, L)",
+        )
+        ax_w.set_title(
+            f"bit stuck {100 * reads['stuck_fraction']:.0f} % of the time, severity "
+            f"{reads['severity_index']:.2f}, bit {reads['bit_rpm_min']:.0f}–"
+            f"{reads['bit_rpm_max']:.0f} RPM (from t = {reads['t_from_s']:g} s); peak torque "
+            f"{reads['peak_torque_Nm'] / 1e3:.1f} kN·m at {reads['peak_torque_depth_m']:.0f} m",
+            fontsize="small",
+        )
+    ax_w.legend(loc="best", fontsize="small")
+    ax_w.set_ylabel("speed [RPM]")
     ax_tau.plot(record.t[inside], record.tau_m[inside] / 1e3, **style)
     ax_tau.plot(window.t, window.surface[:, 1] / 1e3, lw=0.9, color="C3")
     ax_tau.set_ylabel("motor torque [kN·m]")
