@@ -283,6 +283,7 @@ stages:
       - models/cnn.estimator
       - models/dual_pinn/history.csv
       - models/cnn/history.csv
+      - reports/reference/fourier_head.estimator
     params:
       - evaluate
       - simulate

@@ -67,6 +67,8 @@ evaluate:
   latency_repeats: 20   # latency = median of this many single-well runs
   bootstrap_resamples: 2000  # 95 % percentile intervals over wells
   bootstrap_seed: 0
+  references: [fourier_head]  # frozen estimators of reports/reference/ evaluated beside the
+                              # default: the paper's Fourier head (reports/reference/README.md)
 tune:                   # Optuna sweep over train keys (docs/tuning.md); writes reports/tuning/
   seed: 2025
   study_name: drillpinn # change it when you change the space or budget (old trials stay comparable)

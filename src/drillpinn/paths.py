@@ -18,3 +18,6 @@ TUNING_DIR = REPORTS_DIR / "tuning"
 TUNED_FILE = TUNING_DIR / "best_params.yaml"
 ABLATION_DIR = REPORTS_DIR / "ablation"
 SEEDS_DIR = REPORTS_DIR / "seeds"
+# frozen estimators the evaluate stage compares the default against (each `<name>.estimator`
+# is evaluated as estimator `<name>`): the paper's Fourier head, trained by an earlier pipeline
+REFERENCE_DIR = REPORTS_DIR / "reference"

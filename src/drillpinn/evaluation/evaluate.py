@@ -52,6 +52,9 @@ from drillpinn.metrics import field_metrics, mu_metrics
 
 SPLITS = ("val", "test")
 HEADLINE = ("mu_k_rel_err", "mu_s_rel_err", "omega_rel_l2", "tau_rel_l2", *driller.ERROR_KEYS)
+# frozen dual PINNs of `reference_dir` evaluated beside the default (name = file stem), with
+# their label in the figures: the paper's head, from the pipeline of commit b3db0ab
+REFERENCES = {"fourier_head": "dual PINN, Fourier head (paper)"}
 # estimator -> whether its μ is its own (the model-based rows borrow a network's μ)
 OWN_MU = {
     "dual_pinn": True,
@@ -60,6 +63,7 @@ OWN_MU = {
     "model_based": False,
     "model_based_cnn": False,
     "model_based_torque_drag": False,
+    **dict.fromkeys(REFERENCES, True),
 }
 # model-based estimator -> the estimator whose μ it re-simulates with
 MODEL_BASED = {
@@ -68,13 +72,17 @@ MODEL_BASED = {
     "model_based_torque_drag": "torque_drag",
 }
 # label in the space-time maps -> dual-PINN estimator drawn (one column pair each)
-STATE_MAPS = {"dual PINN": "dual_pinn"}
+STATE_MAPS = {"dual PINN (local head)": "dual_pinn", **{v: k for k, v in REFERENCES.items()}}
 # (a, b, keys): per-well paired differences a − b reported for each split
 COMPARISONS = (
     ("dual_pinn", "cnn", ("mu_k_rel_err", "mu_s_rel_err")),
     ("dual_pinn", "torque_drag", ("mu_k_rel_err", "mu_s_rel_err")),
     ("cnn", "torque_drag", ("mu_k_rel_err", "mu_s_rel_err")),
     ("dual_pinn", "model_based", ("omega_rel_l2", "tau_rel_l2")),
+    *(
+        ("dual_pinn", r, ("mu_k_rel_err", "mu_s_rel_err", "omega_rel_l2", "tau_rel_l2"))
+        for r in REFERENCES
+    ),
 )
 
 
@@ -184,12 +192,16 @@ def _residual_fn(params: Params, wells: Wells, norm):
     return residual
 
 
-def run_estimators(params: Params, wells: Wells, dual, cnn, engineer) -> dict[str, Prediction]:
+def run_estimators(
+    params: Params, wells: Wells, dual, cnn, engineer, references: dict | None = None
+) -> dict[str, Prediction]:
     repeats = params.evaluate.latency_repeats
     est = {
         "dual_pinn": predict_dual(dual, wells.ds, wells.ids, repeats),
         "cnn": predict_cnn(cnn, wells.ds, wells.ids, repeats),
     }
+    for name, reference in (references or {}).items():
+        est[name] = predict_dual(reference, wells.ds, wells.ids, repeats)
     est["torque_drag"] = Prediction(
         engineer.estimate(wells.ds, wells.ids, params.simulate), None, None, float("nan")
     )
@@ -234,9 +246,13 @@ def evaluate(
     models_dir: Path,
     reports_dir: Path,
     stage_times: dict[str, float] | None = None,
+    reference_dir: Path | None = None,
 ) -> dict[str, Any]:
     """Run the comparison on both splits and write every report file; returns the headline
-    metrics (metrics.json's content: {split: {estimator: {key: value, "n_wells": n}}})."""
+    metrics (metrics.json's content: {split: {estimator: {key: value, "n_wells": n}}}).
+
+    `reference_dir`: where the frozen `REFERENCES` estimators named in
+    `params.evaluate.references` lie."""
     from drillpinn.evaluation.torque_drag import TorqueDragBaseline
 
     cfg = params.evaluate
@@ -248,6 +264,9 @@ def evaluate(
         "test": Wells("test", test, list(range(test.n_wells))),
     }
     dual, cnn = (_load(models_dir / f"{name}.estimator") for name in ("dual_pinn", "cnn"))
+    if cfg.references and reference_dir is None:
+        raise ValueError(f"evaluate.references {cfg.references} need a reference_dir")
+    references = {n: _load(Path(reference_dir) / f"{n}.estimator") for n in cfg.references}
     engineer = TorqueDragBaseline.from_dataset(dev, split.train, params.simulate)
 
     full: dict[str, Any] = {"paired": {}, "truth": {}}
@@ -255,7 +274,7 @@ def evaluate(
     timings: dict[str, Any] = {"latency_ms": {}, "stage_wall_s": stage_times or {}}
     errors_by_split, estimates_by_split = {}, {}
     for name, wells in splits.items():
-        estimates = run_estimators(params, wells, dual, cnn, engineer)
+        estimates = run_estimators(params, wells, dual, cnn, engineer, references)
         residual = _residual_fn(params, wells, norm)
         errors = {e: per_well(wells, est, OWN_MU[e]) for e, est in estimates.items()}
         full[name] = {}
@@ -428,6 +447,7 @@ def _figures(
             {
                 label: {"omega": estimates[e].omega[p], "tau": estimates[e].tau[p]}
                 for label, e in STATE_MAPS.items()
+                if e in estimates
             },
             title,
             t_mark=t_label[-1] - driller.SETTLE_S if role == "settles" else None,
@@ -453,7 +473,11 @@ def _figures(
                 "surface": truth["omega"][p, :, 0],
                 "series": {
                     "true": truth["omega"][p, :, -1],
-                    **{label: estimates[e].omega[p, :, -1] for label, e in STATE_MAPS.items()},
+                    **{
+                        label: estimates[e].omega[p, :, -1]
+                        for label, e in STATE_MAPS.items()
+                        if e in estimates
+                    },
                     "model-based (re-simulated)": estimates["model_based"].omega[p, :, -1],
                 },
             }

@@ -48,6 +48,7 @@ ROWS = (
 )
 ESTIMATORS = (
     "dual_pinn",
+    "fourier_head",
     "cnn",
     "torque_drag",
     "model_based",

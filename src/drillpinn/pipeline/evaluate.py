@@ -13,7 +13,14 @@ from pathlib import Path
 from drillpinn import tracking
 from drillpinn.config import Params
 from drillpinn.errors import InputError
-from drillpinn.paths import DATA_DIR, MODELS_DIR, REPORTS_DIR, SPLIT_DIR, TEST_DIR
+from drillpinn.paths import (
+    DATA_DIR,
+    MODELS_DIR,
+    REFERENCE_DIR,
+    REPORTS_DIR,
+    SPLIT_DIR,
+    TEST_DIR,
+)
 from drillpinn.pipeline.stage import set_threads, stage_main
 
 
@@ -24,8 +31,11 @@ def run_evaluate(
     split_dir: Path,
     models_dir: Path,
     reports_dir: Path,
+    reference_dir: Path,
 ) -> dict[str, float]:
-    """Evaluate every estimator (inside the stage's MLflow run); logs figures and the report."""
+    """Evaluate every estimator (inside the stage's MLflow run); logs figures and the report.
+
+    `reference_dir`: the frozen reference estimators (`evaluation.evaluate.REFERENCES`)."""
     import mlflow
 
     from drillpinn.evaluation.evaluate import evaluate
@@ -33,7 +43,9 @@ def run_evaluate(
     t0 = time.perf_counter()
     set_threads(params.train.num_threads)
     times = tracking.stage_wall_times(("simulate", "simulate_test", "split", "train"))
-    metrics = evaluate(params, data_dir, test_dir, split_dir, models_dir, reports_dir, times)
+    metrics = evaluate(
+        params, data_dir, test_dir, split_dir, models_dir, reports_dir, times, reference_dir
+    )
     mlflow.log_artifacts(str(reports_dir / "figures"), artifact_path="figures")
     for name in ("report.md", "metrics.json", "metrics_full.json", "timings.json"):
         mlflow.log_artifact(str(reports_dir / name))
@@ -59,6 +71,7 @@ def run(params: Params, work: Path, uri: str, resume: bool = True) -> dict[str, 
         work / SPLIT_DIR,
         work / MODELS_DIR,
         work / REPORTS_DIR,
+        work / REFERENCE_DIR,
     )
 
 

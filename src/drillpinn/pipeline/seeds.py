@@ -78,7 +78,13 @@ def evaluate_seeds(
     runs = []
     seeds = [params.train.seed + i for i in range(n_seeds)]
     for seed in seeds:
-        p = params.model_copy(update={"train": params.train.model_copy(update={"seed": seed})})
+        # the frozen references (evaluate.references) are the same for every seed: not rerun
+        p = params.model_copy(
+            update={
+                "train": params.train.model_copy(update={"seed": seed}),
+                "evaluate": params.evaluate.model_copy(update={"references": []}),
+            }
+        )
         out = work_dir / f"seed_{seed}"
         (out / "models").mkdir(parents=True, exist_ok=True)
         reuse = is_trained(p.train, data_dir, split_dir, out / "models")
