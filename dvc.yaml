@@ -196,6 +196,7 @@ stages:
       - src/drillpinn/data
       - src/drillpinn/errors.py
       - src/drillpinn/estimator.py
+      - src/drillpinn/input_stats.py
       - src/drillpinn/io.py
       - src/drillpinn/metrics.py
       - src/drillpinn/models
@@ -256,6 +257,7 @@ stages:
       - src/drillpinn/errors.py
       - src/drillpinn/estimator.py
       - src/drillpinn/evaluation
+      - src/drillpinn/input_stats.py
       - src/drillpinn/io.py
       - src/drillpinn/metrics.py
       - src/drillpinn/models

@@ -112,10 +112,10 @@ def shrunk_test_set(shrunk_params, tmp_path_factory) -> Path:
 @pytest.fixture(scope="session")
 def shrunk_models(shrunk_params, shrunk_data, tmp_path_factory) -> tuple[Path, str]:
     """Both estimators trained 1 epoch on the shrunk data and exported as the train stage does
-    (models/<name>.ckpt and models/<name>.estimator), the dual PINN registered in MLflow:
-    (models_dir, tracking_uri)."""
+    (models/<name>.ckpt and models/<name>.estimator, with the training windows' input
+    statistics), the dual PINN registered in MLflow: (models_dir, tracking_uri)."""
     from drillpinn import tracking
-    from drillpinn.pipeline.train import exporter
+    from drillpinn.pipeline.train import dataset_input_stats, exporter
     from drillpinn.training.fit import FitBudget, fit
 
     data, split = shrunk_data
@@ -132,6 +132,6 @@ def shrunk_models(shrunk_params, shrunk_data, tmp_path_factory) -> tuple[Path, s
             uri,
             progress=False,
             budget=FitBudget(max_epochs=1),
-            on_trained=exporter(base / "models"),
+            on_trained=exporter(base / "models", stats=dataset_input_stats(data, split)),
         )
     return base / "models", uri

@@ -33,6 +33,7 @@ from torch import nn
 
 from drillpinn.data.split import Normaliser
 from drillpinn.errors import InputError
+from drillpinn.input_stats import InputStats
 from drillpinn.models.cnn import CNNBaseline, CNNBaselineConfig
 from drillpinn.models.configs import model_configs
 from drillpinn.models.dual import DualPINN, DualPINNConfig
@@ -59,6 +60,8 @@ class Envelope:
         length_range: (min, max) trained L [m]; length_source says how it was found.
         well: the inclination profile of the training wells; well_source likewise.
         bha_length: [m]; a string must be longer.
+        input_stats: speed and torque statistics of the training windows (None in files
+            written before they were stored; `drillpinn.plausibility` then checks physics only).
     """
 
     length_range: tuple[float, float]
@@ -66,6 +69,7 @@ class Envelope:
     length_source: str = "checkpoint"
     well_source: str = "checkpoint"
     bha_length: float = BHAParams().length
+    input_stats: InputStats | None = None
 
 
 class FieldEstimate(NamedTuple):
@@ -180,6 +184,15 @@ class Estimator:
     def metadata(self) -> dict[str, Any]:
         """Everything but the weights, as JSON-ready data."""
         env = self.envelope
+        envelope: dict[str, Any] = {
+            "length_range": list(env.length_range),
+            "length_source": env.length_source,
+            "well": asdict(env.well),
+            "well_source": env.well_source,
+            "bha_length": env.bha_length,
+        }
+        if env.input_stats is not None:  # absent, not null: older estimators keep their bytes
+            envelope["input_stats"] = env.input_stats.to_dict()
         return {
             "kind": self.kind,
             "config": asdict(self.network.config),
@@ -187,13 +200,7 @@ class Estimator:
             "seq_len": self.seq_len,
             "duration": self.duration,
             "t_label": list(self.t_label),
-            "envelope": {
-                "length_range": list(env.length_range),
-                "length_source": env.length_source,
-                "well": asdict(env.well),
-                "well_source": env.well_source,
-                "bha_length": env.bha_length,
-            },
+            "envelope": envelope,
         }
 
     def to_bytes(self) -> bytes:
@@ -303,12 +310,14 @@ class Estimator:
             raise ValueError(f"unknown estimator kind {kind!r}")
         env = meta["envelope"]
         well = env["well"]
+        stats = env.get("input_stats")  # absent in files written before it was stored
         envelope = Envelope(
             length_range=_pair(env["length_range"]),
             well=WellProfile(well["name"], tuple(well["md"]), tuple(well["inclination_deg"])),
             length_source=str(env["length_source"]),
             well_source=str(env["well_source"]),
             bha_length=float(env["bha_length"]),
+            input_stats=None if stats is None else InputStats.from_dict(stats),
         )
         norm = Normaliser.from_dict(meta["norm"])
         duration = None if meta["duration"] is None else float(meta["duration"])

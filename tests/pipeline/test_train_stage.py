@@ -12,7 +12,13 @@ import torch
 from drillpinn import tracking
 from drillpinn.data.dataset import read_dataset
 from drillpinn.estimator import Estimator
-from drillpinn.pipeline.train import EXPORTED_KEYS, export_checkpoint, export_estimator, run_train
+from drillpinn.pipeline.train import (
+    EXPORTED_KEYS,
+    dataset_input_stats,
+    export_checkpoint,
+    export_estimator,
+    run_train,
+)
 
 
 def test_export_is_path_free_deterministic_and_loadable(shrunk_models, shrunk_data, tmp_path):
@@ -41,12 +47,13 @@ def test_export_is_path_free_deterministic_and_loadable(shrunk_models, shrunk_da
     )
 
 
-def test_estimator_export_is_deterministic(shrunk_models, tmp_path):
+def test_estimator_export_is_deterministic(shrunk_models, shrunk_data, tmp_path):
     models, _ = shrunk_models
+    stats = dataset_input_stats(*shrunk_data)
     for name in ("dual_pinn", "cnn"):
         copy = tmp_path / name
         shutil.copytree(models / name, copy / name)  # another clone's models dir
-        written = export_estimator(copy, name)
+        written = export_estimator(copy, name, stats)
         assert written == copy / f"{name}.estimator"
         assert written.read_bytes() == (models / f"{name}.estimator").read_bytes()
 

@@ -17,12 +17,17 @@ model (registering the dual PINN).
 from __future__ import annotations
 
 from collections.abc import Callable
+from dataclasses import replace
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from drillpinn.config import Params
 from drillpinn.paths import DATA_DIR, MODELS_DIR, SPLIT_DIR, TUNED_FILE
 from drillpinn.pipeline.stage import set_threads, stage_main
 from drillpinn.shipped import PROJECT_PATH as SHIPPED_FILE
+
+if TYPE_CHECKING:
+    from drillpinn.input_stats import InputStats
 
 
 def run_train(
@@ -37,7 +42,12 @@ def run_train(
     tuned_file: Path = TUNED_FILE,
     shipped_file: Path | None = None,
 ) -> dict[str, float]:
-    """Train both estimators (inside the stage's MLflow run); flat `estimator/split/key` dict."""
+    """Train both estimators (inside the stage's MLflow run); flat `estimator/split/key` dict.
+
+    The exported estimators carry the training windows' input statistics in their envelope
+    (`drillpinn.plausibility` checks records against them), computed from the data here, outside
+    the training fingerprint.
+    """
     from drillpinn.training.fit import ESTIMATORS, fit, is_trained
 
     cfg = params.train
@@ -48,10 +58,11 @@ def run_train(
 
     set_threads(cfg.num_threads)
     models_dir.mkdir(parents=True, exist_ok=True)
+    stats = dataset_input_stats(data_dir, split_dir)
     if resume and is_trained(cfg, data_dir, split_dir, models_dir, budget):
         results: dict[str, dict[str, float]] = {"reused": {"finished_models": 1.0}}
         for name in ESTIMATORS:
-            export_estimator(models_dir, name)
+            export_estimator(models_dir, name, stats)
     else:
         results = fit(
             cfg,
@@ -63,11 +74,26 @@ def run_train(
             resume=resume,
             progress=progress,
             budget=budget,
-            on_trained=exporter(models_dir),
+            on_trained=exporter(models_dir, stats=stats),
         )
     if shipped_file is not None:
         ship(models_dir / "dual_pinn.estimator", shipped_file)
     return {f"{name}/{key}": value for name, m in results.items() for key, value in m.items()}
+
+
+def dataset_input_stats(data_dir: Path, split_dir: Path) -> InputStats:
+    """`input_stats` of the training wells' surface windows (the split's train indices)."""
+    import numpy as np
+
+    from drillpinn.data.dataset import read_dataset
+    from drillpinn.data.split import read_split
+    from drillpinn.input_stats import input_stats
+
+    ds = read_dataset(data_dir)
+    indices, _ = read_split(split_dir)
+    surface = np.asarray(ds.surface[np.asarray(indices.train)], dtype=np.float64)
+    rate = 1.0 / float(np.median(np.diff(np.asarray(ds.t_surface, dtype=np.float64))))
+    return input_stats(surface, rate)
 
 
 def ship(estimator_file: Path, target: Path) -> None:
@@ -104,29 +130,35 @@ def export_checkpoint(source: Path, target: Path) -> None:
     write_bytes(target, buf.getvalue())
 
 
-def export_estimator(models_dir: Path, name: str) -> Path:
-    """models/<name>/latest.ckpt → models/<name>.ckpt (path-free) and models/<name>.estimator;
-    returns the estimator file."""
+def export_estimator(models_dir: Path, name: str, stats: InputStats | None = None) -> Path:
+    """models/<name>/latest.ckpt → models/<name>.ckpt (path-free) and models/<name>.estimator
+    (with `stats`, the training windows' statistics, in its envelope); returns the estimator
+    file."""
     from drillpinn.estimator import SUFFIX, Estimator
     from drillpinn.training.fit import LATEST
 
     checkpoint = models_dir / f"{name}.ckpt"
     export_checkpoint(models_dir / name / f"{LATEST}.ckpt", checkpoint)
     target = models_dir / f"{name}{SUFFIX}"
-    Estimator.from_lightning_checkpoint(checkpoint).save(target)
+    estimator = Estimator.from_lightning_checkpoint(checkpoint)
+    if stats is not None:
+        estimator = replace(estimator, envelope=replace(estimator.envelope, input_stats=stats))
+    estimator.save(target)
     return target
 
 
-def exporter(models_dir: Path, registered_name: str | None = None) -> Callable[[str], None]:
-    """`fit`'s `on_trained` hook: export estimator `name` and log it as an MLflow model in the
-    active (its nested) run; the dual PINN is registered as `registered_name` (default
-    serving.REGISTERED_MODEL)."""
+def exporter(
+    models_dir: Path, registered_name: str | None = None, stats: InputStats | None = None
+) -> Callable[[str], None]:
+    """`fit`'s `on_trained` hook: export estimator `name` (with `stats` in its envelope) and
+    log it as an MLflow model in the active (its nested) run; the dual PINN is registered as
+    `registered_name` (default serving.REGISTERED_MODEL)."""
 
     def on_trained(name: str) -> None:
         from drillpinn.estimator import Estimator
         from drillpinn.serving import REGISTERED_MODEL, log_estimator
 
-        path = export_estimator(models_dir, name)
+        path = export_estimator(models_dir, name, stats)
         register = (registered_name or REGISTERED_MODEL) if name == "dual_pinn" else None
         log_estimator(path, Estimator.load(path).seq_len, registered_name=register)
 
