@@ -14,7 +14,7 @@ LAYERS = {
     **dict.fromkeys(("physics", "data", "models"), 4),
     "estimator": 5,
     **dict.fromkeys(("estimate", "serving", "evaluation", "training"), 6),
-    **dict.fromkeys(("plotting", "pyfunc_model", "tuning"), 7),
+    **dict.fromkeys(("plotting", "plausibility", "pyfunc_model", "tuning"), 7),
     "pipeline": 8,
     "cli": 9,
 }

@@ -376,6 +376,9 @@ def _estimate(args: argparse.Namespace) -> int:
     warnings = est.check_length(args.length, envelope)
     window = est.select_window(record, estimator.seq_len, estimator.duration)
     warnings += window.warnings
+    from drillpinn.plausibility import check_window  # refuses garbage before any network runs
+
+    warnings += check_window(record, window, estimator, args.length)
 
     # --- work -------------------------------------------------------------------------------
     result = est.estimate_window(estimator, window, args.length, args.n_depths)

@@ -16,6 +16,10 @@ over `module.duration` seconds (2001 over 100 s = 20 Hz by default): the last `d
 of the record are resampled onto that grid by linear interpolation. Faster records are thus
 sampled, not low-pass filtered, which is how the training data were decimated from the
 simulator's 100 Hz. A record shorter than `duration` is refused.
+
+Whether the window looks like the training input at all (units, sign, flatline, noise, set
+point, rate) is `drillpinn.plausibility.check_window`'s question, asked by the command before
+any network runs.
 """
 
 from __future__ import annotations

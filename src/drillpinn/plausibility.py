@@ -1,0 +1,309 @@
+"""Is a surface window like the ones the estimator was trained on? Checked before any network runs.
+
+A network returns a confident μ for any input, so `drillpinn estimate` first compares the
+window (the record's samples inside it, in SI units) with two expectations:
+
+- **physics**, for every estimator file: a string turning as a whole carries at the surface
+  τ = μ·T₁(L), T₁ = Σ fs_unit·Δx/κ the friction torque per unit μ (`evaluation.torque_drag`),
+  so for this L the torque lies between steady rotation at the lowest trained μk and break-away
+  at the highest trained μs (the μ range from the normaliser: mean ± √3·std, as for L). T₁ is
+  taken for the default string (the reference variant); the corrected variant differs by a
+  few per cent in the collar, far below the factors checked here. The speed is the training
+  set point: the stats' window scale, or for files without stats 60 rpm, the simulate default.
+- **the training windows' statistics** (`Envelope.input_stats`, stored by the train stage since
+  they were added; `pipeline.train.dataset_input_stats`): scale range, largest torque, noise
+  level.
+
+Refusals (`InputError`, exit 2, one line naming the column and the likely mistake) for what
+cannot be a drilling record in the stated unit; warnings for what is possible but outside the
+training envelope. The thresholds and their reasons are in docs/estimate.md.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from drillpinn.errors import InputError
+from drillpinn.estimate import COLUMNS, RPM_TO_RAD_S, SurfaceRecord, Window
+from drillpinn.estimator import Envelope, Estimator
+from drillpinn.input_stats import SCALE_LEVEL, InputStats, diff_rms, lag1_autocorrelation
+
+DEFAULT_SET_POINT = 60.0 * RPM_TO_RAD_S  # the simulate default [rad/s]
+UNITS = {"omega_td_rad_per_s": "rad/s", "rpm": "rpm", "tau_m_nm": "N·m", "tau_m_knm": "kN·m"}
+FLAT_REL = 1e-6  # a channel whose range is below this × its expected scale is a flatline
+# Scale: refused beyond this factor outside the expected range. A unit slip is a factor 9.55
+# (rpm/rad/s) or 1000 (N·m/kN·m): speed is refused at the geometric middle, √9.55 ≈ 3; the
+# torque range spans ~13 (μk_min … μs_max), which leaves 1000/13 ≈ 75 = 10 × 7.5 for a margin.
+SPEED_REFUSE = 3.0
+TORQUE_REFUSE = 10.0
+SPEED_WARN = 1.25  # set point beyond the trained one by this factor (no stats) …
+STATS_SPEED_WARN = 1.1  # … or beyond the training windows' range by this one (stats)
+TORQUE_WARN = 2.0  # 90th percentile outside the physics range by this factor
+STATS_TORQUE_WARN = 1.25  # largest torque beyond the training windows' largest
+NOISE_REFUSE = 0.25  # lag-1 autocorrelation: white noise ≈ 0, training windows ≥ 0.79
+NOISE_WARN = 0.6
+NOISE_LEVEL_WARN = 3.0  # RMS first difference above the training windows' largest
+MIN_SAMPLES = 10  # fewer samples in the window tell nothing about noise
+RATE_TOL = 0.01
+REST_FRACTION = 0.1  # ω at the window's start above this × set point: not from rest
+
+
+@dataclass(frozen=True)
+class Expectation:
+    """What the estimator expects of a window for one L.
+
+    Attributes:
+        length: L [m]. torque_range: (steady rotation at μk_min, break-away at μs_max) [N m].
+        mu_range: (μk_min, μs_max). speed: the training set point [rad/s]; speed_source: how
+            it was found.
+    """
+
+    length: float
+    torque_range: tuple[float, float]
+    mu_range: tuple[float, float]
+    speed: float
+    speed_source: str
+
+
+def unit_torque(length: float, envelope: Envelope) -> float:
+    """T₁: the surface torque per unit μ of the default string sliding as a whole [N m]."""
+    from drillpinn.evaluation.torque_drag import unit_friction_torque
+    from drillpinn.physics.profile import StringProfile
+    from drillpinn.sim.params import StringParams
+
+    profile = StringProfile.from_params(StringParams(), [float(length)], envelope.well)
+    return float(unit_friction_torque(profile)[0])
+
+
+def expectation(estimator: Estimator, length: float) -> Expectation:
+    """The torque range for L and the set point of the training runs."""
+    norm = estimator.norm
+    half = math.sqrt(3)  # μ uniform on [a, b]: mean ± √3·std
+    mu_k_min = max(norm.mu_mean[0] - half * norm.mu_std[0], 0.01)
+    mu_s_max = norm.mu_mean[1] + half * norm.mu_std[1]
+    t1 = unit_torque(length, estimator.envelope)
+    stats = estimator.envelope.input_stats
+    if stats is None:
+        speed, source = DEFAULT_SET_POINT, "the simulate default"
+    else:
+        speed, source = float(np.mean(stats.speed.p90_range)), "the training windows"
+    return Expectation(
+        float(length), (mu_k_min * t1, mu_s_max * t1), (mu_k_min, mu_s_max), speed, source
+    )
+
+
+@dataclass(frozen=True)
+class _Channel:
+    """One channel of the window: its raw samples [SI] and the column it came from."""
+
+    role: str
+    column: str
+    values: np.ndarray
+
+    @property
+    def factor(self) -> float:
+        """SI per column unit."""
+        return COLUMNS[self.role].get(self.column.lower(), 1.0)
+
+    @property
+    def unit(self) -> str:
+        return UNITS.get(self.column.lower(), "rad/s" if self.role == "speed" else "N·m")
+
+    def shown(self, si: float) -> str:
+        """An SI value in the column's own unit."""
+        return f"{si / self.factor:.3g} {self.unit}"
+
+
+def check_window(
+    record: SurfaceRecord, window: Window, estimator: Estimator, length: float
+) -> list[str]:
+    """Refuse a window that cannot be a record in its stated units; warn where it leaves the
+    training envelope.
+
+    Raises:
+        InputError: flatline, noise only, reversed sign, speed or torque scale off by a unit
+            factor (the message names the column and the likely fix).
+    """
+    exp = expectation(estimator, length)
+    stats = estimator.envelope.input_stats
+    inside = (record.t >= window.t_start - 1e-9) & (record.t <= window.t_end + 1e-9)
+    speed = _Channel("speed", record.columns.get("speed", "speed"), record.omega_td[inside])
+    torque = _Channel("torque", record.columns.get("torque", "torque"), record.tau_m[inside])
+    _check_flat(speed, exp.speed)
+    _check_flat(torque, exp.torque_range[0])
+    at_model_rate = window.input_rate_hz >= window.rate_hz * (1 - RATE_TOL)
+    warnings = _check_noise(window, speed, torque, at_model_rate, stats)
+    for channel in (speed, torque):
+        median = float(np.median(channel.values))
+        if median < 0:
+            raise InputError(
+                f"column {channel.column}: median {channel.shown(median)} is negative: reversed "
+                f"sign (the model was trained on positive speed and torque); negate the column"
+            )
+    _check_speed_scale(speed, exp)
+    _check_torque_scale(torque, exp)
+    warnings += _speed_warnings(speed, exp, stats)
+    warnings += _torque_warnings(torque, exp, stats)
+    warnings += _rate_warnings(window)
+    return warnings
+
+
+def _check_flat(channel: _Channel, scale: float) -> None:
+    spread = float(np.ptp(channel.values))
+    if spread <= FLAT_REL * scale:
+        raise InputError(
+            f"column {channel.column}: constant at {channel.shown(float(channel.values[0]))} "
+            "over the whole window (a flatline: a dead sensor or a stopped logger); the model "
+            "needs the record of a start-up"
+        )
+
+
+def _check_noise(
+    window: Window,
+    speed: _Channel,
+    torque: _Channel,
+    at_model_rate: bool,
+    stats: InputStats | None,
+) -> list[str]:
+    """Noise only is refused, noisier than training warned. Below the model's rate only the
+    torque is judged: the PI-held speed's fast ripple decorrelates at 1–2 Hz."""
+    warnings = []
+    for c, channel in enumerate((speed, torque)):
+        if not at_model_rate and channel.role == "speed":
+            continue
+        # at or above the model's rate the window is point-sampled, so its noise is the record's
+        values = window.surface[:, c] if at_model_rate else channel.values
+        if values.size < MIN_SAMPLES:
+            continue
+        rho = float(lag1_autocorrelation(values))
+        if rho < NOISE_REFUSE:
+            raise InputError(
+                f"column {channel.column}: no structure (lag-1 autocorrelation {rho:.2f}; a "
+                f"clean record's is above {NOISE_WARN:g}): it looks like noise only, not a "
+                "drilling record"
+            )
+        if rho < NOISE_WARN:
+            warnings.append(
+                f"column {channel.column} is noisy (lag-1 autocorrelation {rho:.2f}, below "
+                f"{NOISE_WARN:g}); the model was trained on clean simulated signals"
+            )
+        elif stats is not None and at_model_rate:
+            level = float(diff_rms(values))
+            trained = (stats.speed, stats.torque)[c].diff_rms_max
+            if level > NOISE_LEVEL_WARN * trained:
+                warnings.append(
+                    f"column {channel.column} is noisier than any training window (RMS step "
+                    f"{channel.shown(level)}, training at most {channel.shown(trained)}); the "
+                    "model was trained on clean simulated signals"
+                )
+    return warnings
+
+
+def _check_speed_scale(speed: _Channel, exp: Expectation) -> None:
+    scale = float(np.quantile(speed.values, SCALE_LEVEL))
+    ratio = scale / exp.speed
+    if 1 / SPEED_REFUSE <= ratio <= SPEED_REFUSE:
+        return
+    to_rpm = 1 / RPM_TO_RAD_S
+    if speed.column.lower() == "omega_td_rad_per_s" and _near(ratio, to_rpm):
+        what, fix = "looks like rpm", "rename it rpm"
+    elif speed.column.lower() == "rpm" and _near(ratio, 1 / to_rpm):
+        what, fix = "looks like rad/s", "rename it omega_td_rad_per_s"
+    else:
+        what, fix = f"is {ratio:.3g} × the expected speed", "check the column's unit"
+    raise InputError(
+        f"column {speed.column}: 90th percentile {speed.shown(scale)} {what} (expected ≈ "
+        f"{exp.speed:.3g} rad/s = {exp.speed / RPM_TO_RAD_S:.3g} rpm, {exp.speed_source}); {fix}"
+    )
+
+
+def _check_torque_scale(torque: _Channel, exp: Expectation) -> None:
+    scale = float(np.quantile(torque.values, SCALE_LEVEL))
+    lo, hi = exp.torque_range
+    if lo / TORQUE_REFUSE <= scale <= hi * TORQUE_REFUSE:
+        return
+    name = torque.column.lower()
+    if name == "tau_m_nm" and lo / TORQUE_REFUSE <= scale * 1e3 <= hi * TORQUE_REFUSE:
+        what, fix = "looks like kN·m", "rename it tau_m_kNm"
+    elif name == "tau_m_knm" and lo / TORQUE_REFUSE <= scale / 1e3 <= hi * TORQUE_REFUSE:
+        what, fix = "looks like N·m", "rename it tau_m_Nm"
+    else:
+        what = f"is far {'below' if scale < lo else 'above'} the expected range"
+        fix = "check the column's unit and --length"
+    raise InputError(
+        f"column {torque.column}: 90th percentile {torque.shown(scale)} {what} (expected "
+        f"{_range(exp)} for L = {exp.length:g} m); {fix}"
+    )
+
+
+def _speed_warnings(speed: _Channel, exp: Expectation, stats: InputStats | None) -> list[str]:
+    scale = float(np.quantile(speed.values, SCALE_LEVEL))
+    if stats is None:
+        lo, hi = exp.speed / SPEED_WARN, exp.speed * SPEED_WARN
+    else:
+        lo, hi = stats.speed.p90_range
+        lo, hi = lo / STATS_SPEED_WARN, hi * STATS_SPEED_WARN
+    warnings = []
+    if not lo <= scale <= hi:
+        warnings.append(
+            f"the speed set point ≈ {scale / RPM_TO_RAD_S:.3g} rpm (90th percentile of "
+            f"{speed.column}) is outside the trained {lo / RPM_TO_RAD_S:.3g}–"
+            f"{hi / RPM_TO_RAD_S:.3g} rpm; the estimate is an extrapolation"
+        )
+    start = float(speed.values[0])
+    if start > REST_FRACTION * exp.speed:
+        warnings.append(
+            f"the window starts turning at {speed.shown(start)}, not from rest; the model was "
+            "trained on windows that start from rest"
+        )
+    return warnings
+
+
+def _torque_warnings(torque: _Channel, exp: Expectation, stats: InputStats | None) -> list[str]:
+    scale = float(np.quantile(torque.values, SCALE_LEVEL))
+    lo, hi = exp.torque_range
+    if not lo / TORQUE_WARN <= scale <= hi * TORQUE_WARN:
+        return [
+            f"the torque's 90th percentile {torque.shown(scale)} is outside {_range(exp)} "
+            f"expected for L = {exp.length:g} m over the trained friction "
+            f"(μk ≥ {exp.mu_range[0]:.2g}, μs ≤ {exp.mu_range[1]:.2g}); the estimate is an "
+            "extrapolation"
+        ]
+    if stats is not None:
+        peak, trained = float(torque.values.max()), stats.torque.quantile(1.0)
+        if peak > STATS_TORQUE_WARN * trained:
+            return [
+                f"the torque reaches {torque.shown(peak)}, beyond the largest of the training "
+                f"windows ({torque.shown(trained)}); the estimate is an extrapolation"
+            ]
+    return []
+
+
+def _rate_warnings(window: Window) -> list[str]:
+    rate, model = window.input_rate_hz, window.rate_hz
+    if rate < model * (1 - RATE_TOL):
+        return [
+            f"the record's {rate:.4g} Hz is below the {model:.4g} Hz the model was trained on: "
+            f"the window was interpolated, and what happens faster than {rate / 2:.3g} Hz "
+            "(stick-slip transitions, wave reflections) is missing"
+        ]
+    if rate > model * (1 + RATE_TOL):
+        return [
+            f"the record's {rate:.4g} Hz was sampled down to the model's {model:.4g} Hz without "
+            f"a low-pass filter (as the clean training data were); noise above "
+            f"{model / 2:.3g} Hz aliases into the window"
+        ]
+    return []
+
+
+def _near(ratio: float, factor: float) -> bool:
+    """Within a factor 2 of a unit factor."""
+    return factor / 2 <= ratio <= factor * 2
+
+
+def _range(exp: Expectation) -> str:
+    lo, hi = (f"{v:.2g}".replace("e+0", "e").replace("e+", "e") for v in exp.torque_range)
+    return f"{lo}–{hi} N·m"
