@@ -8,12 +8,13 @@ from drillpinn.provenance import PACKAGE_DIR, _imported_modules
 LAYERS = {
     **dict.fromkeys(("__init__", "errors"), 0),
     **dict.fromkeys(("paths", "provenance", "argtypes", "io", "metrics", "tracking", "shipped"), 1),
+    "input_stats": 1,
     "sim": 2,
     "config": 3,
     **dict.fromkeys(("physics", "data", "models"), 4),
     "estimator": 5,
     **dict.fromkeys(("estimate", "serving", "evaluation", "training"), 6),
-    **dict.fromkeys(("plotting", "pyfunc_model", "tuning"), 7),
+    **dict.fromkeys(("plotting", "plausibility", "pyfunc_model", "tuning"), 7),
     "pipeline": 8,
     "cli": 9,
 }
