@@ -254,6 +254,7 @@ stages:
       - src/drillpinn/data/__init__.py
       - src/drillpinn/data/dataset.py
       - src/drillpinn/data/split.py
+      - src/drillpinn/driller.py
       - src/drillpinn/errors.py
       - src/drillpinn/estimator.py
       - src/drillpinn/evaluation

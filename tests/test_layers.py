@@ -13,6 +13,7 @@ LAYERS = {
     "config": 3,
     **dict.fromkeys(("physics", "data", "models"), 4),
     "estimator": 5,
+    "driller": 5,
     **dict.fromkeys(("estimate", "serving", "evaluation", "training"), 6),
     **dict.fromkeys(("plotting", "plausibility", "pyfunc_model", "tuning"), 7),
     "pipeline": 8,

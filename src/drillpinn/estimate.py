@@ -483,7 +483,7 @@ def driller_quantities(
     """What a driller reads off the estimated field (None when it holds no field).
 
     The bit statistics use the window's times from `startup_s` after its start on (the
-    evaluate stage's rule, `evaluation.driller`: the model was trained on windows that start
+    evaluate stage's rule, `drillpinn.driller`: the model was trained on windows that start
     from rest), peak torque every time and depth.
 
     Args:
@@ -498,11 +498,12 @@ def driller_quantities(
     """
     if est.omega is None or est.tau is None:
         return None
+    from drillpinn import driller
     from drillpinn.data.dataset import STARTUP_S
-    from drillpinn.evaluation import driller
-    from drillpinn.evaluation.torque_drag import OMEGA_C
+    from drillpinn.sim.params import StringParams
 
-    omega_c = OMEGA_C if omega_c is None else float(omega_c)
+    # the simulated string's threshold (the estimator does not store simulate.omega_c)
+    omega_c = StringParams().omega_c if omega_c is None else float(omega_c)
     startup_s = STARTUP_S if startup_s is None else float(startup_s)
     omega, tau = est.omega[None], est.tau[None]  # (1, time, depth)
     after = driller.after_startup(est.t, startup_s)

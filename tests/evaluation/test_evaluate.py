@@ -7,9 +7,9 @@ import json
 import numpy as np
 import pytest
 
+from drillpinn import driller
 from drillpinn.data.dataset import read_dataset
 from drillpinn.data.split import read_split
-from drillpinn.evaluation import driller
 from drillpinn.evaluation.evaluate import evaluate
 from drillpinn.evaluation.predict import feasible_mu, predict_model_based
 

@@ -24,11 +24,12 @@ import numpy as np
 import pandas as pd
 import torch
 
+from drillpinn import driller
 from drillpinn import io as dio
 from drillpinn.config import Params
 from drillpinn.data.dataset import Dataset, read_dataset
 from drillpinn.data.split import read_split
-from drillpinn.evaluation import driller, plots
+from drillpinn.evaluation import plots
 from drillpinn.evaluation.predict import (
     Prediction,
     predict_cnn,

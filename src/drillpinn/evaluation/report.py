@@ -5,8 +5,8 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any
 
+from drillpinn import driller
 from drillpinn import io as dio
-from drillpinn.evaluation import driller
 
 # Redaud et al. (IGARSS 2024) §3.3, on 200 validation wells. The paper gives the state error
 # as "an average absolute error of 2.3" without units or normalisation.

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from drillpinn.evaluation import driller
+from drillpinn import driller
 
 OMEGA_C = 1.5  # [rad/s]
 T = np.arange(0.0, 60.0 + 1e-9, 0.5)  # (time,) [s]: 40 s after the 20-s start-up
