@@ -21,6 +21,14 @@ simulate:
 test:                   # held-out test wells (data/test/): the simulate scenario, their own seed;
   seed: 90210           # read by the evaluate stage only, never by training, tuning or development
   n_wells: 200
+suites:                 # out-of-distribution test suites (data/suites/<suite>/, evaluate only;
+  seed: 31415           # config.SuitesConfig): the simulate scenario with one condition changed
+  n_wells: 100          # wells per suite
+  mid_operation_s: 300.0  # mid_operation: the last simulate.duration s of a 300-s record
+  rpm: [40.0, 120.0]    # rpm_40, rpm_120: other set points
+  noise: [0.02, 0.1]    # noise_0.02, noise_0.1: white noise, fraction of each channel's std
+  logger_hz: 1.0        # logger: a 1-Hz record, resampled as `drillpinn estimate` does
+  omega_c: 3.0          # omega_c: a stick/slip threshold outside the training value (1.5)
 split:
   seed: 7
   val_fraction: 0.2

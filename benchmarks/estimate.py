@@ -34,6 +34,7 @@ from drillpinn.models.configs import model_configs
 from drillpinn.models.dual import DualPINN
 from drillpinn.sim.simulate import simulate
 from drillpinn.sim.well import resolve_well
+from drillpinn.training.fit import surface_lift
 
 ROOT = Path(__file__).resolve().parents[1]
 LENGTH, MU_S, MU_K = 3000.0, 0.5, 0.3
@@ -62,7 +63,8 @@ def untrained_estimator(params) -> Estimator:
     norm = Normaliser((6.3, 2e4), (1.0, 5e3), 3250.0, 430.0, (0.25, 0.5), (0.12, 0.17), 4.0, 2e4)
     n_t = round(sim.duration / sim.label_dt) + 1
     t_label = tuple(float(np.float32(t)) for t in np.arange(n_t) * sim.label_dt)
-    dual, _ = model_configs(params.train.model_dump(), params.seq_len)
+    lift = surface_lift(norm, sim.string_params(), sim.duration)
+    dual, _ = model_configs(params.train, params.seq_len, lift)
     envelope = Envelope((sim.length_min, sim.length_max), resolve_well(sim.well))
     return Estimator(
         "dual_pinn", DualPINN(dual), norm, params.seq_len, sim.duration, t_label, envelope

@@ -20,6 +20,7 @@ REFERENCE_NPZ = "wellB_L3000_mus0.50_muk0.30_60rpm_100s.npz"
 SHRINK = {
     "simulate": {"n_wells": 8, "duration": 4.0, "n_cells": 100, "label_dt": 0.2, "label_depths": 8},
     "test": {"n_wells": 4},
+    "suites": {"n_wells": 2, "mid_operation_s": 8.0},
     # the frozen references read 100-s windows; the shrunk pipeline's are 4 s
     "evaluate": {"references": []},
     "split": {"val_fraction": 0.25},

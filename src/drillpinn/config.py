@@ -117,6 +117,26 @@ class TestConfig(Section):
     n_wells: int = Field(ge=1)
 
 
+class SuitesConfig(Section):
+    """Out-of-distribution test suites (issue 14): each its own seeded set of wells, the
+    `simulate` scenario with one condition changed, simulated into data/suites/<suite>/ and read
+    by the evaluate stage only. Suites: paper (the scenario itself), mid_operation (the last
+    `simulate.duration` s of a `mid_operation_s` record), rpm_<v> per set point, noise_<level>
+    per level, logger (the record sampled at `logger_hz` and resampled as `estimate` does),
+    omega_c (a stick/slip threshold outside the training value)."""
+
+    seed: int = Field(ge=0)
+    n_wells: int = Field(ge=1)
+    mid_operation_s: PositiveFloat = Field(description="record length of the mid-operation suite")
+    rpm: list[PositiveFloat] = Field(min_length=1, description="set points [rpm], one suite each")
+    noise: list[PositiveFloat] = Field(
+        min_length=1,
+        description="white-noise std as a fraction of each surface channel's training std",
+    )
+    logger_hz: PositiveFloat
+    omega_c: PositiveFloat = Field(description="stick/slip threshold [rad/s] of the omega_c suite")
+
+
 class TrainConfig(Section):
     """Training of the dual PINN and the CNN baseline (paper §3.2 defaults)."""
 
@@ -294,6 +314,7 @@ class Params(BaseModel):
 
     simulate: SimulateConfig
     test: TestConfig
+    suites: SuitesConfig
     split: SplitConfig
     train: TrainConfig
     evaluate: EvaluateConfig
@@ -307,10 +328,21 @@ class Params(BaseModel):
                 f"train.patch_len = {self.train.patch_len} is longer than the surface sequence "
                 f"({seq_len} samples = simulate.duration × surface_rate_hz + 1)"
             )
-        if self.test.seed == self.simulate.seed:
+        for name, seed in (("test.seed", self.test.seed), ("suites.seed", self.suites.seed)):
+            if seed == self.simulate.seed:
+                raise ValueError(
+                    f"{name} = {seed} equals simulate.seed: those wells would repeat the "
+                    "training and validation wells; choose another seed"
+                )
+        if self.suites.seed == self.test.seed:
             raise ValueError(
-                f"test.seed = {self.test.seed} equals simulate.seed: the test wells would repeat "
-                "the training and validation wells; choose another seed"
+                f"suites.seed = {self.suites.seed} equals test.seed: the suites would repeat "
+                "the test wells; choose another seed"
+            )
+        if self.suites.mid_operation_s <= self.simulate.duration:
+            raise ValueError(
+                f"suites.mid_operation_s = {self.suites.mid_operation_s} must exceed "
+                f"simulate.duration = {self.simulate.duration} (the window is its last part)"
             )
         n_val = round(self.split.val_fraction * self.simulate.n_wells)
         if not 1 <= n_val < self.simulate.n_wells:
