@@ -30,6 +30,7 @@ stages:
     deps:
       - stages/simulate.py
       - src/drillpinn/__init__.py
+      - src/drillpinn/argtypes.py
       - src/drillpinn/config.py
       - src/drillpinn/data/__init__.py
       - src/drillpinn/data/dataset.py
@@ -74,6 +75,7 @@ stages:
     deps:
       - stages/simulate_test.py
       - src/drillpinn/__init__.py
+      - src/drillpinn/argtypes.py
       - src/drillpinn/config.py
       - src/drillpinn/data/__init__.py
       - src/drillpinn/data/dataset.py
@@ -116,6 +118,7 @@ stages:
     deps:
       - stages/split.py
       - src/drillpinn/__init__.py
+      - src/drillpinn/argtypes.py
       - src/drillpinn/config.py
       - src/drillpinn/data/__init__.py
       - src/drillpinn/data/dataset.py
@@ -192,6 +195,7 @@ stages:
     deps:
       - stages/train.py
       - src/drillpinn/__init__.py
+      - src/drillpinn/argtypes.py
       - src/drillpinn/config.py
       - src/drillpinn/data
       - src/drillpinn/errors.py
@@ -249,6 +253,7 @@ stages:
     deps:
       - stages/evaluate.py
       - src/drillpinn/__init__.py
+      - src/drillpinn/argtypes.py
       - src/drillpinn/config.py
       - src/drillpinn/data/__init__.py
       - src/drillpinn/data/dataset.py

@@ -12,7 +12,7 @@ LAYERS = {
     "config": 3,
     **dict.fromkeys(("physics", "data", "models"), 4),
     "estimator": 5,
-    **dict.fromkeys(("estimate", "serving", "evaluation", "training"), 6),
+    **dict.fromkeys(("estimate", "sim_export", "serving", "evaluation", "training"), 6),
     **dict.fromkeys(("plotting", "pyfunc_model", "tuning"), 7),
     "pipeline": 8,
     "cli": 9,

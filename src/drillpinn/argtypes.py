@@ -1,11 +1,19 @@
 """argparse pieces shared by the `drillpinn` command and the stage scripts: one-line errors,
-number types, exit codes (0 success, 2 invalid input, 1 the computation itself failed)."""
+number types, and `exit_status`, the one place that turns what went wrong into an exit code.
+
+Exit codes: 0 success, 2 invalid input (an `InputError`, `ConfigError` included), 1 the
+computation itself failed (`CommandFailed`). Any other exception is a bug and propagates with
+its traceback.
+"""
 
 from __future__ import annotations
 
 import argparse
 import math
+import sys
 from collections.abc import Callable
+
+from drillpinn.errors import InputError
 
 EXIT_INPUT = 2
 EXIT_FAILED = 1
@@ -51,3 +59,17 @@ def whole_number(low: int, high: int | None = None) -> Callable[[str], int]:
 
 positive_int = whole_number(1)
 depth_count = whole_number(2, 10_000)
+
+
+def exit_status(prog: str, call: Callable[[], int]) -> int:
+    """Run one command's `call` and return its exit status, with the user's problems reported in
+    one line on stderr (`<prog>: error: …`). Anything else is a bug: raised.
+    """
+    try:
+        return call()
+    except InputError as err:  # ConfigError is one
+        print(f"{prog}: error: {err}", file=sys.stderr)
+        return EXIT_INPUT
+    except CommandFailed as err:
+        print(f"{prog}: error: {err}", file=sys.stderr)
+        return EXIT_FAILED

@@ -9,8 +9,8 @@ from pathlib import Path
 from typing import Any
 
 from drillpinn import tracking
+from drillpinn.argtypes import exit_status
 from drillpinn.config import Params, load_params
-from drillpinn.errors import InputError
 from drillpinn.io import directory_hash
 from drillpinn.paths import PARAMS_FILE
 
@@ -91,7 +91,6 @@ def stage_main(
     """`main()` of stages/<stage>.py: run it in the current directory, print its figures."""
     import argparse
     import os
-    import sys
 
     parser = argparse.ArgumentParser(
         prog=f"stages/{stage}.py", description=f"DVC stage `{stage}` (see dvc.yaml)"
@@ -102,7 +101,8 @@ def stage_main(
         )
     args = parser.parse_args(argv)
     work = Path.cwd()
-    try:
+
+    def run_and_print() -> int:
         metrics = run_tracked(
             stage,
             run,
@@ -112,12 +112,11 @@ def stage_main(
             section=section,
             data_dir=work / data_dir if data_dir else None,
         )
-    except InputError as err:  # ConfigError is one; any other exception is a bug: traceback
-        print(f"{stage}: error: {err}", file=sys.stderr)
-        return 2
-    if summary is not None:
-        print(summary(work))
-    else:
-        for key, value in sorted(metrics.items()):
-            print(f"  {key}: {value:.6g}" if isinstance(value, float) else f"  {key}: {value}")
-    return 0
+        if summary is not None:
+            print(summary(work))
+        else:
+            for key, value in sorted(metrics.items()):
+                print(f"  {key}: {value:.6g}" if isinstance(value, float) else f"  {key}: {value}")
+        return 0
+
+    return exit_status(stage, run_and_print)

@@ -10,14 +10,7 @@ import argparse
 import sys
 from pathlib import Path
 
-from drillpinn.argtypes import (
-    EXIT_FAILED,
-    EXIT_INPUT,
-    CommandFailed,
-    Parser,
-    finite_positive,
-    positive_int,
-)
+from drillpinn.argtypes import CommandFailed, Parser, exit_status, finite_positive, positive_int
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -90,17 +83,8 @@ def run_tune(args: argparse.Namespace) -> int:
 
 def main(argv: list[str] | None = None) -> int:
     """`stages/tune.py`: the same options and behaviour as `drillpinn tune`."""
-    from drillpinn.errors import InputError
-
     parser = Parser(prog="stages/tune.py")
     sub = parser.add_subparsers(dest="command", required=True, parser_class=Parser)
     register(sub)
     args = parser.parse_args(["tune", *(sys.argv[1:] if argv is None else argv)])
-    try:
-        return args.run(args)
-    except InputError as err:  # ConfigError is one; any other exception is a bug: traceback
-        print(f"tune: error: {err}", file=sys.stderr)
-        return EXIT_INPUT
-    except CommandFailed as err:
-        print(f"tune: error: {err}", file=sys.stderr)
-        return EXIT_FAILED
+    return exit_status("tune", lambda: args.run(args))

@@ -1,11 +1,9 @@
-"""The `drillpinn` command: outputs of `simulate`, and every bad input refused before any work."""
+"""`drillpinn simulate`: its archive and plot, and every bad input refused before any work."""
 
 from __future__ import annotations
 
 import dataclasses
 import json
-import subprocess
-import sys
 from pathlib import Path
 
 import numpy as np
@@ -161,12 +159,13 @@ def test_bad_input_exits_2_naming_the_value_and_writes_nothing(
 
 
 def test_diverged_simulation_exits_1_without_output(tmp_path, capsys, monkeypatch):
-    from drillpinn.sim import simulate as sim_module
+    from drillpinn import sim_export
+    from drillpinn.sim.simulate import SimulationDiverged
 
     def diverge(*args, **kwargs):
-        raise sim_module.SimulationDiverged("well 0 turned non-finite at t = 1.00 s")
+        raise SimulationDiverged("well 0 turned non-finite at t = 1.00 s")
 
-    monkeypatch.setattr(sim_module, "simulate", diverge)
+    monkeypatch.setattr(sim_export, "simulate", diverge)
     assert run_cli([*BASE, "--out", str(tmp_path / "run.npz")]) == 1
     assert "drillpinn: error: well 0 turned non-finite" in capsys.readouterr().err
     assert list(tmp_path.iterdir()) == []
@@ -183,79 +182,3 @@ def test_plot_failure_writes_neither_output(tmp_path, monkeypatch):
     with pytest.raises(RuntimeError, match="renderer broke"):
         run_cli(argv)
     assert list(tmp_path.iterdir()) == []
-
-
-def test_help_lists_options_and_needs_no_heavy_import(capsys):
-    assert run_cli(["simulate", "--help"]) == 0
-    text = capsys.readouterr().out
-    for option in (
-        "--length",
-        "--mu-s",
-        "--mu-k",
-        "--rpm",
-        "--duration",
-        "--well",
-        "--variant",
-        "--out",
-        "--plot",
-    ):
-        assert option in text
-    probe = (
-        "import sys; from drillpinn import cli; cli.build_parser(); "
-        "print(','.join(m for m in ('numpy', 'numba', 'matplotlib', 'pandas', 'torch') "
-        "if m in sys.modules))"
-    )
-    loaded = subprocess.run(
-        [sys.executable, "-c", probe], capture_output=True, text=True, check=True
-    ).stdout.strip()
-    assert loaded == ""
-
-
-def test_no_command_is_a_usage_error(capsys):
-    assert run_cli([]) == 2
-    assert "COMMAND" in capsys.readouterr().err
-
-
-def test_only_input_errors_become_exit_2(monkeypatch, capsys):
-    """An InputError is the user's: one line, exit 2. Any other exception is a bug and is
-    raised as such, not reported as invalid input."""
-    import argparse
-
-    from drillpinn.errors import InputError
-
-    def run_with(exc):
-        def raising(args):
-            raise exc
-
-        class Parser:
-            def parse_args(self, argv=None):
-                return argparse.Namespace(run=raising)
-
-        monkeypatch.setattr(cli, "build_parser", Parser)
-        return cli.main([])
-
-    assert run_with(InputError("input file 'x.csv' does not exist")) == 2
-    assert capsys.readouterr().err == "drillpinn: error: input file 'x.csv' does not exist\n"
-    with pytest.raises(ValueError, match="an internal bug"):
-        run_with(ValueError("an internal bug"))
-
-
-def test_stage_main_reports_input_errors_and_raises_bugs(tmp_path, monkeypatch, capsys):
-    from drillpinn.errors import InputError
-    from drillpinn.pipeline.stage import stage_main
-
-    monkeypatch.chdir(tmp_path)
-    (tmp_path / "params.yaml").write_text("simulate: {}\n")  # invalid: a ConfigError
-    assert stage_main("split", lambda *a: {}, []) == 2  # it lists every bad key, a line each
-    assert capsys.readouterr().err.startswith("split: error: ")
-
-    def run_raising(exc):
-        from drillpinn.pipeline import stage
-
-        monkeypatch.setattr(stage, "run_tracked", lambda *a, **k: (_ for _ in ()).throw(exc))
-        return stage_main("split", lambda *a: {}, [])
-
-    assert run_raising(InputError("dataset data/sim is incomplete")) == 2
-    assert capsys.readouterr().err == "split: error: dataset data/sim is incomplete\n"
-    with pytest.raises(ValueError, match="bug"):
-        run_raising(ValueError("bug"))

@@ -1,0 +1,7 @@
+"""`python -m drillpinn.cli`: the `drillpinn` command."""
+
+import sys
+
+from drillpinn.cli import main
+
+sys.exit(main())

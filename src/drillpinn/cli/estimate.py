@@ -1,0 +1,202 @@
+"""`drillpinn estimate`: friction (μk, μs) and the downhole state from a surface CSV, with the
+trained dual PINN (the work is drillpinn.estimate). Every input is checked before any work."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+from drillpinn.argtypes import depth_count, finite_positive
+from drillpinn.errors import InputError
+
+DEFAULT_MODEL = "models/dual_pinn.estimator"
+
+ESTIMATE_EPILOG = """\
+input CSV (one row per sample, header names case-insensitive, no other columns):
+  time    t_s or time_s                  [s], strictly increasing
+  speed   omega_td_rad_per_s or rpm      top-drive (surface) speed
+  torque  tau_m_Nm or tau_m_kNm          motor torque
+Any sampling rate of at least 1 Hz. The last window of the model's duration (100 s by default)
+is resampled by linear interpolation onto the grid the model was trained on (2001 samples,
+20 Hz); a shorter record is refused. See docs/estimate.md.
+
+--model takes a weights-only .estimator file (models/dual_pinn.estimator, written by the train
+stage) or an MLflow model URI: models:/drillpinn-dual-pinn@latest (the newest registered
+version) or runs:/<run id>/estimator, resolved against MLFLOW_TRACKING_URI or the project's
+sqlite:///<root>/mlflow.db. Pickles and checkpoints (.ckpt) are refused unread.
+
+outputs: --out JSON with mu_k, mu_s, the window, resampling and model used (also printed on
+stdout); --state-out .npz with t [s], x [m], omega (t, x) [rad/s], tau (t, x) [N m],
+omega_last (x,), tau_last (x,); --plot the profiles at the last time and the surface signals.
+Every output is checked before any work and written atomically.
+"""
+
+
+def register(subparsers: argparse._SubParsersAction) -> None:
+    p = subparsers.add_parser(
+        "estimate",
+        help="estimate friction (μk, μs) and the downhole state ω, τ from a surface CSV",
+        description=(
+            "Estimate the kinetic and static friction coefficients (μk, μs) and the distributed\n"
+            "state ω(t, x), τ(t, x) along the string from measured top-drive speed and motor\n"
+            "torque, with the trained dual PINN."
+        ),
+        epilog=ESTIMATE_EPILOG,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    p.add_argument(
+        "--input", "-i", type=Path, required=True, metavar="SURFACE.csv", help="surface signals"
+    )
+    p.add_argument(
+        "--length",
+        "-L",
+        type=finite_positive,
+        required=True,
+        metavar="M",
+        help="measured depth of the string L [m], longer than the 230-m BHA and within the survey",
+    )
+    p.add_argument(
+        "--model",
+        "-m",
+        default=DEFAULT_MODEL,
+        metavar="FILE|URI",
+        help="dual PINN estimator file or MLflow model URI (default: %(default)s, from "
+        "`dvc repro`, else the trained default shipped with the package); pickles and "
+        "checkpoints are refused",
+    )
+    p.add_argument("--out", "-o", type=Path, metavar="EST.json", help="write the estimate (JSON)")
+    p.add_argument(
+        "--state-out", type=Path, metavar="STATE.npz", help="write ω, τ along the string (.npz)"
+    )
+    p.add_argument(
+        "--plot", type=Path, metavar="EST.png", help="draw the estimate (.png, .pdf or .svg)"
+    )
+    p.add_argument(
+        "--n-depths",
+        type=depth_count,
+        default=100,
+        metavar="N",
+        help="depths of the state grid, 0 … L (default: %(default)s)",
+    )
+    p.set_defaults(run=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    """Validate every input, estimate, then write the JSON, the npz and the plot."""
+    import json
+
+    from drillpinn import estimate as est
+    from drillpinn import io
+
+    # --- validation, all of it before any work ----------------------------------------------
+    given = _check_outputs(args)
+    record = est.read_surface_csv(args.input)
+    uri = _model_source(args)
+    model = est.load_model(args.model, tracking_uri=uri)
+    estimator = model.estimator
+    envelope = estimator.envelope
+    warnings = est.check_length(args.length, envelope)
+    window = est.select_window(record, estimator.seq_len, estimator.duration)
+    warnings += window.warnings
+
+    # --- work -------------------------------------------------------------------------------
+    result = est.estimate_window(estimator, window, args.length, args.n_depths)
+    warnings += est.result_warnings(result)
+    for message in warnings:
+        print(f"drillpinn: warning: {message}", file=sys.stderr)
+    doc = est.summary(
+        result,
+        input_file=str(args.input),
+        record=record,
+        window=window,
+        model=model,
+        length=args.length,
+        envelope=envelope,
+        warnings=warnings,
+        state_out=None if args.state_out is None else str(args.state_out),
+    )
+    if args.plot is not None:
+        # Render in memory first: a plotting failure must not leave outputs without the plot.
+        from drillpinn.plotting import figure_bytes, figure_estimate
+
+        image = figure_bytes(
+            figure_estimate(
+                record=record,
+                window=window,
+                estimate=result,
+                length=args.length,
+                bha_length=envelope.bha_length,
+                model=Path(args.model).name if model.kind == "file" else args.model,
+            ),
+            args.plot,
+        )
+    if args.out is not None:
+        io.write_json(args.out, doc)
+    if args.state_out is not None:
+        io.save_npz(args.state_out, result.arrays())
+    if args.plot is not None:
+        io.write_bytes(args.plot, image)
+    for path, _ in given:
+        print(f"wrote {path}", file=sys.stderr)
+    print(json.dumps(doc, indent=2, sort_keys=True))
+    return 0
+
+
+def _check_outputs(args: argparse.Namespace) -> list[tuple[Path, str]]:
+    """The outputs asked for, as (path, flag): each with its suffix, writable, and none of them
+    the input or another output."""
+    from drillpinn import io
+
+    outputs = [(args.out, ".json", "--out"), (args.state_out, ".npz", "--state-out")]
+    for path, suffix, flag in outputs:
+        if path is not None and path.suffix.lower() != suffix:
+            raise InputError(f"{flag} {str(path)!r} must end in {suffix}")
+    given = [(p, f) for p, _, f in outputs if p is not None]
+    if args.plot is not None:
+        from drillpinn.plotting import check_format
+
+        check_format(args.plot)
+        given.append((args.plot, "--plot"))
+    seen = {args.input.resolve(): "--input"}
+    for path, flag in given:
+        key = path.resolve()
+        if key in seen:
+            raise InputError(f"{flag} {str(path)!r} is the same file as {seen[key]}")
+        seen[key] = flag
+        io.check_writable(path)
+    return given
+
+
+def _model_source(args: argparse.Namespace) -> str | None:
+    """The tracking URI for an MLflow model URI in `--model`, else None once `args.model` names
+    an existing file (the shipped default when the project has no model of its own)."""
+    import os
+
+    from drillpinn import estimate as est
+    from drillpinn import tracking
+
+    if est.is_model_uri(args.model):
+        root = tracking.project_root(Path.cwd())
+        return tracking.tracking_uri(root, os.environ.get("MLFLOW_TRACKING_URI"))
+    if args.model == DEFAULT_MODEL and not Path(args.model).is_file():
+        from drillpinn.shipped import ESTIMATOR
+
+        if ESTIMATOR.is_file():  # no model of this project: the trained default that ships
+            args.model = str(ESTIMATOR)
+            print(
+                f"no {DEFAULT_MODEL} here: using the trained default shipped with drillpinn "
+                f"({ESTIMATOR})",
+                file=sys.stderr,
+            )
+    if Path(args.model).is_dir():
+        raise InputError(
+            f"model {args.model!r} is a directory; pass its .estimator file (e.g. "
+            "models/dual_pinn.estimator)"
+        )
+    if not Path(args.model).is_file():
+        raise InputError(
+            f"model file {args.model!r} does not exist; train one with `dvc repro train` or "
+            "pass --model PATH or an MLflow URI such as models:/drillpinn-dual-pinn@latest"
+        )
+    return None
