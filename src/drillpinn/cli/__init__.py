@@ -8,8 +8,9 @@ matplotlib, pandas and torch load inside the command that needs them, so `--help
 once.
 
 Exit status (`drillpinn.argtypes.exit_status`): 0 success, 2 invalid input (nothing written),
-1 the computation itself failed (e.g. the simulation diverged; nothing written). Any other
-exception is a bug and shows its traceback.
+1 the computation itself failed (e.g. the simulation diverged; nothing written), 130 / 143
+interrupted by Ctrl-C / SIGTERM (nothing partial written). Any other exception is a bug and
+shows its traceback.
 """
 
 from __future__ import annotations
