@@ -1,5 +1,5 @@
-"""`stage_main`, the `main()` of every stage script: the user's problems are one line and an
-exit status, anything else is a bug and raises."""
+"""`pipeline.stage`: `stage_main`, the `main()` of every stage script (the user's problems are one
+line and an exit status, anything else is a bug and raises), and the runs of killed stages."""
 
 from __future__ import annotations
 
@@ -25,3 +25,51 @@ def test_stage_main_reports_input_errors_and_raises_bugs(tmp_path, monkeypatch, 
     assert capsys.readouterr().err == "split: error: dataset data/sim is incomplete\n"
     with pytest.raises(ValueError, match="bug"):
         run_raising(ValueError("bug"))
+
+
+def test_runs_of_a_killed_stage_are_closed_at_its_next_start(tmp_path, mlflow_uri):
+    """A SIGKILLed stage cannot end its MLflow run; the next start of that stage ends it (and
+    its nested runs) KILLED, and leaves running the runs of live or foreign processes."""
+    import os
+    import socket
+    import subprocess
+    import sys
+
+    import mlflow
+
+    from drillpinn import tracking
+    from drillpinn.pipeline.stage import tracked_stage
+
+    dead = subprocess.Popen([sys.executable, "-c", "pass"])
+    dead.wait()  # its pid now names no process
+    here = socket.gethostname()
+    experiment = tracking.configure(mlflow_uri, tmp_path)
+    client = mlflow.MlflowClient(mlflow_uri)
+
+    def running(stage: str, host: str, pid: int, parent: str | None = None) -> str:
+        tags = {"stage": stage, "host": host, "pid": str(pid)}
+        if parent is not None:
+            tags = {"mlflow.parentRunId": parent}
+        return client.create_run(experiment, tags=tags).info.run_id
+
+    killed = running("split", here, dead.pid)
+    child = running("split", here, dead.pid, parent=killed)
+    alive = running("split", here, os.getpid())
+    elsewhere = running("split", "another-host", dead.pid)
+    other_stage = running("train", here, dead.pid)
+    with tracked_stage("split", {}, tmp_path, mlflow_uri) as metrics:
+        metrics["n_val"] = 2.0
+        new = mlflow.active_run().info.run_id
+    status = {
+        r: client.get_run(r).info.status
+        for r in (killed, child, alive, elsewhere, other_stage, new)
+    }
+    assert status == {
+        killed: "KILLED",
+        child: "KILLED",
+        alive: "RUNNING",
+        elsewhere: "RUNNING",
+        other_stage: "RUNNING",
+        new: "FINISHED",
+    }
+    assert client.get_run(new).data.tags["pid"] == str(os.getpid())

@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import contextlib
+import os
+import socket
 import time
 from collections.abc import Callable, Iterator
 from pathlib import Path
@@ -25,24 +27,70 @@ def tracked_stage(
 ) -> Iterator[dict[str, float]]:
     """MLflow run for one stage; the caller fills the yielded dict with metrics to log.
 
-    Tags: `stage`, `git_commit`, and `dataset_hash` of `data_dir` when it exists (at the end,
-    so the simulate stage tags the data it just wrote).
+    Tags: `stage`, `git_commit`, `host` and `pid` (see `close_stale_runs`, called first), and
+    `dataset_hash` of `data_dir` when it exists (at the end, so the simulate stage tags the data
+    it just wrote).
     """
     import mlflow
 
-    tracking.configure(tracking.tracking_uri(root, uri), root)
+    experiment = tracking.configure(tracking.tracking_uri(root, uri), root)
+    close_stale_runs(stage, experiment)
     metrics: dict[str, float] = {}
     t0 = time.perf_counter()
-    with tracking.tracked_run(
-        stage,
-        params={stage: section},
-        tags={"stage": stage, "git_commit": tracking.git_commit(root)},
-    ):
+    tags = {
+        "stage": stage,
+        "git_commit": tracking.git_commit(root),
+        "host": socket.gethostname(),
+        "pid": str(os.getpid()),
+    }
+    with tracking.tracked_run(stage, params={stage: section}, tags=tags):
         yield metrics
         metrics[f"{stage}_wall_s"] = round(time.perf_counter() - t0, 3)
         mlflow.log_metrics({k: float(v) for k, v in metrics.items()})
         if data_dir is not None and Path(data_dir).is_dir():
             mlflow.set_tag("dataset_hash", directory_hash(data_dir))
+
+
+def close_stale_runs(stage: str, experiment_id: str) -> list[str]:
+    """End KILLED the RUNNING runs of `stage` whose process, on this host, is gone.
+
+    A stage killed by SIGKILL (or a power cut) cannot end its own run, which would otherwise
+    stay RUNNING for ever. Only runs tagged with this host and a process id that no longer
+    exists are touched: the same stage running beside this one (a parallel `dvc exp run`, a
+    second machine on one tracking server) keeps its run. Returns the closed run ids.
+    """
+    import mlflow
+
+    client = mlflow.MlflowClient()
+    running = client.search_runs(
+        [experiment_id],
+        filter_string=f"tags.stage = '{stage}' and attributes.status = 'RUNNING'",
+    )
+    closed = []
+    for run in running:
+        pid = run.data.tags.get("pid", "")
+        if run.data.tags.get("host") != socket.gethostname() or not pid.isdigit():
+            continue
+        if not _is_alive(int(pid)):
+            children = client.search_runs(
+                [experiment_id],
+                filter_string=f"tags.mlflow.parentRunId = '{run.info.run_id}' "
+                "and attributes.status = 'RUNNING'",
+            )
+            for dead in (*children, run):  # e.g. train/dual_pinn inside train
+                client.set_terminated(dead.info.run_id, status="KILLED")
+                closed.append(dead.info.run_id)
+    return closed
+
+
+def _is_alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)  # signal 0: only asks whether the process exists
+    except ProcessLookupError:
+        return False
+    except PermissionError:  # it exists, under another user
+        return True
+    return True
 
 
 def set_threads(n: int) -> None:
@@ -90,7 +138,6 @@ def stage_main(
 ) -> int:
     """`main()` of stages/<stage>.py: run it in the current directory, print its figures."""
     import argparse
-    import os
 
     parser = argparse.ArgumentParser(
         prog=f"stages/{stage}.py", description=f"DVC stage `{stage}` (see dvc.yaml)"
