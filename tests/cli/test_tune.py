@@ -70,3 +70,18 @@ def test_tune_runs_a_trial_and_writes_results(
     assert best["study"]["name"] == "cli" and set(best["train"]) <= set(tiny_raw["train"])
     rows = list(csv.DictReader((tmp_path / "reports" / "tuning" / "trials.csv").open()))
     assert [(r["number"], r["state"]) for r in rows] == [("0", "COMPLETE")]
+
+
+def test_bad_storage_is_refused_before_any_work(
+    tiny_raw, shrunk_data, tmp_path, monkeypatch, capsys
+):
+    (tmp_path / "params.yaml").write_text(yaml.safe_dump(tiny_raw))
+    (tmp_path / "dvc.yaml").write_text("stages: {}\n")
+    (tmp_path / "data").symlink_to(shrunk_data[0].parent)
+    monkeypatch.chdir(tmp_path)
+    monkeypatch.setenv("MLFLOW_TRACKING_URI", f"sqlite:///{tmp_path / 'mlflow.db'}")
+    assert main(["tune", "--storage", "postgres://user:pw@db.example/optuna"]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("drillpinn: error: storage 'postgres://user:***@db.example/optuna'")
+    assert "allowed: a journal file path" in err and len(err.splitlines()) == 1
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["data", "dvc.yaml", "params.yaml"]

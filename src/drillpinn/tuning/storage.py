@@ -21,6 +21,7 @@ run). The grace period must exceed the longest pause between stamps, not the tri
 
 from __future__ import annotations
 
+import os
 import time
 from collections.abc import Callable, Container
 from pathlib import Path
@@ -33,6 +34,8 @@ from optuna.storages import BaseStorage, JournalStorage, RDBStorage
 from optuna.storages._heartbeat import BaseHeartbeat
 from optuna.storages.journal import JournalFileBackend
 from optuna.trial import FrozenTrial, TrialState
+
+from drillpinn.errors import InputError
 
 HEARTBEAT_KEY = "drillpinn:heartbeat"
 HEARTBEAT_INTERVAL_S = 60
@@ -82,6 +85,63 @@ class HeartbeatJournalStorage(JournalStorage, BaseHeartbeat):
 
 def is_database_url(target: str | Path) -> bool:
     return "://" in str(target)
+
+
+ALLOWED = (
+    "a journal file path (default reports/tuning/study.journal) or a database URL: "
+    "sqlite:///PATH.db, postgresql://USER:PASSWORD@HOST/DB, mysql://USER:PASSWORD@HOST/DB"
+)
+
+
+def check_storage(target: str | Path) -> None:
+    """Refuse, before any work, a storage that cannot be opened: a URL that is no database URL
+    (unknown scheme, unparsable), a database whose driver is not installed, a journal file or
+    SQLite database in a place that cannot be written.
+
+    Raises:
+        InputError: naming the storage (its password hidden) and the allowed forms.
+    """
+    label = describe(target)
+    if not is_database_url(target):
+        _check_writable(Path(target), label, create_dirs=True)
+        return
+    from sqlalchemy.engine import make_url
+    from sqlalchemy.exc import ArgumentError  # NoSuchModuleError (unknown scheme) is one
+
+    try:
+        url = make_url(str(target))
+        dialect = url.get_dialect()
+    except ArgumentError as err:
+        raise InputError(
+            f"storage {label!r} is not a usable URL ({err}); allowed: {ALLOWED}"
+        ) from None
+    try:
+        dialect.import_dbapi()
+    except ImportError as err:
+        raise InputError(
+            f"storage {label!r} needs the database driver {err.name or err}, which is not "
+            f"installed; install it or use another storage; allowed: {ALLOWED}"
+        ) from None
+    if url.get_backend_name() == "sqlite" and url.database not in (None, "", ":memory:"):
+        _check_writable(Path(url.database), label, create_dirs=False)
+
+
+def _check_writable(path: Path, label: str, create_dirs: bool) -> None:
+    """`path` is a file that can be created or appended to (its missing directories created
+    first when `create_dirs`)."""
+    if path.is_dir():
+        raise InputError(f"storage {label!r} is a directory; allowed: {ALLOWED}")
+    if path.exists():
+        if not os.access(path, os.W_OK):
+            raise InputError(f"storage {label!r} is not writable")
+        return
+    parent = path.resolve().parent
+    while create_dirs and not parent.exists() and parent != parent.parent:
+        parent = parent.parent
+    if not parent.is_dir():
+        raise InputError(f"storage {label!r}: directory {str(parent)!r} does not exist")
+    if not os.access(parent, os.W_OK | os.X_OK):
+        raise InputError(f"storage {label!r}: directory {str(parent)!r} is not writable")
 
 
 def open_storage(

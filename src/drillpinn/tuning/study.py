@@ -55,6 +55,7 @@ from drillpinn.tuning.space import OBJECTIVE_KEY, objective, suggest
 from drillpinn.tuning.storage import (
     GRACE_PERIOD_S,
     HEARTBEAT_INTERVAL_S,
+    check_storage,
     describe,
     open_storage,
 )
@@ -291,6 +292,7 @@ def run_study(
     for directory in (data_dir, split_dir):
         if not Path(directory).is_dir():
             raise InputError(f"{directory} not found; run `dvc repro split` first")
+    check_storage(storage)
     name = study_name or params.tune.study_name
     tracking.configure(uri, root)
     store = open_storage(storage, heartbeat_interval, grace_period, on_stale=close_stale_run)

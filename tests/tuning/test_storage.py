@@ -1,0 +1,57 @@
+"""`check_storage`: a storage Optuna cannot open is refused in one line that names it and the
+allowed forms, before any work (#19: unknown scheme, missing driver, unwritable path)."""
+
+from __future__ import annotations
+
+import os
+
+import pytest
+
+from drillpinn.errors import InputError
+from drillpinn.tuning.storage import check_storage
+
+
+@pytest.fixture
+def read_only_dir(tmp_path):
+    folder = tmp_path / "ro"
+    folder.mkdir()
+    folder.chmod(0o500)
+    yield folder
+    folder.chmod(0o700)
+
+
+def test_usable_storages_pass(tmp_path):
+    check_storage(tmp_path / "new" / "deeper" / "study.journal")  # directories get created
+    check_storage(f"sqlite:///{tmp_path / 'optuna.db'}")
+    check_storage("sqlite://")  # in memory: one worker only, but valid
+    assert list(tmp_path.iterdir()) == []  # checking creates nothing
+
+
+@pytest.mark.parametrize(
+    ("target", "expected"),
+    [
+        ("foo://host/db", "is not a usable URL"),
+        ("http://127.0.0.1:9", "is not a usable URL"),
+        ("://nothing", "is not a usable URL"),
+        ("mysql://user:secret@host/db", "needs the database driver MySQLdb"),
+        ("sqlite:///{tmp}/missing/optuna.db", "missing' does not exist"),
+        ("{tmp}", "is a directory"),
+    ],
+)
+def test_unusable_storage_is_refused_naming_it_and_the_allowed_forms(tmp_path, target, expected):
+    target = target.format(tmp=tmp_path)
+    with pytest.raises(InputError) as err:
+        check_storage(target)
+    message = str(err.value)
+    assert expected in message and "\n" not in message
+    assert "secret" not in message  # the password is never shown
+    if "URL" in expected or "driver" in expected:
+        assert "allowed: a journal file path" in message and "sqlite:///PATH.db" in message
+
+
+@pytest.mark.skipif(os.geteuid() == 0, reason="root writes anywhere")
+def test_unwritable_place_is_refused(read_only_dir):
+    with pytest.raises(InputError, match="is not writable"):
+        check_storage(read_only_dir / "study.journal")
+    with pytest.raises(InputError, match="is not writable"):
+        check_storage(f"sqlite:///{read_only_dir / 'optuna.db'}")
