@@ -47,6 +47,7 @@ stages:
       - src/drillpinn/sim/simulate.py
       - src/drillpinn/sim/well.py
       - src/drillpinn/tracking.py
+      - src/drillpinn/tracking_check.py
       - data/params_ok.json
     params:
       - simulate.seed
@@ -92,6 +93,7 @@ stages:
       - src/drillpinn/sim/simulate.py
       - src/drillpinn/sim/well.py
       - src/drillpinn/tracking.py
+      - src/drillpinn/tracking_check.py
       - data/params_ok.json
     params:
       - simulate.length_min
@@ -136,6 +138,7 @@ stages:
       - src/drillpinn/sim/simulate.py
       - src/drillpinn/sim/well.py
       - src/drillpinn/tracking.py
+      - src/drillpinn/tracking_check.py
       - data/params_ok.json
       - data/sim
     params:
@@ -176,6 +179,7 @@ stages:
       - src/drillpinn/sim/simulate.py
       - src/drillpinn/sim/well.py
       - src/drillpinn/tracking.py
+      - src/drillpinn/tracking_check.py
       - src/drillpinn/training
       - src/drillpinn/tuning
       - data/params_ok.json
@@ -222,6 +226,7 @@ stages:
       - src/drillpinn/sim/simulate.py
       - src/drillpinn/sim/well.py
       - src/drillpinn/tracking.py
+      - src/drillpinn/tracking_check.py
       - src/drillpinn/training
       - data/params_ok.json
       - data/sim
@@ -280,6 +285,7 @@ stages:
       - src/drillpinn/sim/simulate.py
       - src/drillpinn/sim/well.py
       - src/drillpinn/tracking.py
+      - src/drillpinn/tracking_check.py
       - data/params_ok.json
       - data/sim
       - data/test

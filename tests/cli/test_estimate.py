@@ -385,3 +385,22 @@ def test_mlflow_models_serve_answers_the_documented_request(trained, tmp_path):
             server.wait(timeout=30)
     row = answer["predictions"][0]
     np.testing.assert_allclose([row["mu_k"], row["mu_s"]], direct_mu(trained), rtol=1e-6, atol=1e-9)
+
+
+def test_registry_model_with_a_dead_tracking_server_is_refused_at_once(
+    tmp_path, capsys, monkeypatch
+):
+    from drillpinn import tracking_check
+
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        uri = f"http://127.0.0.1:{s.getsockname()[1]}"  # closed: nothing listens
+    monkeypatch.setenv("MLFLOW_TRACKING_URI", uri)
+    monkeypatch.setattr(tracking_check, "BUDGET_S", 1.5)
+    t = np.arange(100) * 0.05
+    csv = write_csv(
+        tmp_path / "surface.csv",
+        {"t_s": t, "omega_td_rad_per_s": np.full(100, 6.0), "tau_m_Nm": np.full(100, 2e4)},
+    )
+    argv = ["estimate", "-i", csv, "-L", 3000, "-m", LATEST, "-o", tmp_path / "e.json"]
+    _refused(argv, capsys, tmp_path, f"tracking server {uri} does not answer")

@@ -39,6 +39,7 @@ def run(args: argparse.Namespace) -> int:
     from drillpinn.config import load_params
     from drillpinn.paths import ABLATION_DIR, DATA_DIR, PARAMS_FILE, SPLIT_DIR
     from drillpinn.pipeline.ablation import VARIANTS, ablate
+    from drillpinn.tracking_check import check_tracking_uri
 
     variants = tuple(args.variants or VARIANTS)
     unknown = [v for v in variants if v not in VARIANTS]
@@ -48,6 +49,7 @@ def run(args: argparse.Namespace) -> int:
     params = load_params(work / PARAMS_FILE)
     root = tracking.project_root(work)
     uri = tracking.tracking_uri(root, os.environ.get("MLFLOW_TRACKING_URI"))
+    check_tracking_uri(uri)
     tracking.configure(uri, root)
     with tracking.tracked_run("ablation", params={"epochs": args.epochs, "seeds": args.seeds}):
         ablate(

@@ -175,10 +175,13 @@ def _model_source(args: argparse.Namespace) -> str | None:
 
     from drillpinn import estimate as est
     from drillpinn import tracking
+    from drillpinn.tracking_check import check_tracking_uri
 
     if est.is_model_uri(args.model):
         root = tracking.project_root(Path.cwd())
-        return tracking.tracking_uri(root, os.environ.get("MLFLOW_TRACKING_URI"))
+        uri = tracking.tracking_uri(root, os.environ.get("MLFLOW_TRACKING_URI"))
+        check_tracking_uri(uri)
+        return uri
     if args.model == DEFAULT_MODEL and not Path(args.model).is_file():
         from drillpinn.shipped import ESTIMATOR
 

@@ -63,11 +63,13 @@ def run_evaluate(args: argparse.Namespace) -> int:
     from drillpinn.config import load_params
     from drillpinn.paths import DATA_DIR, REPORTS_DIR, SPLIT_DIR, TEST_DIR
     from drillpinn.pipeline.seeds import evaluate_seeds, format_summary
+    from drillpinn.tracking_check import check_tracking_uri
 
     work = Path.cwd()
     params = load_params(work / "params.yaml")
     root = tracking.project_root(work)
     uri = tracking.tracking_uri(root, os.environ.get("MLFLOW_TRACKING_URI"))
+    check_tracking_uri(uri)
     tracking.configure(uri, root)
     with tracking.tracked_run("evaluate/seeds", params={"seeds": args.seeds}):
         summary = evaluate_seeds(

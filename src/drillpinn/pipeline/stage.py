@@ -15,6 +15,7 @@ from drillpinn.argtypes import exit_status
 from drillpinn.config import Params, load_params
 from drillpinn.io import directory_hash
 from drillpinn.paths import PARAMS_FILE
+from drillpinn.tracking_check import check_tracking_uri
 
 
 @contextlib.contextmanager
@@ -116,12 +117,13 @@ def run_tracked(
 ) -> dict[str, float]:
     """Validate params.yaml at `work`, then run one stage inside its MLflow run.
 
-    Raises ConfigError for invalid params (before any work) and InputError for missing or bad
-    inputs; anything else is a bug.
+    Raises ConfigError for invalid params and InputError for a tracking store that does not
+    answer (both before any work) or missing or bad inputs; anything else is a bug.
     """
     params = load_params(work / PARAMS_FILE)
     root = tracking.project_root(work)
     uri = tracking.tracking_uri(root, uri_override)
+    check_tracking_uri(uri)
     values = getattr(params, section or stage).model_dump()
     with tracked_stage(stage, values, root, uri, data_dir) as metrics:
         metrics.update(run(params, work, uri, resume))

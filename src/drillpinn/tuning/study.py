@@ -50,6 +50,7 @@ from drillpinn import tracking
 from drillpinn.config import Params, TrainConfig
 from drillpinn.errors import InputError
 from drillpinn.paths import TUNING_DIR
+from drillpinn.tracking_check import check_tracking_uri
 from drillpinn.tuning.sampler import TrialSeededTPESampler
 from drillpinn.tuning.space import OBJECTIVE_KEY, objective, suggest
 from drillpinn.tuning.storage import (
@@ -293,6 +294,7 @@ def run_study(
         if not Path(directory).is_dir():
             raise InputError(f"{directory} not found; run `dvc repro split` first")
     check_storage(storage)
+    check_tracking_uri(uri)
     name = study_name or params.tune.study_name
     tracking.configure(uri, root)
     store = open_storage(storage, heartbeat_interval, grace_period, on_stale=close_stale_run)

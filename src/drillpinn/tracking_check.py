@@ -1,0 +1,78 @@
+"""Is the MLflow store usable? Checked before a stage or command starts (standard library only).
+
+MLflow retries a tracking server that does not answer for minutes (a stage was silent for 248 s
+with `MLFLOW_TRACKING_URI=http://127.0.0.1:9`, then printed five chained tracebacks). Here a
+server gets `CONNECT_TIMEOUT_S` per try and `BUDGET_S` in all, then the command stops with one
+line naming the URI; a SQLite store that cannot be written is refused the same way.
+"""
+
+from __future__ import annotations
+
+import os
+import time
+import urllib.error
+import urllib.parse
+import urllib.request
+from pathlib import Path
+
+from drillpinn.errors import InputError
+
+CONNECT_TIMEOUT_S = 5.0
+BUDGET_S = 15.0
+RETRY_PAUSE_S = 1.0
+HINT = "start the server, or unset MLFLOW_TRACKING_URI to use the project's mlflow.db"
+
+
+def check_tracking_uri(
+    uri: str, budget_s: float | None = None, connect_timeout_s: float | None = None
+) -> None:
+    """Refuse a tracking URI whose server does not answer within `budget_s` seconds (tries of
+    `connect_timeout_s` each; defaults BUDGET_S, CONNECT_TIMEOUT_S), or whose SQLite file or
+    directory cannot be written.
+
+    Raises:
+        InputError: naming the URI and what is wrong.
+    """
+    scheme = urllib.parse.urlsplit(uri).scheme
+    if scheme in ("http", "https"):
+        _check_server(uri, budget_s or BUDGET_S, connect_timeout_s or CONNECT_TIMEOUT_S)
+    elif scheme == "sqlite":
+        _check_sqlite(uri)
+
+
+def _check_server(uri: str, budget_s: float, connect_timeout_s: float) -> None:
+    deadline = time.monotonic() + budget_s
+    tries = 0
+    while True:
+        tries += 1
+        timeout = max(0.1, min(connect_timeout_s, deadline - time.monotonic()))
+        try:
+            with urllib.request.urlopen(f"{uri.rstrip('/')}/health", timeout=timeout):
+                return
+        except urllib.error.HTTPError:
+            return  # it answered; whether the route exists is MLflow's business
+        except OSError as err:  # refused, unreachable, timed out (URLError is one)
+            reason = getattr(err, "reason", err)
+        if time.monotonic() + RETRY_PAUSE_S >= deadline:
+            raise InputError(
+                f"tracking server {uri} does not answer ({reason}; {tries} tries in "
+                f"{budget_s:g} s); {HINT}"
+            )
+        time.sleep(RETRY_PAUSE_S)
+
+
+def _check_sqlite(uri: str) -> None:
+    path = Path(urllib.parse.urlsplit(uri).path[1:] or ":memory:")  # sqlite:///abs -> /abs
+    if str(path) == ":memory:":
+        return
+    if path.exists():
+        if not os.access(path, os.R_OK | os.W_OK):
+            raise InputError(
+                f"tracking store {uri} is read-only; make it writable or point "
+                "MLFLOW_TRACKING_URI at another store"
+            )
+        return
+    if not path.parent.is_dir():
+        raise InputError(f"tracking store {uri}: directory {str(path.parent)!r} does not exist")
+    if not os.access(path.parent, os.W_OK | os.X_OK):
+        raise InputError(f"tracking store {uri}: directory {str(path.parent)!r} is not writable")

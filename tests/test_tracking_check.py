@@ -1,0 +1,112 @@
+"""`check_tracking_uri`: a tracking server that does not answer stops a command within the
+stated budget, in one line naming the URI; a SQLite store that cannot be written is refused
+(#19: a stage silent for 248 s, then five tracebacks)."""
+
+from __future__ import annotations
+
+import http.server
+import os
+import socket
+import threading
+import time
+
+import pytest
+
+from drillpinn import tracking_check
+from drillpinn.errors import InputError
+from drillpinn.tracking_check import check_tracking_uri
+
+
+def _closed_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]  # nothing listens on it once closed
+
+
+@pytest.fixture
+def silent_server():
+    """A socket that accepts connections (the kernel's backlog) and never answers."""
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        s.listen(8)
+        yield f"http://127.0.0.1:{s.getsockname()[1]}"
+
+
+@pytest.fixture
+def answering_server():
+    class NotFound(http.server.BaseHTTPRequestHandler):
+        def do_GET(self):
+            self.send_error(404)
+
+        def log_message(self, *args):
+            pass
+
+    server = http.server.HTTPServer(("127.0.0.1", 0), NotFound)
+    thread = threading.Thread(target=server.serve_forever, daemon=True)
+    thread.start()
+    yield f"http://127.0.0.1:{server.server_address[1]}"
+    server.shutdown()
+    server.server_close()
+
+
+def test_a_server_that_answers_passes(answering_server):
+    check_tracking_uri(answering_server)  # any HTTP answer, a 404 included
+
+
+def test_a_refused_connection_is_one_line_naming_the_uri():
+    uri = f"http://127.0.0.1:{_closed_port()}"
+    with pytest.raises(InputError) as err:
+        check_tracking_uri(uri, budget_s=1.5)
+    message = str(err.value)
+    assert message.startswith(f"tracking server {uri} does not answer") and "\n" not in message
+    assert "unset MLFLOW_TRACKING_URI" in message
+
+
+def test_a_silent_server_is_given_up_within_the_budget(silent_server):
+    t0 = time.monotonic()
+    with pytest.raises(InputError, match="does not answer"):
+        check_tracking_uri(silent_server, budget_s=1.5, connect_timeout_s=0.5)
+    assert time.monotonic() - t0 < 3.0
+
+
+def test_the_stated_budget_is_at_most_15_s():
+    assert tracking_check.BUDGET_S <= 15 and tracking_check.CONNECT_TIMEOUT_S < 15
+
+
+def test_sqlite_store_in_a_missing_directory_is_refused(tmp_path):
+    check_tracking_uri(f"sqlite:///{tmp_path / 'mlflow.db'}")
+    assert list(tmp_path.iterdir()) == []  # the check creates nothing
+    with pytest.raises(InputError, match="does not exist"):
+        check_tracking_uri(f"sqlite:///{tmp_path / 'nope' / 'mlflow.db'}")
+
+
+@pytest.mark.skipif(os.geteuid() == 0, reason="root writes anywhere")
+def test_read_only_sqlite_store_is_refused(tmp_path):
+    db = tmp_path / "mlflow.db"
+    db.write_bytes(b"")
+    db.chmod(0o400)
+    with pytest.raises(InputError, match="is read-only"):
+        check_tracking_uri(f"sqlite:///{db}")
+
+
+def test_a_stage_with_a_dead_server_stops_at_once_in_one_line(
+    tmp_path, monkeypatch, shrunk_mapping, shrunk_data, capsys
+):
+    import shutil
+
+    import yaml
+
+    from drillpinn import cli
+
+    data, _ = shrunk_data
+    (tmp_path / "params.yaml").write_text(yaml.safe_dump(shrunk_mapping))
+    shutil.copytree(data, tmp_path / "data" / "sim")
+    monkeypatch.chdir(tmp_path)
+    uri = f"http://127.0.0.1:{_closed_port()}"
+    monkeypatch.setenv("MLFLOW_TRACKING_URI", uri)
+    monkeypatch.setattr(tracking_check, "BUDGET_S", 1.5)
+    assert cli.main(["split"]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith(f"drillpinn: error: tracking server {uri} does not answer")
+    assert len(err.splitlines()) == 1
+    assert sorted(p.name for p in (tmp_path / "data").iterdir()) == ["sim"]
