@@ -204,6 +204,7 @@ stages:
       - src/drillpinn/data
       - src/drillpinn/errors.py
       - src/drillpinn/estimator.py
+      - src/drillpinn/estimator_file.py
       - src/drillpinn/io.py
       - src/drillpinn/metrics.py
       - src/drillpinn/models
@@ -265,6 +266,7 @@ stages:
       - src/drillpinn/data/split.py
       - src/drillpinn/errors.py
       - src/drillpinn/estimator.py
+      - src/drillpinn/estimator_file.py
       - src/drillpinn/evaluation
       - src/drillpinn/io.py
       - src/drillpinn/metrics.py

@@ -177,6 +177,24 @@ def test_load_refuses_pickles_and_checkpoints_without_running_them(tmp_path, shr
     assert not target.exists()
 
 
+def test_header_alone_gives_the_metadata_and_the_same_refusals(tmp_path, shrunk_models):
+    """`read_header` (no torch, no weights read) agrees with `load` on what a file is."""
+    from drillpinn.estimator_file import read_header
+
+    models, _ = shrunk_models
+    path = models / "dual_pinn.estimator"
+    metadata = json.loads(json.dumps(Estimator.load(path).metadata()))  # tuples as lists
+    assert read_header(path)["metadata"] == metadata
+    target = tmp_path / "code_ran"
+    for path in _planted_files(tmp_path, target).values():
+        with pytest.raises(InputError) as header_err:
+            read_header(path)
+        with pytest.raises(InputError) as load_err:
+            Estimator.load(path)
+        assert str(header_err.value) == str(load_err.value)
+    assert not target.exists()
+
+
 def test_load_refuses_other_versions_and_damaged_files(tmp_path, shrunk_models):
     models, _ = shrunk_models
     data = (models / "dual_pinn.estimator").read_bytes()

@@ -290,6 +290,27 @@ def is_model_uri(spec: str) -> bool:
     return bool(_URI.match(spec))
 
 
+def model_window(spec: str | Path) -> tuple[int, float] | None:
+    """(seq_len, duration [s]) of the estimator file `spec`, from its header alone: neither the
+    weights nor torch are loaded, so a record too short for the model is refused at once. None
+    for an MLflow URI (known once downloaded) or a header without them (`load_model` says why).
+
+    Raises:
+        InputError: if `spec` is no estimator file (as `load_model` would).
+    """
+    from drillpinn.estimator_file import read_header
+
+    if is_model_uri(str(spec)):
+        return None
+    meta = read_header(spec).get("metadata")
+    if not isinstance(meta, dict):
+        return None
+    seq_len, duration = meta.get("seq_len"), meta.get("duration")
+    if not isinstance(seq_len, int) or not isinstance(duration, (int, float)):
+        return None
+    return seq_len, float(duration)
+
+
 def load_model(spec: str | Path, tracking_uri: str | None = None) -> LoadedModel:
     """A dual PINN from an `.estimator` file or an MLflow model URI.
 

@@ -4,8 +4,9 @@ Inference (`drillpinn estimate`, the MLflow model, the evaluate stage, the bench
 through `Estimator` only, so "normalise → network → denormalise" is written once, here, and
 imports neither Lightning nor the training code (design.md decision 12).
 
-File format (`.estimator`, format version 1), written by `save` and read by `load`. It holds
-data only; nothing in it is ever unpickled or executed:
+File format (`.estimator`, format version 1), written by `save` and read by `load` (its framing
+and header are read by `drillpinn.estimator_file`, which needs no torch). It holds data only;
+nothing in it is ever unpickled or executed:
 
     MAGIC                       b"DRILLPINN-ESTIMATOR\\n"
     header length               8 bytes, unsigned little-endian
@@ -33,6 +34,7 @@ from torch import nn
 
 from drillpinn.data.split import Normaliser
 from drillpinn.errors import InputError
+from drillpinn.estimator_file import FORMAT, FORMAT_VERSION, MAGIC, parse_header
 from drillpinn.models.cnn import CNNBaseline, CNNBaselineConfig
 from drillpinn.models.configs import model_configs
 from drillpinn.models.dual import DualPINN, DualPINNConfig
@@ -41,12 +43,7 @@ from drillpinn.models.state import StateTransformerConfig
 from drillpinn.sim.params import BHAParams
 from drillpinn.sim.well import WellProfile, wellB
 
-FORMAT = "drillpinn-estimator"
-FORMAT_VERSION = 1
-MAGIC = b"DRILLPINN-ESTIMATOR\n"
-SUFFIX = ".estimator"
 MLFLOW_ARTIFACT = "estimator"  # the artifact key of the file in the logged MLflow model
-_MAX_HEADER = 16 * 2**20  # a header is a few kB; a larger "length" means a foreign file
 _DTYPES = ("<f4", "<f8", "<i8")  # what the networks hold (BatchNorm counts batches in int64)
 Kind = Literal["dual_pinn", "cnn"]
 
@@ -251,32 +248,10 @@ class Estimator:
     @classmethod
     def from_bytes(cls, data: bytes, shown: str = "model") -> Estimator:
         """`load` on the content of a file; `shown` names it in messages."""
-        if not data.startswith(MAGIC):
-            raise InputError(
-                f"{shown} is not a drillpinn estimator ({_describe(data)}); drillpinn loads only "
-                f"the weights-only {SUFFIX} files that the train stage writes "
-                f"(e.g. models/dual_pinn{SUFFIX})"
-            )
-        start = len(MAGIC) + 8
-        size = int.from_bytes(data[len(MAGIC) : start], "little")
-        if not 0 < size <= min(_MAX_HEADER, len(data) - start):
-            raise InputError(f"{shown} is a damaged drillpinn estimator: its header is truncated")
-        try:
-            header = json.loads(data[start : start + size])
-        except ValueError as err:
-            raise InputError(f"{shown} is a damaged drillpinn estimator: {err}") from err
-        if not isinstance(header, dict) or header.get("format") != FORMAT:
-            raise InputError(f"{shown} is not a drillpinn estimator (its header names no format)")
-        version = header.get("format_version")
-        if version != FORMAT_VERSION:
-            raise InputError(
-                f"{shown} is a drillpinn estimator of format version {version!r}; this "
-                f"drillpinn reads version {FORMAT_VERSION} (retrain, or convert it with the "
-                "drillpinn version that wrote it)"
-            )
+        header, start = parse_header(data, shown)
         try:
             estimator = cls.from_metadata(header["metadata"])
-            state = _read_tensors(header["tensors"], data[start + size :])
+            state = _read_tensors(header["tensors"], data[start:])
             estimator.network.load_state_dict(state, strict=True)
         except (KeyError, TypeError, ValueError, RuntimeError) as err:
             detail = " ".join(str(err).split())  # load_state_dict's message spans lines
@@ -387,14 +362,3 @@ def _read_tensors(table: dict[str, Any], data: bytes) -> dict[str, torch.Tensor]
         array = np.frombuffer(data, dtype=dtype, count=count, offset=offset).reshape(shape)
         state[name] = torch.from_numpy(array.astype(array.dtype.newbyteorder("="), copy=True))
     return state
-
-
-def _describe(data: bytes) -> str:
-    """What a file that is not an estimator looks like, for the message refusing it."""
-    if data[:1] == b"\x80" or data[:1] in (b"(", b"c", b"]", b"}"):
-        return "it is a Python pickle, which can run code when loaded; it was not loaded"
-    if data[:4] == b"PK\x03\x04":
-        return "it is a zip archive, e.g. a PyTorch or Lightning checkpoint; it was not loaded"
-    if not data:
-        return "it is empty"
-    return "unrecognised content"

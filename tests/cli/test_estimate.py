@@ -404,3 +404,20 @@ def test_registry_model_with_a_dead_tracking_server_is_refused_at_once(
     )
     argv = ["estimate", "-i", csv, "-L", 3000, "-m", LATEST, "-o", tmp_path / "e.json"]
     _refused(argv, capsys, tmp_path, f"tracking server {uri} does not answer")
+
+
+def test_record_too_short_is_refused_before_the_model_or_torch_loads(trained, tmp_path):
+    """The model's window comes from its file's header: a short record costs no model load
+    (≈ 10 s before, #19)."""
+    text, expected = _bad_tables()["too_short"]
+    (tmp_path / "short.csv").write_text(text)
+    argv = ["estimate", "-i", str(tmp_path / "short.csv"), "-L", "3000", "-m", str(trained.model)]
+    probe = (
+        "import sys; from drillpinn import cli; "
+        f"rc = cli.main({argv!r}); print(rc, 'torch' in sys.modules)"
+    )
+    done = subprocess.run(
+        [sys.executable, "-c", probe], capture_output=True, text=True, timeout=120, cwd=tmp_path
+    )
+    assert done.stdout.split() == ["2", "False"], done.stderr
+    assert expected in done.stderr and len(done.stderr.splitlines()) == 1

@@ -93,6 +93,9 @@ def run(args: argparse.Namespace) -> int:
     given = _check_outputs(args)
     record = est.read_surface_csv(args.input)
     uri = _model_source(args)
+    early = est.model_window(args.model)
+    if early is not None:  # a record too short is refused before the model loads (seconds)
+        est.select_window(record, *early)
     model = est.load_model(args.model, tracking_uri=uri)
     estimator = model.estimator
     envelope = estimator.envelope

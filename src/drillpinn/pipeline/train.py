@@ -107,7 +107,8 @@ def export_checkpoint(source: Path, target: Path) -> None:
 def export_estimator(models_dir: Path, name: str) -> Path:
     """models/<name>/latest.ckpt → models/<name>.ckpt (path-free) and models/<name>.estimator;
     returns the estimator file."""
-    from drillpinn.estimator import SUFFIX, Estimator
+    from drillpinn.estimator import Estimator
+    from drillpinn.estimator_file import SUFFIX
     from drillpinn.training.fit import LATEST
 
     checkpoint = models_dir / f"{name}.ckpt"
