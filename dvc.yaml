@@ -30,6 +30,7 @@ stages:
     deps:
       - stages/simulate.py
       - src/drillpinn/__init__.py
+      - src/drillpinn/argtypes.py
       - src/drillpinn/config.py
       - src/drillpinn/data/__init__.py
       - src/drillpinn/data/dataset.py
@@ -46,6 +47,7 @@ stages:
       - src/drillpinn/sim/simulate.py
       - src/drillpinn/sim/well.py
       - src/drillpinn/tracking.py
+      - src/drillpinn/tracking_check.py
       - data/params_ok.json
     params:
       - simulate.seed
@@ -74,6 +76,7 @@ stages:
     deps:
       - stages/simulate_test.py
       - src/drillpinn/__init__.py
+      - src/drillpinn/argtypes.py
       - src/drillpinn/config.py
       - src/drillpinn/data/__init__.py
       - src/drillpinn/data/dataset.py
@@ -90,6 +93,7 @@ stages:
       - src/drillpinn/sim/simulate.py
       - src/drillpinn/sim/well.py
       - src/drillpinn/tracking.py
+      - src/drillpinn/tracking_check.py
       - data/params_ok.json
     params:
       - simulate.length_min
@@ -116,6 +120,7 @@ stages:
     deps:
       - stages/split.py
       - src/drillpinn/__init__.py
+      - src/drillpinn/argtypes.py
       - src/drillpinn/config.py
       - src/drillpinn/data/__init__.py
       - src/drillpinn/data/dataset.py
@@ -133,6 +138,7 @@ stages:
       - src/drillpinn/sim/simulate.py
       - src/drillpinn/sim/well.py
       - src/drillpinn/tracking.py
+      - src/drillpinn/tracking_check.py
       - data/params_ok.json
       - data/sim
     params:
@@ -173,6 +179,7 @@ stages:
       - src/drillpinn/sim/simulate.py
       - src/drillpinn/sim/well.py
       - src/drillpinn/tracking.py
+      - src/drillpinn/tracking_check.py
       - src/drillpinn/training
       - src/drillpinn/tuning
       - data/params_ok.json
@@ -192,10 +199,12 @@ stages:
     deps:
       - stages/train.py
       - src/drillpinn/__init__.py
+      - src/drillpinn/argtypes.py
       - src/drillpinn/config.py
       - src/drillpinn/data
       - src/drillpinn/errors.py
       - src/drillpinn/estimator.py
+      - src/drillpinn/estimator_file.py
       - src/drillpinn/input_stats.py
       - src/drillpinn/io.py
       - src/drillpinn/metrics.py
@@ -219,6 +228,7 @@ stages:
       - src/drillpinn/sim/simulate.py
       - src/drillpinn/sim/well.py
       - src/drillpinn/tracking.py
+      - src/drillpinn/tracking_check.py
       - src/drillpinn/training
       - data/params_ok.json
       - data/sim
@@ -250,6 +260,7 @@ stages:
     deps:
       - stages/evaluate.py
       - src/drillpinn/__init__.py
+      - src/drillpinn/argtypes.py
       - src/drillpinn/config.py
       - src/drillpinn/data/__init__.py
       - src/drillpinn/data/dataset.py
@@ -257,6 +268,7 @@ stages:
       - src/drillpinn/driller.py
       - src/drillpinn/errors.py
       - src/drillpinn/estimator.py
+      - src/drillpinn/estimator_file.py
       - src/drillpinn/evaluation
       - src/drillpinn/input_stats.py
       - src/drillpinn/io.py
@@ -278,6 +290,7 @@ stages:
       - src/drillpinn/sim/simulate.py
       - src/drillpinn/sim/well.py
       - src/drillpinn/tracking.py
+      - src/drillpinn/tracking_check.py
       - data/params_ok.json
       - data/sim
       - data/test

@@ -7,14 +7,14 @@ from drillpinn.provenance import PACKAGE_DIR, _imported_modules
 # docs/architecture.md: unit -> layer (a unit is a top-level module or sub-package)
 LAYERS = {
     **dict.fromkeys(("__init__", "errors"), 0),
-    **dict.fromkeys(("paths", "provenance", "argtypes", "io", "metrics", "tracking", "shipped"), 1),
-    "input_stats": 1,
+    **dict.fromkeys(("paths", "provenance", "argtypes", "io", "metrics", "input_stats"), 1),
+    **dict.fromkeys(("tracking", "tracking_check", "shipped", "estimator_file"), 1),
     "sim": 2,
     "config": 3,
     **dict.fromkeys(("physics", "data", "models"), 4),
     "estimator": 5,
     "driller": 5,
-    **dict.fromkeys(("estimate", "serving", "evaluation", "training"), 6),
+    **dict.fromkeys(("estimate", "sim_export", "serving", "evaluation", "training"), 6),
     **dict.fromkeys(("plotting", "plausibility", "pyfunc_model", "tuning"), 7),
     "pipeline": 8,
     "cli": 9,

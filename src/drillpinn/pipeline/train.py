@@ -134,7 +134,8 @@ def export_estimator(models_dir: Path, name: str, stats: InputStats | None = Non
     """models/<name>/latest.ckpt → models/<name>.ckpt (path-free) and models/<name>.estimator
     (with `stats`, the training windows' statistics, in its envelope); returns the estimator
     file."""
-    from drillpinn.estimator import SUFFIX, Estimator
+    from drillpinn.estimator import Estimator
+    from drillpinn.estimator_file import SUFFIX
     from drillpinn.training.fit import LATEST
 
     checkpoint = models_dir / f"{name}.ckpt"

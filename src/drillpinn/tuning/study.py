@@ -50,11 +50,13 @@ from drillpinn import tracking
 from drillpinn.config import Params, TrainConfig
 from drillpinn.errors import InputError
 from drillpinn.paths import TUNING_DIR
+from drillpinn.tracking_check import check_tracking_uri
 from drillpinn.tuning.sampler import TrialSeededTPESampler
 from drillpinn.tuning.space import OBJECTIVE_KEY, objective, suggest
 from drillpinn.tuning.storage import (
     GRACE_PERIOD_S,
     HEARTBEAT_INTERVAL_S,
+    check_storage,
     describe,
     open_storage,
 )
@@ -291,6 +293,8 @@ def run_study(
     for directory in (data_dir, split_dir):
         if not Path(directory).is_dir():
             raise InputError(f"{directory} not found; run `dvc repro split` first")
+    check_storage(storage)
+    check_tracking_uri(uri)
     name = study_name or params.tune.study_name
     tracking.configure(uri, root)
     store = open_storage(storage, heartbeat_interval, grace_period, on_stale=close_stale_run)
