@@ -147,6 +147,7 @@ class TrainConfig(Section):
     epochs: int = Field(ge=1)
     batch_size: int = Field(ge=1)
     lr: PositiveFloat
+    lr_state: PositiveFloat = Field(description="learning rate of the state network (network 2)")
     weight_decay: float = Field(ge=0)
     optimizer: Literal["adamw", "adam"]
     lr_schedule: Literal["constant", "cosine"]
@@ -230,6 +231,7 @@ class LogUniformSpace(_Space):
     """Floats sampled log-uniformly on [low, high] (scale parameters: rates and weights)."""
 
     lr: FloatRange | None = None
+    lr_state: FloatRange | None = None
     w_l2: FloatRange | None = None
     w_data: FloatRange | None = None
     w_pde: FloatRange | None = None

@@ -14,6 +14,7 @@ seeded by (seed, global_step), so a resumed run repeats the uninterrupted one ex
 
 from __future__ import annotations
 
+import math
 from dataclasses import asdict
 from typing import Any
 
@@ -76,16 +77,25 @@ class _EstimatorModule(pl.LightningModule):
         )
         self._val: list[dict[str, Tensor]] = []
 
+    def param_groups(self) -> list[dict[str, Any]]:
+        """The optimiser's parameter groups: one at `lr` (the state network's differs)."""
+        return [{"params": list(self.parameters()), "lr": self.train_cfg.lr}]
+
     def configure_optimizers(self):
         cfg = self.train_cfg
         cls = torch.optim.AdamW if cfg.optimizer == "adamw" else torch.optim.Adam
-        opt = cls(self.parameters(), lr=cfg.lr, weight_decay=cfg.weight_decay)
+        opt = cls(self.param_groups(), lr=cfg.lr, weight_decay=cfg.weight_decay)
         if cfg.lr_schedule == "constant":
             return opt
-        # The paper gives an *initial* learning rate; a cosine decay to lr/100 over the run
-        # (per step) settles the estimates instead of leaving them at a noisy last step.
+        # The paper gives an *initial* learning rate; a cosine decay of every group to 1/100 of
+        # its own rate over the run (per step) settles the estimates instead of leaving them at
+        # a noisy last step.
         steps = max(1, int(self.trainer.estimated_stepping_batches))
-        sched = torch.optim.lr_scheduler.CosineAnnealingLR(opt, T_max=steps, eta_min=cfg.lr / 100)
+
+        def cosine(step: int) -> float:
+            return 0.01 + 0.99 * 0.5 * (1 + math.cos(math.pi * min(step, steps) / steps))
+
+        sched = torch.optim.lr_scheduler.LambdaLR(opt, cosine)
         return {"optimizer": opt, "lr_scheduler": {"scheduler": sched, "interval": "step"}}
 
     def predict_mu(self, surface: Tensor, scalars: Tensor) -> Tensor:
@@ -155,6 +165,18 @@ class DualPINNModule(_EstimatorModule):
         )
         self.profile: StringProfile | None = None
         self.balancer = ReLoBRaLo(len(TERMS)) if train.balancing == "relobralo" else None
+
+    def param_groups(self) -> list[dict[str, Any]]:
+        """Network 1 at `lr`, network 2 (the state field) at `lr_state`: with
+        `physics_to_param_net: false` nothing couples the two through the loss, so the state
+        network's rate can be raised without touching how μ is learned (the global gradient-norm
+        clip still sees both)."""
+        groups = [
+            {"params": list(self.model.parameter.parameters()), "lr": self.train_cfg.lr},
+            {"params": list(self.model.state.parameters()), "lr": self.train_cfg.lr_state},
+        ]
+        assert sum(len(g["params"]) for g in groups) == len(list(self.parameters()))
+        return groups
 
     def attach_physics(self, profile: StringProfile) -> None:
         """The physics residuals need every well's string profile (indexed by well id)."""
