@@ -38,7 +38,8 @@ train:
   epochs: 100           # paper: 100 epochs, batch 16, AdamW, lr 1e-3
   batch_size: 16
   lr: 0.001
-  lr_state: 0.001       # network 2 (the state field); network 1 keeps lr
+  lr_state: 0.005       # network 2 (the state field; chosen on validation, docs/state_head.md);
+                        # network 1 keeps lr
   weight_decay: 0.01
   optimizer: adamw      # adamw | adam
   lr_schedule: cosine   # constant | cosine (decay to lr/100; the paper gives an initial lr)

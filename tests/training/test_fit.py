@@ -84,7 +84,8 @@ def test_fit_logs_metrics_and_exports_a_servable_model(shrunk_params, shrunk_dat
         "train/weighted_bc",
         "val/mu_k_rel_err",
         "val/omega_rel_l2",
-        "lr-AdamW",
+        "lr-AdamW/parameter_net",  # one learning-rate curve per network (train.lr, lr_state)
+        "lr-AdamW/state_net",
     ):
         assert client.get_metric_history(dual.info.run_id, key), key
     steps = client.get_metric_history(dual.info.run_id, "train/loss")

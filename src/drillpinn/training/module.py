@@ -172,8 +172,16 @@ class DualPINNModule(_EstimatorModule):
         network's rate can be raised without touching how μ is learned (the global gradient-norm
         clip still sees both)."""
         groups = [
-            {"params": list(self.model.parameter.parameters()), "lr": self.train_cfg.lr},
-            {"params": list(self.model.state.parameters()), "lr": self.train_cfg.lr_state},
+            {
+                "name": "parameter_net",
+                "params": list(self.model.parameter.parameters()),
+                "lr": self.train_cfg.lr,
+            },
+            {
+                "name": "state_net",
+                "params": list(self.model.state.parameters()),
+                "lr": self.train_cfg.lr_state,
+            },
         ]
         assert sum(len(g["params"]) for g in groups) == len(list(self.parameters()))
         return groups
