@@ -18,6 +18,7 @@ stages:
     params:
       - simulate
       - test
+      - suites
       - split
       - train
       - evaluate
@@ -146,6 +147,41 @@ stages:
       - split.val_fraction
     outs:
       - data/split
+  simulate_suites:
+    # the out-of-distribution test suites (drillpinn.suites): the simulate scenario with one
+    # condition changed, each its own seeded wells; only evaluate reads them. The split gives
+    # the noise suites' scale (the training wells' std of each surface channel).
+    cmd: python stages/simulate_suites.py
+    deps:
+      - stages/simulate_suites.py
+      - src/drillpinn/__init__.py
+      - src/drillpinn/argtypes.py
+      - src/drillpinn/config.py
+      - src/drillpinn/data/__init__.py
+      - src/drillpinn/data/dataset.py
+      - src/drillpinn/data/split.py
+      - src/drillpinn/errors.py
+      - src/drillpinn/io.py
+      - src/drillpinn/paths.py
+      - src/drillpinn/pipeline/__init__.py
+      - src/drillpinn/pipeline/stage.py
+      - src/drillpinn/pipeline/suites.py
+      - src/drillpinn/sim/__init__.py
+      - src/drillpinn/sim/grid.py
+      - src/drillpinn/sim/kernel.py
+      - src/drillpinn/sim/params.py
+      - src/drillpinn/sim/simulate.py
+      - src/drillpinn/sim/well.py
+      - src/drillpinn/suites.py
+      - src/drillpinn/tracking.py
+      - src/drillpinn/tracking_check.py
+      - data/params_ok.json
+      - data/split
+    params:
+      - suites
+      - simulate
+    outs:
+      - data/suites
   tune:
     # Optional side branch (design.md): `dvc repro tune` runs one worker of the Optuna study,
     # which lives in reports/tuning/study.journal: persisted and git-ignored, deliberately not
@@ -289,11 +325,13 @@ stages:
       - src/drillpinn/sim/params.py
       - src/drillpinn/sim/simulate.py
       - src/drillpinn/sim/well.py
+      - src/drillpinn/suites.py
       - src/drillpinn/tracking.py
       - src/drillpinn/tracking_check.py
       - data/params_ok.json
       - data/sim
       - data/test
+      - data/suites
       - data/split
       - models/dual_pinn.estimator
       - models/cnn.estimator
@@ -304,6 +342,7 @@ stages:
       - evaluate
       - simulate
       - test
+      - suites
       - train.num_threads
     outs:
       - reports/figures:
@@ -313,6 +352,8 @@ stages:
       - reports/metrics_full.json:
           cache: false
       - reports/regimes.md:
+          cache: false
+      - reports/robustness.md:
           cache: false
     metrics:
       - reports/metrics.json:

@@ -115,6 +115,16 @@ def shrunk_test_set(shrunk_params, tmp_path_factory) -> Path:
 
 
 @pytest.fixture(scope="session")
+def shrunk_suites(shrunk_params, shrunk_data, tmp_path_factory) -> Path:
+    """The shrunk out-of-distribution suites (the `simulate_suites` stage's output), built once."""
+    from drillpinn.pipeline.suites import run_suites
+
+    out = tmp_path_factory.mktemp("suites") / "data" / "suites"
+    run_suites(shrunk_params, shrunk_data[1], out)
+    return out
+
+
+@pytest.fixture(scope="session")
 def shrunk_models(shrunk_params, shrunk_data, tmp_path_factory) -> tuple[Path, str]:
     """Both estimators trained 1 epoch on the shrunk data and exported as the train stage does
     (models/<name>.ckpt and models/<name>.estimator, with the training windows' input

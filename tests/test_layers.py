@@ -15,6 +15,7 @@ LAYERS = {
     "estimator": 5,
     "driller": 5,
     **dict.fromkeys(("estimate", "sim_export", "serving", "evaluation", "training"), 6),
+    "suites": 6,
     **dict.fromkeys(("plotting", "plausibility", "pyfunc_model", "tuning"), 7),
     "pipeline": 8,
     "cli": 9,

@@ -12,6 +12,8 @@ from drillpinn.data.dataset import read_dataset
 from drillpinn.data.split import read_split
 from drillpinn.evaluation.evaluate import evaluate
 from drillpinn.evaluation.predict import feasible_mu, predict_model_based
+from drillpinn.evaluation.robustness import FACTOR
+from drillpinn.suites import suite_names
 
 FULL_KEYS = {
     "dual_pinn": (
@@ -56,16 +58,24 @@ def test_feasible_mu_clips_into_the_cone():
 
 @pytest.mark.slow
 def test_evaluate_writes_every_key_and_figure(
-    shrunk_params, shrunk_data, shrunk_test_set, shrunk_models, tmp_path
+    shrunk_params, shrunk_data, shrunk_test_set, shrunk_suites, shrunk_models, tmp_path
 ):
     data, split = shrunk_data
     models, _ = shrunk_models
     reports = tmp_path / "reports"
+    suites = {name: shrunk_suites / name for name in suite_names(shrunk_params)}
     headline = evaluate(
-        shrunk_params, data, shrunk_test_set, split, models, reports, {"simulate": 1.0}
+        shrunk_params,
+        data,
+        shrunk_test_set,
+        split,
+        models,
+        reports,
+        {"simulate": 1.0},
+        suites=suites,
     )
     metrics = json.loads((reports / "metrics.json").read_text())
-    assert metrics == headline and set(metrics) == {"val", "test"}
+    assert metrics == headline and set(metrics) == {"val", "test", "suites"}
     n = {"val": 2, "test": shrunk_params.test.n_wells}
     for split_name in ("val", "test"):
         block = metrics[split_name]
@@ -150,3 +160,48 @@ def test_evaluate_writes_every_key_and_figure(
     rows = (reports / "plots" / "mu_estimates.csv").read_text().splitlines()
     assert rows[0].startswith("well_id,mu_k_true,mu_s_true")
     assert len(rows) == 1 + shrunk_params.test.n_wells  # the test wells
+
+    # the out-of-distribution suites: headline keys in metrics.json, the rest in the full table
+    assert set(metrics["suites"]) == set(suites)  # JSON keys are sorted
+    for name in suites:
+        block = metrics["suites"][name]
+        assert set(block) == {"dual_pinn", "cnn", "torque_drag"}
+        assert set(block["dual_pinn"]) == {
+            "mu_k_rel_err",
+            "mu_s_rel_err",
+            "omega_rel_l2",
+            "tau_rel_l2",
+            "n_wells",
+        }
+        assert (
+            set(block["cnn"])
+            == set(block["torque_drag"])
+            == {
+                "mu_k_rel_err",
+                "mu_s_rel_err",
+                "n_wells",
+            }
+        )
+        for values in block.values():
+            assert values["n_wells"] == shrunk_params.suites.n_wells
+            assert all(np.isfinite(v) and v >= 0 for v in values.values())
+        dual = full["suites"][name]["dual_pinn"]
+        for key in ("mu_k_rel_err", "omega_rel_l2", *driller.ERROR_KEYS):
+            iv = dual["intervals"][key]
+            assert iv["low"] <= iv["estimate"] <= iv["high"], (name, key)
+            assert iv["estimate"] == pytest.approx(dual[key]), (name, key)
+        for est in ("dual_pinn", "cnn", "torque_drag"):
+            ratio = full["suites"][name][est]["ratio_to_paper"]
+            paper = full["suites"]["paper"][est]
+            for key in ("mu_k_rel_err", "mu_s_rel_err"):
+                assert ratio[key] == pytest.approx(full["suites"][name][est][key] / paper[key])
+                assert full["suites"][name][est]["within_factor"][key] == (ratio[key] <= FACTOR)
+    assert full["suites"]["paper"]["dual_pinn"]["ratio_to_paper"]["mu_k_rel_err"] == 1.0
+    criterion = full["suites_criterion"]
+    assert criterion["factor"] == FACTOR and criterion["exempt"] == ["omega_c"]
+    assert set(criterion["estimators"]) == {"dual_pinn", "cnn", "torque_drag"}
+    assert all("omega_c/" not in f for e in criterion["estimators"].values() for f in e["failing"])
+    robustness = (reports / "robustness.md").read_text()
+    assert "| mid_operation |" in robustness and "## dual_pinn" in robustness
+    assert "(robustness.md)" in report and "figures/robustness.png" in report
+    assert "robustness.png" in figures

@@ -6,6 +6,9 @@ Writes into `reports/`:
     metrics_full.json  every metric with its 95 % bootstrap interval over wells, the paired
                        differences between estimators, the engineer's calibration
     regimes.md         errors by quartile of stuck fraction and of friction ratio (test wells)
+    robustness.md      the out-of-distribution suites (data/suites/, `drillpinn.suites`): μ,
+                       field and driller's errors per suite and estimator, the ratio to the
+                       paper suite (metrics.json `suites`: the headline keys only)
     timings.json       latencies and stage wall times: not a DVC output (not hashed), so that
                        every hashed output of a rerun is reproducible to the bit
     figures/, plots/mu_estimates.csv (test wells), report.md
@@ -39,6 +42,7 @@ from drillpinn.evaluation.predict import (
 from drillpinn.evaluation.regimes import regime_markdown, regime_plot, regime_table
 from drillpinn.evaluation.report import write_report
 from drillpinn.evaluation.residual import grid_residuals
+from drillpinn.evaluation.robustness import add_ratios, robustness_markdown, robustness_plot
 from drillpinn.evaluation.uncertainty import (
     PerWell,
     bootstrap,
@@ -53,6 +57,9 @@ from drillpinn.metrics import field_metrics, mu_metrics
 
 SPLITS = ("val", "test")
 HEADLINE = ("mu_k_rel_err", "mu_s_rel_err", "omega_rel_l2", "tau_rel_l2", *driller.ERROR_KEYS)
+# the suites: μ and field in metrics.json, the rest in metrics_full.json; no re-simulations
+# (the model-based rows) there, to keep the stage fast
+SUITE_HEADLINE = ("mu_k_rel_err", "mu_s_rel_err", "omega_rel_l2", "tau_rel_l2")
 # frozen dual PINNs of `reference_dir` evaluated beside the default (name = file stem), with
 # their label in the figures: the paper's head, from the pipeline of commit b3db0ab
 REFERENCES = {"fourier_head": "dual PINN, Fourier head (paper)"}
@@ -157,13 +164,15 @@ def comparisons(errors: dict[str, dict], n_boot: int, seed: int) -> dict[str, di
     return out
 
 
-def _point_metrics(wells: Wells, est: Prediction, with_mu: bool, residual) -> dict[str, float]:
+def _point_metrics(wells: Wells, est: Prediction, with_mu: bool, residual=None) -> dict[str, float]:
     out: dict[str, float] = {}
     if with_mu:
         out.update(mu_metrics(wells.mu_true, est.mu, prefix=""))
     if est.omega is not None:
         out.update(field_metrics(wells.field("omega"), est.omega, "omega"))
         out.update(field_metrics(wells.field("tau"), est.tau, "tau"))
+        if residual is None:
+            return out
         r = residual(est.omega, est.tau, est.mu)
         out.update(pde_residual=float(r["pde"].mean()), bc_residual=float(r["bc"].mean()))
     return out
@@ -211,6 +220,45 @@ def run_estimators(
     return est
 
 
+def run_suite_estimators(
+    params: Params, wells: Wells, dual, cnn, engineer
+) -> dict[str, Prediction]:
+    """The dual PINN, the CNN and torque-and-drag on a suite's wells (latency is not a suite's
+    question: one timed repeat). The engineer's calibration and turning threshold are the
+    training scenario's: nothing tells an estimator which suite a record comes from."""
+    return {
+        "dual_pinn": predict_dual(dual, wells.ds, wells.ids, repeats=1),
+        "cnn": predict_cnn(cnn, wells.ds, wells.ids, repeats=1),
+        "torque_drag": Prediction(
+            engineer.estimate(wells.ds, wells.ids, params.simulate), None, None, float("nan")
+        ),
+    }
+
+
+def evaluate_suites(
+    params: Params, suites: dict[str, Path], dual, cnn, engineer, boot: dict
+) -> tuple[dict[str, Any], dict[str, Any], dict[str, Any]]:
+    """Every estimator on every suite: (headline {suite: {estimator: SUITE_HEADLINE + n}},
+    full {suite: {estimator: every metric, intervals, ratio_to_paper}}, the criterion's
+    verdict (`robustness.add_ratios`))."""
+    headline: dict[str, Any] = {}
+    full: dict[str, Any] = {}
+    for name, path in suites.items():
+        ds = read_dataset(path)
+        wells = Wells(name, ds, list(range(ds.n_wells)))
+        estimates = run_suite_estimators(params, wells, dual, cnn, engineer)
+        full[name], headline[name] = {}, {}
+        for e, est in estimates.items():
+            errors = per_well(wells, est, OWN_MU[e])
+            block = _point_metrics(wells, est, OWN_MU[e])
+            block |= {k: point(errors[k]) for k in driller.ERROR_KEYS if k in errors}
+            n = {"n_wells": len(wells.ids)}
+            full[name][e] = {**block, **n, "intervals": intervals(errors, **boot)}
+            headline[name][e] = {k: block[k] for k in SUITE_HEADLINE if k in block} | n
+    verdict = add_ratios(full)
+    return headline, full, verdict
+
+
 def _latencies(estimates: dict[str, Prediction]) -> dict[str, dict[str, float]]:
     out = {}
     for name, e in estimates.items():
@@ -248,12 +296,15 @@ def evaluate(
     reports_dir: Path,
     stage_times: dict[str, float] | None = None,
     reference_dir: Path | None = None,
+    suites: dict[str, Path] | None = None,
 ) -> dict[str, Any]:
     """Run the comparison on both splits and write every report file; returns the headline
-    metrics (metrics.json's content: {split: {estimator: {key: value, "n_wells": n}}}).
+    metrics (metrics.json's content: {split: {estimator: {key: value, "n_wells": n}}}, and
+    {"suites": {suite: {estimator: {...}}}} with suites).
 
     `reference_dir`: where the frozen `REFERENCES` estimators named in
-    `params.evaluate.references` lie."""
+    `params.evaluate.references` lie. `suites`: name -> directory of each out-of-distribution
+    suite, in report order (the paper suite first); none: no robustness section."""
     from drillpinn.evaluation.torque_drag import TorqueDragBaseline
 
     cfg = params.evaluate
@@ -301,12 +352,21 @@ def evaluate(
         timings["latency_ms"][name] = _latencies(estimates)
         errors_by_split[name], estimates_by_split[name] = errors, estimates
     full["torque_drag_calibration"] = engineer.to_dict()
+    robustness_md = None
+    if suites:
+        headline["suites"], full["suites"], full["suites_criterion"] = evaluate_suites(
+            params, suites, dual, cnn, engineer, boot
+        )
+        robustness_md = robustness_markdown(full["suites"], full["suites_criterion"])
 
     regimes = _regimes(splits["test"], errors_by_split["test"], boot)
     figures = reports_dir / "figures"
     figures.mkdir(parents=True, exist_ok=True)
     plots.save(regime_plot(regimes), figures / "regimes.png")
     plots.save(plots.estimator_intervals(_interval_view(full)), figures / "intervals.png")
+    if robustness_md is not None:
+        plots.save(robustness_plot(full["suites"]), figures / "robustness.png")
+        dio.write_text(reports_dir / "robustness.md", robustness_md)
     picks = pick_example_wells(splits["test"], cfg.n_example_wells)
     full["example_wells"] = example_well_block(
         splits["test"], estimates_by_split["test"], picks, full["test"]
@@ -324,6 +384,7 @@ def evaluate(
         "dataset (data/sim, sha256)": directory_hash(data_dir),
         "test set (data/test, sha256)": directory_hash(test_dir),
         "split (data/split, sha256)": directory_hash(split_dir),
+        **{f"suite {n} (sha256)": directory_hash(p) for n, p in (suites or {}).items()},
         "params.yaml (sha256)": _params_hash(params),
     }
     write_report(reports_dir / "report.md", full, hashes, state_figures, regime_markdown(regimes))

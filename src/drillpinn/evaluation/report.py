@@ -191,6 +191,33 @@ def driller_lines(full: dict[str, Any]) -> list[str]:
     return lines
 
 
+def robustness_lines(full: dict[str, Any]) -> list[str]:
+    """The out-of-distribution suites' summary and the link to robustness.md (none without)."""
+    verdict = full.get("suites_criterion")
+    if not verdict:
+        return []
+    factor, paper = verdict["factor"], verdict["paper_suite"]
+    lines = [
+        "## Robustness: out-of-distribution test suites",
+        "",
+        f"Suites: {', '.join(full['suites'])} (data/suites/, their own seeded wells). μ errors "
+        f"at most {factor:g}× the {paper} suite's on every suite except "
+        f"{', '.join(verdict['exempt'])} (issue 14):",
+        "",
+    ]
+    for name, entry in verdict["estimators"].items():
+        state = "met" if entry["met"] else f"not met ({', '.join(entry['failing'])})"
+        lines.append(f"- {name}: {state}")
+    lines += [
+        "",
+        "Table per suite and estimator with intervals: [robustness.md](robustness.md).",
+        "",
+        "![robustness](figures/robustness.png)",
+        "",
+    ]
+    return lines
+
+
 def write_report(
     path: Path,
     full: dict[str, Any],
@@ -243,6 +270,7 @@ def write_report(
         "",
         regimes_md,
         "",
+        *robustness_lines(full),
         "## Figures",
         "",
         "![intervals](figures/intervals.png)",

@@ -1,4 +1,4 @@
-"""Stage `evaluate`: data/sim + data/test + data/split + models → reports/.
+"""Stage `evaluate`: data/sim + data/test + data/suites + data/split + models → reports/.
 
 Validation and test wells side by side; the claims are the test figures. Timings (latency,
 stage wall times) go to reports/timings.json, which is not a DVC output, so that every output
@@ -19,9 +19,11 @@ from drillpinn.paths import (
     REFERENCE_DIR,
     REPORTS_DIR,
     SPLIT_DIR,
+    SUITES_DIR,
     TEST_DIR,
 )
 from drillpinn.pipeline.stage import set_threads, stage_main
+from drillpinn.suites import suite_names
 
 
 def run_evaluate(
@@ -32,31 +34,60 @@ def run_evaluate(
     models_dir: Path,
     reports_dir: Path,
     reference_dir: Path,
+    suites_dir: Path | None = None,
 ) -> dict[str, float]:
     """Evaluate every estimator (inside the stage's MLflow run); logs figures and the report.
 
-    `reference_dir`: the frozen reference estimators (`evaluation.evaluate.REFERENCES`)."""
+    `reference_dir`: the frozen reference estimators (`evaluation.evaluate.REFERENCES`).
+    `suites_dir`: data/suites/ (one directory per suite of `drillpinn.suites`), or None."""
     import mlflow
 
     from drillpinn.evaluation.evaluate import evaluate
 
     t0 = time.perf_counter()
     set_threads(params.train.num_threads)
-    times = tracking.stage_wall_times(("simulate", "simulate_test", "split", "train"))
+    times = tracking.stage_wall_times(
+        ("simulate", "simulate_test", "simulate_suites", "split", "train")
+    )
+    suites = None
+    if suites_dir is not None:
+        suites = {name: suites_dir / name for name in suite_names(params)}
+        missing = [n for n, p in suites.items() if not (p / "manifest.parquet").is_file()]
+        if missing:
+            raise InputError(
+                f"the suites {', '.join(missing)} are missing from {suites_dir}; run "
+                "`dvc repro simulate_suites`"
+            )
     metrics = evaluate(
-        params, data_dir, test_dir, split_dir, models_dir, reports_dir, times, reference_dir
+        params,
+        data_dir,
+        test_dir,
+        split_dir,
+        models_dir,
+        reports_dir,
+        times,
+        reference_dir,
+        suites=suites,
     )
     mlflow.log_artifacts(str(reports_dir / "figures"), artifact_path="figures")
     for name in ("report.md", "metrics.json", "metrics_full.json", "timings.json"):
         mlflow.log_artifact(str(reports_dir / name))
-    flat = {
-        f"{split}/{name}/{key}": float(v)
-        for split, block in metrics.items()
+    if suites is not None:
+        mlflow.log_artifact(str(reports_dir / "robustness.md"))
+    flat = _flatten({k: v for k, v in metrics.items() if k != "suites"})
+    flat |= _flatten(metrics.get("suites", {}), "suites/")
+    flat["evaluate_s"] = round(time.perf_counter() - t0, 3)
+    return flat
+
+
+def _flatten(metrics: dict, prefix: str = "") -> dict[str, float]:
+    """{group: {estimator: {key: value}}} -> {"<prefix>group/estimator/key": value}."""
+    return {
+        f"{prefix}{group}/{name}/{key}": float(v)
+        for group, block in metrics.items()
         for name, values in block.items()
         for key, v in values.items()
     }
-    flat["evaluate_s"] = round(time.perf_counter() - t0, 3)
-    return flat
 
 
 def run(params: Params, work: Path, uri: str, resume: bool = True) -> dict[str, float]:
@@ -72,6 +103,7 @@ def run(params: Params, work: Path, uri: str, resume: bool = True) -> dict[str, 
         work / MODELS_DIR,
         work / REPORTS_DIR,
         work / REFERENCE_DIR,
+        work / SUITES_DIR,
     )
 
 

@@ -1,0 +1,160 @@
+"""The out-of-distribution suites (`drillpinn.suites`): ratios to the paper suite, the robustness
+table (reports/robustness.md) and plot (reports/figures/robustness.png).
+
+Issue 14's criterion: on every suite but `omega_c` (a threshold outside the training range is
+expected to cost accuracy), the μk and μs errors are at most `FACTOR` × the paper suite's.
+Inputs are metrics_full.json's `suites` block, {suite: {estimator: block}}, where a block holds
+point values and `intervals` ({key: {estimate, low, high, n}}) as for the splits.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+from drillpinn.evaluation.report import fmt_interval
+
+PAPER_SUITE = "paper"
+FACTOR = 1.5
+EXEMPT = ("omega_c",)  # suites outside the criterion (the issue's "except ω_c")
+MU_KEYS = ("mu_k_rel_err", "mu_s_rel_err")
+# (key, label, kind) of the table and the plot's panels
+COLUMNS = (
+    ("mu_k_rel_err", "μk rel. error", "pct"),
+    ("mu_s_rel_err", "μs rel. error", "pct"),
+    ("omega_rel_l2", "ω rel. L2", "pct"),
+    ("tau_rel_l2", "τ rel. L2", "pct"),
+    ("bit_rpm_mae", "bit speed MAE [RPM]", "num"),
+    ("stuck_fraction_err_pp", "stuck fraction err. [pp]", "num"),
+)
+
+
+def add_ratios(suites: dict[str, dict[str, dict]]) -> dict[str, Any]:
+    """Add `ratio_to_paper` and `within_factor` ({μ key: value}) to every estimator block with
+    μ errors (in place) and return the criterion's verdict per estimator:
+    {"factor", "paper_suite", "exempt", "estimators": {name: {"met", "failing": [suite/key]}}}."""
+    met: dict[str, dict] = {}
+    verdict = {
+        "factor": FACTOR,
+        "paper_suite": PAPER_SUITE,
+        "exempt": list(EXEMPT),
+        "estimators": met,
+    }
+    paper = suites.get(PAPER_SUITE, {})
+    for suite, estimators in suites.items():
+        for name, block in estimators.items():
+            ref = paper.get(name, {})
+            if not all(k in block and k in ref for k in MU_KEYS):
+                continue
+            ratio = {k: _ratio(block[k], ref[k]) for k in MU_KEYS}
+            block["ratio_to_paper"] = ratio
+            block["within_factor"] = {k: bool(ratio[k] <= FACTOR) for k in MU_KEYS}
+            entry = met.setdefault(name, {"met": True, "failing": []})
+            if suite in EXEMPT:
+                continue
+            for k in MU_KEYS:
+                if not block["within_factor"][k]:
+                    entry["met"] = False
+                    entry["failing"].append(f"{suite}/{k}")
+    return verdict
+
+
+def _ratio(value: float, ref: float) -> float:
+    if ref > 0:
+        return float(value / ref)
+    return 1.0 if value == ref else float("inf")
+
+
+def robustness_markdown(suites: dict[str, dict[str, dict]], verdict: dict[str, Any]) -> str:
+    """reports/robustness.md: one table per estimator, a row per suite."""
+    names = list(dict.fromkeys(e for block in suites.values() for e in block))
+    lines = [
+        "# Robustness: the out-of-distribution test suites",
+        "",
+        "Written by the `evaluate` stage. Each suite is its own seeded set of wells "
+        "(data/suites/, docs/evaluation.md): the training scenario with one condition changed. "
+        "Cells: mean relative error (μ), pooled relative L2 (fields) or mean absolute error "
+        "(driller's quantities) with the 95 % bootstrap interval over wells. "
+        f"`μ / paper`: the suite's μk and μs errors over the `{PAPER_SUITE}` suite's; issue 14 "
+        f"asks for at most {FACTOR:g}× on every suite except {', '.join(EXEMPT)}.",
+        "",
+    ]
+    for name in names:
+        entry = verdict["estimators"].get(name)
+        lines += [f"## {name}", ""]
+        if entry is not None:
+            failing = ", ".join(entry["failing"]) or "none"
+            state = "met" if entry["met"] else f"not met (over {FACTOR:g}×: {failing})"
+            lines += [f"Criterion (≤ {FACTOR:g}× paper): **{state}**.", ""]
+        cols = [c for c in COLUMNS if any(c[0] in s.get(name, {}) for s in suites.values())]
+        lines.append(
+            "| suite | wells | " + " | ".join(c[1] for c in cols) + " | μk / paper | μs / paper |"
+        )
+        lines.append("|" + "---|" * (len(cols) + 4))
+        for suite, estimators in suites.items():
+            block = estimators.get(name)
+            if block is None:
+                continue
+            cells = [fmt_interval(block, key, kind) for key, _, kind in cols]
+            ratios = [_fmt_ratio(block, k, suite) for k in MU_KEYS]
+            lines.append(f"| {suite} | {block['n_wells']} | " + " | ".join(cells + ratios) + " |")
+        lines.append("")
+    lines += ["![robustness](figures/robustness.png)", ""]
+    return "\n".join(lines)
+
+
+def _fmt_ratio(block: dict, key: str, suite: str) -> str:
+    ratio = block.get("ratio_to_paper", {}).get(key)
+    if ratio is None:
+        return "–"
+    mark = "" if suite in EXEMPT or ratio <= FACTOR else " ✗"
+    return f"{ratio:.2f}×{mark}"
+
+
+def robustness_plot(suites: dict[str, dict[str, dict]]):
+    """μk, μs, ω and τ errors per suite with their 95 % intervals, one marker per estimator."""
+    from drillpinn.evaluation.plots import plt
+
+    keys = COLUMNS[:4]
+    names = list(dict.fromkeys(e for block in suites.values() for e in block))
+    labels = list(suites)
+    fig, axes = plt.subplots(2, 2, figsize=(11.0, 7.6))
+    width = 0.8 / max(len(names), 1)
+    for ax, (key, label, _) in zip(axes.ravel(), keys, strict=True):
+        for j, name in enumerate(names):
+            xs, est, low, high = [], [], [], []
+            for i, suite in enumerate(labels):
+                iv = suites[suite].get(name, {}).get("intervals", {}).get(key)
+                if iv is None:
+                    continue
+                xs.append(i + (j - (len(names) - 1) / 2) * width)
+                est.append(100 * iv["estimate"])
+                low.append(100 * (iv["estimate"] - iv["low"]))
+                high.append(100 * (iv["high"] - iv["estimate"]))
+            if xs:
+                ax.errorbar(
+                    xs,
+                    est,
+                    yerr=[low, high],
+                    fmt="osd^v"[j % 5],
+                    capsize=3,
+                    label=name,
+                    color=f"C{j}",
+                    linestyle="none",
+                )
+        if key in ("mu_k_rel_err", "mu_s_rel_err") and PAPER_SUITE in suites:
+            for j, name in enumerate(names):
+                ref = suites[PAPER_SUITE].get(name, {}).get(key)
+                if ref is not None:
+                    ax.axhline(100 * FACTOR * ref, color=f"C{j}", lw=0.8, ls=":")
+        ax.set_xticks(range(len(labels)), labels, rotation=30, ha="right", fontsize=8)
+        ax.set_ylabel(f"{label} [%]")
+        ax.set_ylim(bottom=0)
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=7)
+    fig.suptitle(
+        f"Error per test suite with 95 % bootstrap intervals over wells (dotted: {FACTOR:g}× the "
+        f"{PAPER_SUITE} suite's μ error)",
+        fontsize=9,
+    )
+    fig.tight_layout()
+    return fig

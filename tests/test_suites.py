@@ -1,0 +1,169 @@
+"""The out-of-distribution test suites (drillpinn.suites) on the shrunk config: each suite is
+what its name says, and the suites are deterministic and differ from each other."""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+
+import numpy as np
+import pytest
+
+from drillpinn.config import parse_params
+from drillpinn.data.dataset import generate, read_dataset, sample_scenarios
+from drillpinn.estimate import SurfaceRecord, select_window
+from drillpinn.io import directory_hash
+from drillpinn.pipeline.simulate import held_out_scenario
+from drillpinn.pipeline.suites import run_suites
+from drillpinn.sim.simulate import simulate
+from drillpinn.sim.well import resolve_well
+from drillpinn.suites import generate_suite, suite_names, suite_specs
+
+STD = (2.0, 3000.0)  # (ω_TD [rad/s], τ_m [N m]): a noise scale for the unit tests
+
+
+def _spec(params, name):
+    return next(s for s in suite_specs(params) if s.name == name)
+
+
+@pytest.fixture
+def suites_dir(shrunk_suites):
+    return shrunk_suites
+
+
+def test_names_follow_params(shrunk_params):
+    assert suite_names(shrunk_params) == [
+        "paper",
+        "mid_operation",
+        "rpm_40",
+        "rpm_120",
+        "noise_0.02",
+        "noise_0.1",
+        "logger",
+        "omega_c",
+    ]
+
+
+def test_paper_suite_is_the_simulate_scenario_with_its_own_wells(shrunk_params):
+    spec = _spec(shrunk_params, "paper")
+    own = {"seed", "n_wells"}
+    cfg, sim = spec.cfg.model_dump(), shrunk_params.simulate.model_dump()
+    assert {k: v for k, v in cfg.items() if k not in own} == {
+        k: v for k, v in sim.items() if k not in own
+    }
+    assert spec.cfg.n_wells == shrunk_params.suites.n_wells
+    assert spec.cfg.seed not in (shrunk_params.simulate.seed, shrunk_params.test.seed)
+    assert spec.noise is None and spec.logger_hz is None and spec.changed == {}
+
+
+def test_mid_operation_is_the_last_window_of_a_longer_run(shrunk_params):
+    spec = _spec(shrunk_params, "mid_operation")
+    ds = generate_suite(spec, STD)
+    sim, record = shrunk_params.simulate, shrunk_params.suites.mid_operation_s
+    assert ds.meta["config"]["duration"] == record
+    assert ds.meta["suite"]["changed"]["window_start_s"] == record - sim.duration
+    # the same wells simulated over the whole record, sampled from t = 0
+    sc = sample_scenarios(spec.cfg, np.random.default_rng(spec.cfg.seed))
+    t_all = np.arange(round(record / sim.label_dt) + 1) * sim.label_dt
+    depths = np.linspace(0.0, 1.0, sim.label_depths)[None, :] * sc.length[:, None]
+    res = simulate(
+        sim.string_params(),
+        resolve_well(sim.well),
+        sc.length,
+        sc.mu_s,
+        sc.mu_k,
+        sim.rpm,
+        record,
+        t_field=t_all,
+        depths=depths,
+    )
+    n_label, n_motor = ds.t_label.size, ds.tau_m_full.shape[1]
+    np.testing.assert_array_equal(ds.omega, res.omega[:, -n_label:])
+    np.testing.assert_array_equal(ds.tau, res.tau[:, -n_label:])
+    np.testing.assert_array_equal(ds.tau_m_full, res.tau_m[:, -n_motor:])
+    stride = round(100 / sim.surface_rate_hz)
+    n_surf = ds.t_surface.size
+    np.testing.assert_array_equal(ds.surface[..., 0], res.omega_td[:, ::stride][:, -n_surf:])
+    np.testing.assert_array_equal(ds.surface[..., 1], res.tau_m[:, ::stride][:, -n_surf:])
+    # re-timed to start at 0, the window of the training set; the string already turns
+    np.testing.assert_allclose(ds.t_label, np.arange(n_label) * sim.label_dt, atol=1e-9)
+    assert ds.t_surface[0] == 0.0 and ds.t_surface[-1] == pytest.approx(sim.duration)
+    assert np.all(np.abs(ds.surface[:, 0, 0]) > 0.1)  # top drive [rad/s] at t = 0
+    assert np.all(np.abs(ds.omega[:, 0, :]).max(axis=1) > 0.1)  # string at t = 0
+    assert np.all(ds.manifest["duration_s"] == sim.duration)
+
+
+def test_rpm_suites_settle_near_their_set_point(shrunk_mapping):
+    shrunk_mapping["simulate"].update(duration=20.0)
+    shrunk_mapping["suites"].update(mid_operation_s=30.0)
+    params = parse_params(shrunk_mapping)
+    for rpm in params.suites.rpm:
+        ds = generate_suite(_spec(params, f"rpm_{rpm:g}"), STD)
+        assert ds.meta["config"]["rpm"] == rpm and set(ds.manifest["rpm"]) == {rpm}
+        late = ds.t_surface >= 10.0
+        mean_rpm = ds.surface[:, late, 0].mean(axis=1) * 60 / (2 * np.pi)
+        np.testing.assert_allclose(mean_rpm, rpm, rtol=0.05)
+
+
+@pytest.mark.parametrize("name", ["noise_0.02", "noise_0.1"])
+def test_noise_suites_keep_clean_labels_and_add_the_stated_noise(shrunk_params, name):
+    spec = _spec(shrunk_params, name)
+    ds = generate_suite(spec, STD)
+    clean = generate(spec.cfg)  # the same wells without measurement effects
+    for field in ("omega", "tau", "tau_m_full", "t_label", "x_label", "t_surface"):
+        np.testing.assert_array_equal(getattr(ds, field), getattr(clean, field), err_msg=field)
+    noise = ds.surface - clean.surface
+    level = float(name.split("_")[1])
+    assert spec.noise == level and ds.meta["suite"]["noise_std"] == pytest.approx(
+        [level * s for s in STD]
+    )
+    # 2 wells × 81 samples per channel: the sample std is within ~6 % of the true one (1 σ)
+    np.testing.assert_allclose(noise.std(axis=(0, 1)), np.array(STD) * level, rtol=0.2)
+    assert np.abs(noise.mean(axis=(0, 1)) / (np.array(STD) * level)).max() < 0.3
+
+
+def test_logger_suite_is_the_resampled_logger_record(shrunk_params):
+    spec = _spec(shrunk_params, "logger")
+    ds = generate_suite(spec, STD)
+    clean = generate(spec.cfg)
+    stride = round(shrunk_params.simulate.surface_rate_hz / shrunk_params.suites.logger_hz)
+    t_log = clean.t_surface[::stride]
+    for w in range(ds.n_wells):
+        record = SurfaceRecord(t_log, clean.surface[w, ::stride, 0], clean.surface[w, ::stride, 1])
+        window = select_window(record, ds.t_surface.size, shrunk_params.simulate.duration)
+        np.testing.assert_array_equal(ds.surface[w], window.surface)
+    np.testing.assert_array_equal(ds.surface[:, ::stride], clean.surface[:, ::stride])
+    np.testing.assert_array_equal(ds.omega, clean.omega)
+    assert not np.array_equal(ds.surface, clean.surface)
+
+
+def test_omega_c_suite_says_its_threshold(suites_dir, shrunk_params):
+    meta = json.loads((suites_dir / "omega_c" / "meta.json").read_text())
+    assert meta["config"]["omega_c"] == shrunk_params.suites.omega_c == 3.0
+    assert meta["suite"]["changed"] == {"omega_c": 3.0}
+    paper = json.loads((suites_dir / "paper" / "meta.json").read_text())
+    assert paper["config"]["omega_c"] == shrunk_params.simulate.omega_c
+
+
+def test_suites_are_deterministic_and_differ(suites_dir, shrunk_params, shrunk_data, tmp_path):
+    again = tmp_path / "suites"
+    run_suites(shrunk_params, shrunk_data[1], again)
+    names = suite_names(shrunk_params)
+    assert sorted(p.name for p in suites_dir.iterdir()) == sorted(names)
+    for name in names:
+        assert directory_hash(again / name) == directory_hash(suites_dir / name), name
+    lengths = {n: tuple(read_dataset(suites_dir / n).manifest["length_m"]) for n in names}
+    assert len(set(lengths.values())) == len(names)
+    others = {
+        tuple(generate(cfg).manifest["length_m"][:2])
+        for cfg in (shrunk_params.simulate, held_out_scenario(shrunk_params))
+    }
+    assert not others & {v[:2] for v in lengths.values()}
+
+
+def test_a_new_set_point_leaves_the_other_suites_alone(shrunk_mapping, shrunk_params):
+    shrunk_mapping["suites"]["rpm"] = [40.0, 120.0, 90.0]
+    more = {s.name: s for s in suite_specs(parse_params(shrunk_mapping))}
+    for spec in suite_specs(shrunk_params):
+        assert dataclasses.asdict(more[spec.name]) == dataclasses.asdict(spec), spec.name
+    assert "rpm_90" in more
