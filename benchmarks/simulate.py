@@ -2,7 +2,8 @@
 
 Simulates N wells with the paper's dataset distribution (L ~ U[2500, 4000] m, μs ~ U[0.2, 0.8],
 μk = r·μs with r ~ U[0.3, 0.9], 60 RPM, reference variant, seeded) and prints the wall time,
-cell updates per second, peak memory, the time projected for the paper's 1000-well dataset, and
+cell updates per second, peak memory, the time projected for the paper's 1000-well dataset and for
+the default out-of-distribution suites (the `simulate_suites` stage), and
 the speed-up over `drillpinn.sim.scheme.simulate_well` measured in the same process on the first
 well. The kernel is loaded (compiled or read from numba's cache) by a warm-up run first, so no
 compile time enters the figures.
@@ -28,6 +29,9 @@ from drillpinn.sim.simulate import simulate, steps_for
 from drillpinn.sim.well import wellB
 
 PAPER_WELLS, PAPER_DURATION = 1000, 100.0  # the paper's dataset: 1000 wells x 100 s
+# the default out-of-distribution suites (params.yaml `suites`, the simulate_suites stage): seven
+# suites of 100 wells x 100 s and mid_operation's 100 wells x 300 s, in well-seconds
+SUITES_WELL_S = 7 * 100 * 100.0 + 100 * 300.0
 
 
 def sample_wells(n: int, seed: int) -> dict[str, np.ndarray]:
@@ -151,6 +155,8 @@ def main() -> None:
     )
     projected = wall * PAPER_WELLS / args.wells * PAPER_DURATION / args.duration
     row(f"projected {PAPER_WELLS} x {PAPER_DURATION:g} s", f"{projected:.0f} s")
+    suites = wall / (args.wells * args.duration) * SUITES_WELL_S
+    row("projected default suites", f"{suites:.0f} s (simulate_suites: 8 suites, 800 wells)")
 
     if args.readable_duration <= 0:
         return

@@ -143,11 +143,14 @@ def test_dvc_repro_on_shrunk_params(tmp_path, repo_root, shrunk_mapping):
 
     # the rest of the DAG: the test wells, train and evaluate, then nothing left to do
     out = _dvc(proj, env, "repro", "evaluate")
-    assert "Running stage 'simulate_test'" in out
+    assert "Running stage 'simulate_test'" in out and "Running stage 'simulate_suites'" in out
     assert "Running stage 'train'" in out and "Running stage 'evaluate'" in out
     assert "Running stage 'simulate'" not in out
     metrics = json.loads((proj / "reports" / "metrics.json").read_text())
-    assert set(metrics) == {"val", "test"}
+    assert set(metrics) == {"val", "test", "suites"}
+    assert metrics["suites"]["mid_operation"]["dual_pinn"]["n_wells"] == 2
+    assert (proj / "data" / "suites" / "logger" / "surface.npy").is_file()
+    assert (proj / "reports" / "robustness.md").is_file()
     assert metrics["test"]["dual_pinn"]["n_wells"] == shrunk_mapping["test"]["n_wells"]
     assert (proj / "models" / "dual_pinn.ckpt").is_file()
     assert (proj / "models" / "dual_pinn.estimator").is_file()
@@ -160,6 +163,7 @@ def test_dvc_repro_on_shrunk_params(tmp_path, repo_root, shrunk_mapping):
     (proj / "params.yaml").write_text(yaml.safe_dump(raw, sort_keys=False))
     again = _dvc(proj, env, "repro", "evaluate")
     assert "Running stage 'train'" in again and "Running stage 'simulate_test'" not in again
+    assert "Running stage 'simulate_suites'" in again  # the noise scale is the training wells'
     state = json.loads((proj / "models" / "cnn" / "state.json").read_text())
     assert state["complete"]
 

@@ -5,10 +5,12 @@ from __future__ import annotations
 
 import dataclasses
 import json
+import shutil
 
 import numpy as np
 import pytest
 
+import drillpinn.suites as suites_mod
 from drillpinn.config import parse_params
 from drillpinn.data.dataset import generate, read_dataset, sample_scenarios
 from drillpinn.estimate import SurfaceRecord, select_window
@@ -167,3 +169,24 @@ def test_a_new_set_point_leaves_the_other_suites_alone(shrunk_mapping, shrunk_pa
     for spec in suite_specs(shrunk_params):
         assert dataclasses.asdict(more[spec.name]) == dataclasses.asdict(spec), spec.name
     assert "rpm_90" in more
+
+
+def test_an_interrupted_run_keeps_the_previous_suites(
+    suites_dir, shrunk_params, shrunk_data, tmp_path, monkeypatch
+):
+    out = tmp_path / "data" / "suites"
+    shutil.copytree(suites_dir, out)
+    before = directory_hash(out)
+    calls, write = [], suites_mod.write_dataset
+
+    def fail_second(ds, directory):  # the first suite written, the second interrupted
+        calls.append(directory)
+        if len(calls) == 2:
+            raise KeyboardInterrupt
+        write(ds, directory)
+
+    monkeypatch.setattr(suites_mod, "write_dataset", fail_second)
+    with pytest.raises(KeyboardInterrupt):
+        run_suites(shrunk_params, shrunk_data[1], out)
+    assert directory_hash(out) == before
+    assert [p.name for p in out.parent.iterdir()] == ["suites"]  # no temporary left behind
