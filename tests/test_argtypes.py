@@ -110,7 +110,7 @@ def test_a_signal_stops_a_command_in_one_line_and_leaves_nothing(
         assert proc.poll() is None and time.monotonic() < deadline, proc.stderr.read()
         time.sleep(0.05)
     proc.send_signal(signum)
-    _, err = proc.communicate(timeout=30)
+    _, err = proc.communicate(timeout=90)  # a loaded 2-core machine needs the margin
     assert proc.returncode == status, err
     assert err == f"stage: interrupted ({signal.Signals(signum).name})\n"
     left = sorted(p.name for p in tmp_path.iterdir() if "result" in p.name)

@@ -131,7 +131,13 @@ def test_steady_rotation_torque_is_kinetic_friction_times_t1(shipped, reference)
     lo, hi = exp.torque_range
     assert lo == pytest.approx(exp.mu_range[0] * t1) and hi == pytest.approx(exp.mu_range[1] * t1)
     assert exp.mu_range == pytest.approx((0.06, 0.8), abs=0.01)  # the dataset's μk, μs range
-    assert exp.speed == pytest.approx(2 * math.pi) and "simulate default" in exp.speed_source
+    # the set point: from the training windows' statistics (the shipped file has them) ...
+    assert shipped.envelope.input_stats is not None
+    assert exp.speed == pytest.approx(2 * math.pi, rel=0.05)
+    # ... or, for a file without them, the simulate default
+    env = dataclasses.replace(shipped.envelope, input_stats=None)
+    bare = pl.expectation(dataclasses.replace(shipped, envelope=env), 3000.0)
+    assert bare.speed == pytest.approx(2 * math.pi) and "simulate default" in bare.speed_source
     # torque grows with L: the expectation is for this L
     assert pl.expectation(shipped, 4000.0).torque_range[0] > lo
 

@@ -33,13 +33,14 @@ def test_stage_command_refuses_bad_params_before_work(
 
 
 def test_evaluate_without_models_is_a_clear_error(
-    tmp_path, monkeypatch, shrunk_mapping, shrunk_data, shrunk_test_set, capsys
+    tmp_path, monkeypatch, shrunk_mapping, shrunk_data, shrunk_test_set, shrunk_suites, capsys
 ):
     data, split = shrunk_data
     (tmp_path / "params.yaml").write_text(yaml.safe_dump(shrunk_mapping))
     shutil.copytree(data, tmp_path / "data" / "sim")
     shutil.copytree(split, tmp_path / "data" / "split")
     shutil.copytree(shrunk_test_set, tmp_path / "data" / "test")
+    shutil.copytree(shrunk_suites, tmp_path / "data" / "suites")
     monkeypatch.chdir(tmp_path)
     monkeypatch.setenv("MLFLOW_TRACKING_URI", f"sqlite:///{tmp_path / 'mlflow.db'}")
     assert cli.main(["evaluate"]) == 2
