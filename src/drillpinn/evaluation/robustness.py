@@ -118,15 +118,24 @@ def robustness_plot(suites: dict[str, dict[str, dict]]):
     names = list(dict.fromkeys(e for block in suites.values() for e in block))
     labels = list(suites)
     fig, axes = plt.subplots(2, 2, figsize=(11.0, 7.6))
-    width = 0.8 / max(len(names), 1)
     for ax, (key, label, _) in zip(axes.ravel(), keys, strict=True):
+        # the estimators with this metric share the slot (the fields are the dual PINN's only)
+        present = [
+            n
+            for n in names
+            if any(key in suites[s].get(n, {}).get("intervals", {}) for s in labels)
+        ]
+        width = 0.8 / max(len(present), 1)
         for j, name in enumerate(names):
+            if name not in present:
+                continue
+            slot = present.index(name)
             xs, est, low, high = [], [], [], []
             for i, suite in enumerate(labels):
                 iv = suites[suite].get(name, {}).get("intervals", {}).get(key)
                 if iv is None:
                     continue
-                xs.append(i + (j - (len(names) - 1) / 2) * width)
+                xs.append(i + (slot - (len(present) - 1) / 2) * width)
                 est.append(100 * iv["estimate"])
                 low.append(100 * (iv["estimate"] - iv["low"]))
                 high.append(100 * (iv["high"] - iv["estimate"]))
@@ -148,7 +157,12 @@ def robustness_plot(suites: dict[str, dict[str, dict]]):
                     ax.axhline(100 * FACTOR * ref, color=f"C{j}", lw=0.8, ls=":")
         ax.set_xticks(range(len(labels)), labels, rotation=30, ha="right", fontsize=8)
         ax.set_ylabel(f"{label} [%]")
-        ax.set_ylim(bottom=0)
+        if key in ("mu_k_rel_err", "mu_s_rel_err"):
+            # out of distribution an estimator can be off by factors (the CNN at 120 rpm):
+            # a log axis keeps the in-distribution errors readable beside them
+            ax.set_yscale("log")
+        else:
+            ax.set_ylim(bottom=0)
         ax.grid(alpha=0.3)
         ax.legend(fontsize=7)
     fig.suptitle(
