@@ -71,9 +71,15 @@ def test_sigterm_handler_is_restored():
 # A command that writes its output atomically and is stopped halfway: the temporary file is gone,
 # the MLflow run it was in is FAILED, stderr is one line.
 COMMAND = """
+import signal
 import sys
 import time
 from pathlib import Path
+
+# A process started in the background by a non-interactive shell (a CI runner, `nohup`)
+# inherits SIGINT ignored, and Python then installs no KeyboardInterrupt handler: restore what
+# a terminal gives, which is the case under test.
+signal.signal(signal.SIGINT, signal.default_int_handler)
 
 from drillpinn import io, tracking
 from drillpinn.argtypes import exit_status
