@@ -175,6 +175,7 @@ stages:
       - src/drillpinn/suites.py
       - src/drillpinn/tracking.py
       - src/drillpinn/tracking_check.py
+      - src/drillpinn/window.py
       - data/params_ok.json
       - data/split
     params:
@@ -328,6 +329,7 @@ stages:
       - src/drillpinn/suites.py
       - src/drillpinn/tracking.py
       - src/drillpinn/tracking_check.py
+      - src/drillpinn/window.py
       - data/params_ok.json
       - data/sim
       - data/test

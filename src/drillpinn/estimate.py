@@ -33,6 +33,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from drillpinn.errors import InputError
+from drillpinn.window import window_grid
 
 if TYPE_CHECKING:
     from drillpinn.estimator import Envelope, Estimator
@@ -253,10 +254,7 @@ def select_window(record: SurfaceRecord, seq_len: int, duration: float) -> Windo
             f"{record.rate_hz:.4g} Hz) but the model needs a window of at least {duration:g} s "
             f"(e.g. {need} samples at {record.rate_hz:.4g} Hz)"
         )
-    t_end = float(record.t[-1])
-    t = t_end - duration + np.arange(seq_len) * (duration / (seq_len - 1))
-    t[-1] = t_end
-    t[0] = max(t[0], float(record.t[0]))  # within the half-sample slack
+    t = window_grid(record.t, seq_len, duration)  # t[0] within the half-sample slack
     surface = np.stack(
         [np.interp(t, record.t, record.omega_td), np.interp(t, record.t, record.tau_m)], axis=-1
     )

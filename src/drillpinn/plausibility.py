@@ -23,6 +23,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 
@@ -102,6 +103,11 @@ class _Channel:
     role: str
     column: str
     values: np.ndarray
+
+    @cached_property
+    def scale(self) -> float:
+        """The channel's scale: its `SCALE_LEVEL` quantile [SI] (read by several checks)."""
+        return float(np.quantile(self.values, SCALE_LEVEL))
 
     @property
     def factor(self) -> float:
@@ -203,7 +209,7 @@ def _check_noise(
 
 
 def _check_speed_scale(speed: _Channel, exp: Expectation) -> None:
-    scale = float(np.quantile(speed.values, SCALE_LEVEL))
+    scale = speed.scale
     ratio = scale / exp.speed
     if 1 / SPEED_REFUSE <= ratio <= SPEED_REFUSE:
         return
@@ -221,7 +227,7 @@ def _check_speed_scale(speed: _Channel, exp: Expectation) -> None:
 
 
 def _check_torque_scale(torque: _Channel, exp: Expectation) -> None:
-    scale = float(np.quantile(torque.values, SCALE_LEVEL))
+    scale = torque.scale
     lo, hi = exp.torque_range
     if lo / TORQUE_REFUSE <= scale <= hi * TORQUE_REFUSE:
         return
@@ -240,7 +246,7 @@ def _check_torque_scale(torque: _Channel, exp: Expectation) -> None:
 
 
 def _speed_warnings(speed: _Channel, exp: Expectation, stats: InputStats | None) -> list[str]:
-    scale = float(np.quantile(speed.values, SCALE_LEVEL))
+    scale = speed.scale
     if stats is None:
         lo, hi = exp.speed / SPEED_WARN, exp.speed * SPEED_WARN
     else:
@@ -263,7 +269,7 @@ def _speed_warnings(speed: _Channel, exp: Expectation, stats: InputStats | None)
 
 
 def _torque_warnings(torque: _Channel, exp: Expectation, stats: InputStats | None) -> list[str]:
-    scale = float(np.quantile(torque.values, SCALE_LEVEL))
+    scale = torque.scale
     lo, hi = exp.torque_range
     if not lo / TORQUE_WARN <= scale <= hi * TORQUE_WARN:
         return [

@@ -33,6 +33,7 @@ from drillpinn.config import Params, SimulateConfig
 from drillpinn.data.dataset import Dataset, bit_stuck_fraction, generate, write_dataset
 from drillpinn.errors import InputError
 from drillpinn.io import atomic_dir
+from drillpinn.window import window_grid
 
 # suite kind -> its entry in the seed: fixed, so a new suite never moves another's wells
 KINDS = {"paper": 0, "mid_operation": 1, "rpm": 2, "noise": 3, "logger": 4, "omega_c": 5}
@@ -143,19 +144,6 @@ def last_window(ds: Dataset, window_s: float, dt_out: float) -> Dataset:
         omega=ds.omega[:, i_label:],
         tau=ds.tau[:, i_label:],
     )
-
-
-def window_grid(t_record: np.ndarray, seq_len: int, duration: float) -> np.ndarray:
-    """The model's sample times for the last `duration` s of a record sampled at `t_record`.
-
-    The grid of `drillpinn.estimate.select_window` (a peer module of this layer, so restated
-    here; tests/test_suites.py checks that both give the same bytes).
-    """
-    t_end = float(t_record[-1])
-    t = t_end - duration + np.arange(seq_len) * (duration / (seq_len - 1))
-    t[-1] = t_end
-    t[0] = max(t[0], float(t_record[0]))
-    return t
 
 
 def logged(surface: np.ndarray, t_surface: np.ndarray, logger_hz: float) -> np.ndarray:

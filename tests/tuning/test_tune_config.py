@@ -41,7 +41,11 @@ def test_real_tune_section_loads(raw):
         ("log_uniform.w_pde", [1.0, 0.1], "tune.log_uniform.w_pde: low = 1.0 exceeds high = 0.1"),
         ("log_uniform.lr", [0.0, 1e-3], "tune.log_uniform.lr.0 = 0.0"),
         ("log_uniform.lr", ["a", 1e-3], "tune.log_uniform.lr.0 = 'a'"),
-        ("log_uniform.w_pdee", [0.1, 1.0], "unknown parameter 'w_pdee'; allowed: lr, lr_state, w_l2"),
+        (
+            "log_uniform.w_pdee",
+            [0.1, 1.0],
+            "unknown parameter 'w_pdee'; allowed: lr, lr_state, w_l2",
+        ),
         ("int_range.dim_ff", [16, 64], "tune.int_range: unknown parameter 'dim_ff'"),
         ("int_range.n_layers", [4, 1], "tune.int_range.n_layers: low = 4 exceeds high = 1"),
         ("int_range.n_layers", [0, 2], "tune.int_range.n_layers.0 = 0"),

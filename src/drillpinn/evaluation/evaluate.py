@@ -164,6 +164,24 @@ def comparisons(errors: dict[str, dict], n_boot: int, seed: int) -> dict[str, di
     return out
 
 
+def _scored(
+    wells: Wells,
+    est: Prediction,
+    errors: dict[str, PerWell],
+    with_mu: bool,
+    boot: dict,
+    headline_keys: tuple[str, ...],
+    residual=None,
+) -> tuple[dict[str, Any], dict[str, Any]]:
+    """One estimator on one set of wells: (its full block: every metric, n_wells and the
+    intervals; its headline block: `headline_keys` and n_wells)."""
+    block = _point_metrics(wells, est, with_mu, residual)
+    block |= {k: point(errors[k]) for k in driller.ERROR_KEYS if k in errors}
+    n = {"n_wells": len(wells.ids)}
+    full = {**block, **n, "intervals": intervals(errors, **boot)}
+    return full, {k: block[k] for k in headline_keys if k in block} | n
+
+
 def _point_metrics(wells: Wells, est: Prediction, with_mu: bool, residual=None) -> dict[str, float]:
     out: dict[str, float] = {}
     if with_mu:
@@ -212,12 +230,17 @@ def run_estimators(
     }
     for name, reference in (references or {}).items():
         est[name] = predict_dual(reference, wells.ds, wells.ids, repeats)
-    est["torque_drag"] = Prediction(
-        engineer.estimate(wells.ds, wells.ids, params.simulate), None, None, float("nan")
-    )
+    est["torque_drag"] = _torque_drag(params, wells, engineer)
     for name, source in MODEL_BASED.items():
         est[name] = predict_model_based(params.simulate, wells.ds, wells.ids, est[source].mu)
     return est
+
+
+def _torque_drag(params: Params, wells: Wells, engineer) -> Prediction:
+    """The engineer's μ (no field; the formula is not timed)."""
+    return Prediction(
+        engineer.estimate(wells.ds, wells.ids, params.simulate), None, None, float("nan")
+    )
 
 
 def run_suite_estimators(
@@ -229,9 +252,7 @@ def run_suite_estimators(
     return {
         "dual_pinn": predict_dual(dual, wells.ds, wells.ids, repeats=1),
         "cnn": predict_cnn(cnn, wells.ds, wells.ids, repeats=1),
-        "torque_drag": Prediction(
-            engineer.estimate(wells.ds, wells.ids, params.simulate), None, None, float("nan")
-        ),
+        "torque_drag": _torque_drag(params, wells, engineer),
     }
 
 
@@ -250,11 +271,9 @@ def evaluate_suites(
         full[name], headline[name] = {}, {}
         for e, est in estimates.items():
             errors = per_well(wells, est, OWN_MU[e])
-            block = _point_metrics(wells, est, OWN_MU[e])
-            block |= {k: point(errors[k]) for k in driller.ERROR_KEYS if k in errors}
-            n = {"n_wells": len(wells.ids)}
-            full[name][e] = {**block, **n, "intervals": intervals(errors, **boot)}
-            headline[name][e] = {k: block[k] for k in SUITE_HEADLINE if k in block} | n
+            full[name][e], headline[name][e] = _scored(
+                wells, est, errors, OWN_MU[e], boot, SUITE_HEADLINE
+            )
     verdict = add_ratios(full)
     return headline, full, verdict
 
@@ -332,16 +351,9 @@ def evaluate(
         full[name] = {}
         headline[name] = {}
         for e, est in estimates.items():
-            block = _point_metrics(wells, est, OWN_MU[e], residual)
-            block |= {k: point(errors[e][k]) for k in driller.ERROR_KEYS if k in errors[e]}
-            full[name][e] = {
-                **block,
-                "n_wells": len(wells.ids),
-                "intervals": intervals(errors[e], **boot),
-            }
-            headline[name][e] = {k: block[k] for k in HEADLINE if k in block} | {
-                "n_wells": len(wells.ids)
-            }
+            full[name][e], headline[name][e] = _scored(
+                wells, est, errors[e], OWN_MU[e], boot, HEADLINE, residual
+            )
         full["paired"][name] = comparisons(errors, **boot)
         r_true = residual(wells.field("omega"), wells.field("tau"), wells.mu_true)
         full["truth"][name] = {
@@ -367,9 +379,11 @@ def evaluate(
     if robustness_md is not None:
         plots.save(robustness_plot(full["suites"]), figures / "robustness.png")
         dio.write_text(reports_dir / "robustness.md", robustness_md)
-    picks = pick_example_wells(splits["test"], cfg.n_example_wells)
+    test_wells = splits["test"]
+    variation = driller.bit_speed_variation(test_wells.field("omega"), test_wells.t)
+    picks = pick_example_wells(test_wells, cfg.n_example_wells, variation)
     full["example_wells"] = example_well_block(
-        splits["test"], estimates_by_split["test"], picks, full["test"]
+        test_wells, estimates_by_split["test"], picks, full["test"], variation
     )
     state_figures = _figures(
         params, splits["test"], estimates_by_split["test"], full, picks, models_dir, figures
@@ -441,19 +455,22 @@ def _driller_truth(wells: Wells) -> dict[str, float]:
     }
 
 
-def pick_example_wells(wells: Wells, n: int) -> dict[str, int]:
-    """Role -> position (into wells.ids) of the wells drawn as maps (`driller.example_wells`)."""
-    variation = driller.bit_speed_variation(wells.field("omega"), wells.t)
+def pick_example_wells(wells: Wells, n: int, variation: np.ndarray) -> dict[str, int]:
+    """Role -> position (into wells.ids) of the wells drawn as maps (`driller.example_wells`);
+    variation: (well,) `driller.bit_speed_variation` of the true field."""
     return driller.example_wells(wells.manifest["bit_stuck_fraction"].to_numpy(), variation, n)
 
 
 def example_well_block(
-    wells: Wells, estimates: dict[str, Prediction], picks: dict[str, int], split_block: dict
+    wells: Wells,
+    estimates: dict[str, Prediction],
+    picks: dict[str, int],
+    split_block: dict,
+    variation: np.ndarray,
 ) -> dict[str, dict]:
     """metrics_full.json's `example_wells`; adds the settling well's field error over its last
     `driller.SETTLE_S` seconds (`settling_omega_rel_l2`, `settling_tau_rel_l2`) to the block of
-    every estimator with a field in `split_block`."""
-    variation = driller.bit_speed_variation(wells.field("omega"), wells.t)
+    every estimator with a field in `split_block`. variation: as `pick_example_wells`."""
     out = {}
     for role, p in picks.items():
         row = wells.manifest.iloc[p]
