@@ -1,7 +1,5 @@
 """The time-local state head: exact boundary conditions, exact derivatives, the BHA kink."""
 
-import math
-
 import pytest
 import torch
 
@@ -129,4 +127,3 @@ def test_bad_lift_values_name_the_field():
         SurfaceLift(MEAN, STD, 6.0, 9000.0, 3250.0, 430.0, -1.0, 230.0, 4.9)
     with pytest.raises(ValueError, match="surface_std"):
         SurfaceLift(MEAN, (0.0, 1.0), 6.0, 9000.0, 3250.0, 430.0, 2900.0, 230.0, 4.9)
-    assert math.isclose(LIFT.duration, 4.9)

@@ -1,0 +1,147 @@
+"""The reduced-protocol experiments behind docs/state_head.md (validation wells only).
+
+    python experiments/reduced_protocol.py train NAME '{"state_head": "fourier"}' [EPOCHS] [WELLS]
+        trains the dual PINN with `train` overrides on the first WELLS (400) train wells and
+        WELLS/4 validation wells of data/sim + data/split for EPOCHS (15) epochs, seed from
+        params.yaml, one thread; prints the validation metrics; runs land in
+        experiments/runs/NAME/ (git-ignored), its per-epoch history in models/dual_pinn/.
+    python experiments/reduced_protocol.py lift [N_WELLS]
+        how well the local head's boundary lift reproduces the simulated surface node on the
+        first N_WELLS (100) wells: τ_m − J_TD·dω_TD/dt (central, backward, forward differences)
+        and τ_m alone against τ(t, 0), ω_TD against ω(t, 0) (relative L2).
+    python experiments/reduced_protocol.py profile CKPT [N_WELLS] [val|train]
+        a checkpoint's field error by depth and by time on the first N_WELLS (40) validation
+        (or training) wells, as fractions of the field's RMS, and the correlation of the
+        per-well ω error with the bit's stuck fraction.
+
+Needs `dvc repro split` first. Not part of the pipeline: a record of how the defaults were chosen.
+"""
+
+from __future__ import annotations
+
+import json
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def train(name: str, overrides: dict, epochs: int, wells: int) -> dict:
+    import torch
+
+    from drillpinn import tracking
+    from drillpinn.config import load_params
+    from drillpinn.training.fit import FitBudget, fit
+
+    torch.set_num_threads(1)
+    out = ROOT / "experiments" / "runs" / name
+    out.mkdir(parents=True, exist_ok=True)
+    params = load_params(ROOT / "params.yaml")
+    cfg = params.train.model_copy(update=overrides)
+    uri = f"sqlite:///{out / 'mlflow.db'}"
+    tracking.configure(uri, out)
+    t0 = time.time()
+    with tracking.tracked_run(f"reduced/{name}"):
+        res = fit(
+            cfg,
+            params.simulate,
+            ROOT / "data/sim",
+            ROOT / "data/split",
+            out / "models",
+            uri,
+            resume=False,
+            progress=False,
+            budget=FitBudget(max_epochs=epochs, max_wells=wells),
+            estimators=("dual_pinn",),
+        )
+    result = {k: v for k, v in res["dual_pinn"].items() if "loss" not in k}
+    result["minutes"] = (time.time() - t0) / 60
+    (out / "result.json").write_text(json.dumps(result, indent=1))
+    return result
+
+
+def lift(n: int) -> dict:
+    from drillpinn.data.dataset import read_dataset
+    from drillpinn.sim.params import StringParams
+
+    ds = read_dataset(ROOT / "data/sim")
+    surface = np.asarray(ds.surface[:n])
+    omega, tau = np.asarray(ds.omega[:n]), np.asarray(ds.tau[:n])
+    dt = float(ds.t_surface[1] - ds.t_surface[0])
+    stride = round(float(ds.t_label[1] - ds.t_label[0]) / dt)
+    w, tm = surface[..., 0], surface[..., 1]
+    inertia = StringParams().top_drive.inertia
+    zero = np.zeros((n, 1))
+    slopes = {
+        "central": np.gradient(w, dt, axis=1),
+        "backward": np.concatenate([zero, np.diff(w, axis=1) / dt], axis=1),
+        "forward": np.concatenate([np.diff(w, axis=1) / dt, zero], axis=1),
+    }
+
+    def rel(a, b):
+        return float(np.linalg.norm(a - b) / np.linalg.norm(b))
+
+    out = {
+        f"tau_top_{k}": rel((tm - inertia * d)[:, ::stride], tau[:, :, 0])
+        for k, d in slopes.items()
+    }
+    out["tau_top_motor_only"] = rel(tm[:, ::stride], tau[:, :, 0])
+    out["omega_top"] = rel(w[:, ::stride], omega[:, :, 0])
+    return out
+
+
+def profile(ckpt: str, n: int, which: str = "val") -> dict:
+    import torch
+
+    from drillpinn.data.dataset import read_dataset
+    from drillpinn.data.split import read_split
+    from drillpinn.estimator import Estimator
+
+    torch.set_num_threads(1)
+    est = Estimator.from_lightning_checkpoint(ckpt)
+    ds = read_dataset(ROOT / "data/sim")
+    split, _ = read_split(ROOT / "data/split")
+    ids = getattr(split, which)[:n]
+    f = est.field(np.asarray(ds.surface[ids]), ds.manifest["length_m"].to_numpy()[ids])
+    out = {}
+    for name, pred in (("omega", f.omega), ("tau", f.tau)):
+        true = np.asarray(getattr(ds, name)[ids])
+        rms = np.sqrt((true**2).mean())
+        out[f"{name}_rel_l2"] = float(np.linalg.norm(pred - true) / np.linalg.norm(true))
+        out[f"{name}_by_depth"] = (
+            (np.sqrt(((pred - true) ** 2).mean(axis=(0, 1))) / rms)[::10].round(3).tolist()
+        )
+        out[f"{name}_by_time"] = (
+            (np.sqrt(((pred - true) ** 2).mean(axis=(0, 2))) / rms)[::50].round(3).tolist()
+        )
+        if name == "omega":
+            per = np.linalg.norm((pred - true).reshape(n, -1), axis=1) / np.linalg.norm(
+                true.reshape(n, -1), axis=1
+            )
+            stuck = ds.manifest["bit_stuck_fraction"].to_numpy()[ids]
+            out["omega_error_vs_stuck_corr"] = float(np.corrcoef(per, stuck)[0, 1])
+    return out
+
+
+def main(argv: list[str]) -> None:
+    what, rest = argv[0], argv[1:]
+    if what == "train":
+        overrides = json.loads(rest[1]) if len(rest) > 1 else {}
+        epochs = int(rest[2]) if len(rest) > 2 else 15
+        wells = int(rest[3]) if len(rest) > 3 else 400
+        result = train(rest[0], overrides, epochs, wells)
+    elif what == "lift":
+        result = lift(int(rest[0]) if rest else 100)
+    elif what == "profile":
+        n = int(rest[1]) if len(rest) > 1 else 40
+        result = profile(rest[0], n, rest[2] if len(rest) > 2 else "val")
+    else:
+        raise SystemExit(f"unknown experiment {what!r}; allowed: train, lift, profile")
+    print(json.dumps(result, indent=1))
+
+
+if __name__ == "__main__":
+    main(sys.argv[1:])
