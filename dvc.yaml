@@ -360,6 +360,7 @@ stages:
       - models/dual_pinn/history.csv
       - models/cnn/history.csv
       - reports/reference/fourier_head.estimator
+      - reports/reference/paper_scenario.estimator
     params:
       - evaluate
       - simulate

@@ -101,8 +101,20 @@ evaluate:
   latency_repeats: 20   # latency = median of this many single-well runs
   bootstrap_resamples: 2000  # 95 % percentile intervals over wells
   bootstrap_seed: 0
-  references: [fourier_head]  # frozen estimators of reports/reference/ evaluated beside the
-                              # default: the paper's Fourier head (reports/reference/README.md)
+  references: [fourier_head, paper_scenario]  # frozen estimators of reports/reference/
+                        # evaluated beside the default: the paper's Fourier head and the
+                        # paper-scenario-trained network (reports/reference/README.md)
+  assimilation:         # the ensemble Kalman filter rows (model_based, hybrid; issue 17,
+                        # docs/assimilation.md); settings chosen on validation wells there
+    n_wells: 50         # the first 50 test wells (every estimator also reported on them)
+    n_members: 32
+    update_s: 0.5       # [s], a multiple of 1/surface_rate_hz
+    torque_obs_std: 3000.0  # [N m]
+    inflation: 1.02
+    param_jitter: 0.01
+    prior_rel_std: [0.03, 0.11]  # hybrid: (μk, μs) std = this × the dual PINN's estimate (its
+                        # validation mean relative errors, 2.3 % and 8.8 %, as a 1σ spread)
+    seed: 0
 tune:                   # Optuna sweep over train keys (docs/tuning.md); writes reports/tuning/
   seed: 2025
   study_name: drillpinn # change it when you change the space or budget (old trials stay comparable)

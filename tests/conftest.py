@@ -42,7 +42,20 @@ SHRINK = {
     "test": {"n_wells": 4},
     "suites": {"n_wells": 2, "mid_operation_s": 8.0},
     # the frozen references read 100-s windows; the shrunk pipeline's are 4 s
-    "evaluate": {"references": []},
+    # and the filters run on 2 test wells with 4 members
+    "evaluate": {
+        "references": [],
+        "assimilation": {
+            "n_wells": 2,
+            "n_members": 4,
+            "update_s": 0.5,
+            "torque_obs_std": 3000.0,
+            "inflation": 1.02,
+            "param_jitter": 0.01,
+            "prior_rel_std": [0.03, 0.11],
+            "seed": 0,
+        },
+    },
     "split": {"val_fraction": 0.25},
     "train": {
         "epochs": 1,

@@ -97,6 +97,29 @@ def test_bad_augment_values_name_the_key(raw, key, value, expected):
     assert expected in str(err.value)
 
 
+@pytest.mark.parametrize(
+    ("section", "key", "value", "expected"),
+    [
+        ("field", "window_start_s", [1.5, 1.7], "window_start_s = [1.5, 1.7] holds no whole"),
+        ("field", "window_start_s", [1.0, 5000.0], "simulate.field.window_start_s"),
+        ("assimilation", "n_wells", 201, "n_wells = 201 exceeds test.n_wells = 200"),
+        ("assimilation", "update_s", 0.33, "update_s = 0.33 is not a multiple of the surface"),
+        ("assimilation", "n_members", 1, "evaluate.assimilation.n_members = 1"),
+        ("assimilation", "inflation", 0.9, "evaluate.assimilation.inflation = 0.9"),
+        ("assimilation", "prior_rel_std", [0.2, 0.1], "low = 0.2 exceeds high = 0.1"),
+    ],
+)
+def test_bad_nested_values_name_the_key(raw, section, key, value, expected):
+    """The field scenario's window starts (a range with no whole second passed validation and
+    then crashed the simulate stage after DVC had removed data/sim) and the filter settings."""
+    bad = copy.deepcopy(raw)
+    parent = bad["simulate"] if section == "field" else bad["evaluate"]
+    parent[section][key] = value
+    with pytest.raises(ConfigError) as err:
+        parse_params(bad)
+    assert expected in str(err.value)
+
+
 def test_augment_keys_are_required(raw):
     bad = copy.deepcopy(raw)
     del bad["train"]["augment"]["p"]

@@ -8,6 +8,7 @@ and by the stage scripts, never by library code.
 
 from __future__ import annotations
 
+import math
 from pathlib import Path
 from typing import Annotated, Any, Literal
 
@@ -55,6 +56,11 @@ def _range(low: float, high: float | None = None):
     return Annotated[list[item], Field(min_length=2, max_length=2), AfterValidator(_ordered)]
 
 
+# the longest record before a field window [s]: a well's cost grows with its record
+# (300 s by default, docs/scenarios.md); an hour is far beyond any stated use
+MAX_WINDOW_START_S = 3600.0
+
+
 class FieldScenario(Section):
     """The field-ready scenario (issue 14, docs/scenarios.md): each well is a record of
     `window_start_s + simulate.duration` seconds under a set-point schedule, of which the last
@@ -64,12 +70,25 @@ class FieldScenario(Section):
     hold_s: _range(1.0) = Field(description="time between set-point changes ~ U [s]")
     step_fraction: float = Field(ge=0, le=1, description="changes that are steps; others ramps")
     ramp_s: _range(0.01) = Field(description="ramp duration ~ U [s]")
-    window_start_s: _range(0.0) = Field(description="window start ~ U, whole seconds [s]")
+    window_start_s: _range(0.0, MAX_WINDOW_START_S) = Field(
+        description="window start ~ U, whole seconds [s]"
+    )
     from_rest: float = Field(ge=0, le=1, description="windows that start at 0 s, from rest")
     omega_c: _range(0.01) = Field(description="stick/slip threshold ~ U [rad/s]")
     gain_factor: _range(0.01) = Field(
         description="kp, ki = reference gains × f, f ~ log-U, each drawn on its own"
     )
+
+    @model_validator(mode="after")
+    def _whole_second(self) -> FieldScenario:
+        low, high = self.window_start_s
+        if math.ceil(low) > math.floor(high):
+            raise ValueError(
+                f"window_start_s = [{low:g}, {high:g}] holds no whole second (window starts "
+                "are drawn on whole seconds); widen it to include one, e.g. "
+                f"[{math.floor(low):g}, {math.ceil(high):g}]"
+            )
+        return self
 
 
 class SimulateConfig(Section):
@@ -353,6 +372,24 @@ class TuneConfig(Section):
         return out
 
 
+class AssimilationConfig(Section):
+    """The model-based estimators of the evaluate stage (`drillpinn.assimilation`, issue 17):
+    the ensemble Kalman filter from its own prior (`model_based`) and from the dual PINN's μ
+    (`hybrid`), on the first `n_wells` test wells. The filter's settings are those chosen on
+    validation wells (docs/assimilation.md); the names are `EnKFSettings`' fields."""
+
+    n_wells: int = Field(ge=1, description="test wells the filters run on (the first n)")
+    n_members: int = Field(ge=2, description="ensemble members per well")
+    update_s: PositiveFloat = Field(description="time between analyses [s]")
+    torque_obs_std: PositiveFloat = Field(description="observation error of τ_m [N m]")
+    inflation: float = Field(ge=1.0, description="multiplicative anomaly inflation")
+    param_jitter: float = Field(ge=0.0, description="random walk of the transformed μ per update")
+    prior_rel_std: _range(0.001, 1.0) = Field(
+        description="hybrid prior: std of (μk, μs) as a fraction of the network's estimate"
+    )
+    seed: int = Field(ge=0)
+
+
 class EvaluateConfig(Section):
     """The comparison on the validation wells."""
 
@@ -360,9 +397,10 @@ class EvaluateConfig(Section):
     latency_repeats: int = Field(ge=1, description="timed repeats per latency (median)")
     bootstrap_resamples: int = Field(ge=100, description="resamples of the wells per interval")
     bootstrap_seed: int = Field(ge=0)
-    references: list[Literal["fourier_head"]] = Field(
+    references: list[Literal["fourier_head", "paper_scenario"]] = Field(
         description="frozen estimators of reports/reference/ evaluated beside the default"
     )
+    assimilation: AssimilationConfig
 
 
 class Params(BaseModel):
@@ -416,6 +454,18 @@ class Params(BaseModel):
                 f"split.val_fraction = {self.split.val_fraction} of simulate.n_wells = "
                 f"{self.simulate.n_wells} gives {n_val} validation wells; need at least one "
                 "training and one validation well"
+            )
+        a = self.evaluate.assimilation
+        if a.n_wells > self.test.n_wells:
+            raise ValueError(
+                f"evaluate.assimilation.n_wells = {a.n_wells} exceeds test.n_wells = "
+                f"{self.test.n_wells}; allowed: 1 to {self.test.n_wells}"
+            )
+        per_update = a.update_s * rate
+        if abs(per_update - round(per_update)) > 1e-9:
+            raise ValueError(
+                f"evaluate.assimilation.update_s = {a.update_s:g} is not a multiple of the "
+                f"surface interval 1/{rate} s; allowed: k/{rate} s, k = 1, 2, …"
             )
         self._tune_against_train(seq_len)
         return self
