@@ -161,7 +161,7 @@ def shrunk_models(shrunk_params, shrunk_data, tmp_path_factory) -> tuple[Path, s
     (models/<name>.ckpt and models/<name>.estimator, with the training windows' input
     statistics), the dual PINN registered in MLflow: (models_dir, tracking_uri)."""
     from drillpinn import tracking
-    from drillpinn.pipeline.train import dataset_input_stats, exporter
+    from drillpinn.pipeline.train import dataset_input_stats, export_trained
     from drillpinn.training.fit import FitBudget, fit
 
     data, split = shrunk_data
@@ -169,7 +169,7 @@ def shrunk_models(shrunk_params, shrunk_data, tmp_path_factory) -> tuple[Path, s
     uri = f"sqlite:///{base / 'mlflow.db'}"
     tracking.configure(uri, base)
     with tracking.tracked_run("train"):
-        fit(
+        trained = fit(
             shrunk_params.train,
             shrunk_params.simulate,
             data,
@@ -178,10 +178,11 @@ def shrunk_models(shrunk_params, shrunk_data, tmp_path_factory) -> tuple[Path, s
             uri,
             progress=False,
             budget=FitBudget(max_epochs=1),
-            on_trained=exporter(
-                base / "models",
-                stats=dataset_input_stats(data, split, shrunk_params.train.augment.noise_max),
-            ),
+        )
+        export_trained(
+            base / "models",
+            trained,
+            stats=dataset_input_stats(data, split, shrunk_params.train.augment.noise_max),
         )
     return base / "models", uri
 

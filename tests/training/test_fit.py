@@ -14,11 +14,11 @@ from lightning.pytorch.callbacks import Callback
 from drillpinn import tracking
 from drillpinn.data.dataset import read_dataset
 from drillpinn.estimator import Estimator
-from drillpinn.pipeline.train import exporter
+from drillpinn.pipeline.train import export_trained
 from drillpinn.training.fit import FitBudget, fit
 
 
-def _fit(params, data, split, tmp_path, **kw):
+def _fit(params, data, split, tmp_path, export=False, **kw):
     uri = f"sqlite:///{tmp_path / 'mlflow.db'}"
     tracking.configure(uri, tmp_path)
     with tracking.tracked_run("train"):
@@ -32,6 +32,8 @@ def _fit(params, data, split, tmp_path, **kw):
             progress=False,
             **kw,
         )
+        if export:  # the train stage's export of what fit returned
+            export_trained(tmp_path / "models", out)
     return out, uri
 
 
@@ -43,9 +45,15 @@ def test_fit_logs_metrics_and_exports_a_servable_model(shrunk_params, shrunk_dat
         split,
         tmp_path,
         budget=FitBudget(max_epochs=1),
-        on_trained=exporter(tmp_path / "models"),  # the train stage's export hook
+        export=True,
     )
     assert set(results) == {"dual_pinn", "cnn"}
+    for name, trained in results.items():  # fit returns what it trained: these weights
+        assert trained.name == name
+        assert trained.checkpoint == tmp_path / "models" / f"{name}.ckpt"
+        saved = torch.load(trained.checkpoint, map_location="cpu", weights_only=True)
+        for key, value in trained.network.state_dict().items():
+            torch.testing.assert_close(saved["state_dict"][f"model.{key}"], value)
     for key in (
         "val/mu_k_rel_err",
         "val/mu_s_rel_err",
@@ -55,8 +63,9 @@ def test_fit_logs_metrics_and_exports_a_servable_model(shrunk_params, shrunk_dat
         "val/loss_pde",
         "val/loss_bc",
     ):
-        assert np.isfinite(results["dual_pinn"][key]), key
-    assert "val/mu_k_rel_err" in results["cnn"] and "val/omega_rel_l2" not in results["cnn"]
+        assert np.isfinite(results["dual_pinn"].metrics[key]), key
+    cnn_metrics = results["cnn"].metrics
+    assert "val/mu_k_rel_err" in cnn_metrics and "val/omega_rel_l2" not in cnn_metrics
     assert (tmp_path / "models" / "dual_pinn.ckpt").is_file()
     assert (tmp_path / "models" / "cnn.ckpt").is_file()
     history = pd.read_csv(tmp_path / "models" / "dual_pinn" / "history.csv")
@@ -71,6 +80,8 @@ def test_fit_logs_metrics_and_exports_a_servable_model(shrunk_params, shrunk_dat
     assert set(runs) == {"train", "train/dual_pinn", "train/cnn"}
     dual = runs["train/dual_pinn"]
     assert dual.info.status == "FINISHED"
+    assert results["dual_pinn"].run_id == dual.info.run_id
+    assert results["cnn"].run_id == runs["train/cnn"].info.run_id
     assert dual.data.tags["mlflow.parentRunId"] == runs["train"].info.run_id
     client = mlflow.MlflowClient(uri)
     for key in (
@@ -118,7 +129,7 @@ def test_resumed_run_matches_uninterrupted(shrunk_params, shrunk_data, tmp_path)
     assert (tmp_path / "b" / "models" / "dual_pinn" / "latest.ckpt").is_file()
     assert not (tmp_path / "b" / "models" / "dual_pinn.ckpt").exists()
     resumed, uri = _fit(shrunk_params, data, split, tmp_path / "b", **kw)
-    assert resumed["dual_pinn"] == full["dual_pinn"]
+    assert resumed["dual_pinn"].metrics == full["dual_pinn"].metrics
     # the final weights are the last epoch's, not the best-scoring epoch's
     for run in ("a", "b"):
         final = torch.load(tmp_path / run / "models" / "dual_pinn.ckpt", weights_only=False)
@@ -146,7 +157,7 @@ def test_relobralo_training_runs_and_reweights(shrunk_params, shrunk_data, tmp_p
         budget=FitBudget(max_epochs=2),
         estimators=("dual_pinn",),
     )
-    assert np.isfinite(results["dual_pinn"]["val/score"])
+    assert np.isfinite(results["dual_pinn"].metrics["val/score"])
     history = pd.read_csv(tmp_path / "models" / "dual_pinn" / "history.csv")
     train = history.dropna(subset=["train/loss_pde"])
     # with fixed weights weighted/raw is w_pde at every step; ReLoBRaLo moves it

@@ -9,14 +9,14 @@ any clone, `models/<estimator>.estimator`, the same weights in the weights-only 
 inference loads (`drillpinn.estimator`), and `models/<estimator>/history.csv`; the per-epoch
 checkpoints beside them are the resume points, not outputs.
 
-Model export lives here, at the pipeline level, not in `fit`: `fit` hands each trained estimator
-to the `on_trained` hook that `exporter` builds, which writes the files and logs the MLflow
-model (registering the dual PINN).
+Model export lives here, at the pipeline level, not in `fit`: `fit` returns what it trained
+(`drillpinn.training.fit.Trained`: network, checkpoint, MLflow run, metrics), and
+`export_trained` writes the files and logs the MLflow model into each estimator's own run
+(registering the dual PINN).
 """
 
 from __future__ import annotations
 
-from collections.abc import Callable
 from dataclasses import replace
 from pathlib import Path
 from typing import TYPE_CHECKING
@@ -28,6 +28,7 @@ from drillpinn.shipped import PROJECT_PATH as SHIPPED_FILE
 
 if TYPE_CHECKING:
     from drillpinn.input_stats import InputStats
+    from drillpinn.training.fit import Trained
 
 
 def run_train(
@@ -65,7 +66,7 @@ def run_train(
         for name in ESTIMATORS:
             export_estimator(models_dir, name, stats)
     else:
-        results = fit(
+        trained = fit(
             cfg,
             params.simulate,
             data_dir,
@@ -75,8 +76,9 @@ def run_train(
             resume=resume,
             progress=progress,
             budget=budget,
-            on_trained=exporter(models_dir, stats=stats),
         )
+        export_trained(models_dir, trained, stats=stats)
+        results = {name: t.metrics for name, t in trained.items()}
     if shipped_file is not None:
         ship(models_dir / "dual_pinn.estimator", shipped_file)
     return {f"{name}/{key}": value for name, m in results.items() for key, value in m.items()}
@@ -150,22 +152,28 @@ def export_estimator(models_dir: Path, name: str, stats: InputStats | None = Non
     return target
 
 
-def exporter(
-    models_dir: Path, registered_name: str | None = None, stats: InputStats | None = None
-) -> Callable[[str], None]:
-    """`fit`'s `on_trained` hook: export estimator `name` (with `stats` in its envelope) and
-    log it as an MLflow model in the active (its nested) run; the dual PINN is registered as
-    `registered_name` (default serving.REGISTERED_MODEL)."""
+def export_trained(
+    models_dir: Path,
+    trained: dict[str, Trained],
+    registered_name: str | None = None,
+    stats: InputStats | None = None,
+) -> dict[str, Path]:
+    """Export what `fit` returned: each estimator's file (with `stats` in its envelope), logged
+    as an MLflow model in the estimator's own (nested) run, the dual PINN registered as
+    `registered_name` (default serving.REGISTERED_MODEL); returns {name: estimator file}."""
+    import mlflow
 
-    def on_trained(name: str) -> None:
-        from drillpinn.estimator import Estimator
-        from drillpinn.serving import REGISTERED_MODEL, log_estimator
+    from drillpinn.estimator import Estimator
+    from drillpinn.serving import REGISTERED_MODEL, log_estimator
 
+    out: dict[str, Path] = {}
+    for name, t in trained.items():
         path = export_estimator(models_dir, name, stats)
         register = (registered_name or REGISTERED_MODEL) if name == "dual_pinn" else None
-        log_estimator(path, Estimator.load(path).seq_len, registered_name=register)
-
-    return on_trained
+        with mlflow.start_run(run_id=t.run_id, nested=mlflow.active_run() is not None):
+            log_estimator(path, Estimator.load(path).seq_len, registered_name=register)
+        out[name] = path
+    return out
 
 
 def run(params: Params, work: Path, uri: str, resume: bool = True) -> dict[str, float]:

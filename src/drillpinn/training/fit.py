@@ -13,7 +13,7 @@ import contextlib
 import hashlib
 import json
 import shutil
-from collections.abc import Callable, Iterator
+from collections.abc import Iterator
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -23,6 +23,20 @@ from drillpinn.config import SimulateConfig, TrainConfig
 
 ESTIMATORS = ("dual_pinn", "cnn")
 LATEST = "latest"  # models/<name>/latest.ckpt: the end of the last completed epoch
+
+
+@dataclass(frozen=True)
+class Trained:
+    """One estimator as `fit` trained it: the network, its final weights as a Lightning
+    checkpoint (`models/<name>.ckpt`), the MLflow run it was trained in, and its final
+    validation metrics. Exporting it (estimator file, MLflow model) is the pipeline's job
+    (`drillpinn.pipeline.train.export_trained`)."""
+
+    name: str
+    network: Any  # torch.nn.Module: the DualPINN or the CNNBaseline, in eval mode
+    checkpoint: Path
+    run_id: str
+    metrics: dict[str, float]
 
 
 @dataclass(frozen=True)
@@ -119,10 +133,10 @@ def _resume_path(ckpt_dir: Path, fp: str, resume: bool) -> Path | None:
     return None
 
 
-def surface_lift(norm, params, duration: float):
+def surface_lift(norm, params, duration: float, smoothing: str = "central"):
     """The local state head's physical constants: the normaliser of the training wells, the
-    simulated string's top-drive inertia and BHA length, the window (`models.local.SurfaceLift`).
-    """
+    simulated string's top-drive inertia and BHA length, the window, and how the measured
+    boundary is read (`models.local.SurfaceLift`)."""
     from drillpinn.models.local import SurfaceLift
 
     return SurfaceLift(
@@ -135,6 +149,7 @@ def surface_lift(norm, params, duration: float):
         top_inertia=params.top_drive.inertia,
         bha_length=params.bha.length,
         duration=duration,
+        smoothing=smoothing,
     )
 
 
@@ -149,7 +164,8 @@ def build_module(name: str, cfg: TrainConfig, dm, sim_cfg: SimulateConfig):
 
     seq_len = int(dm.train_set.surface.shape[1])
     params = sim_cfg.string_params()
-    dual_cfg, cnn_cfg = model_configs(cfg, seq_len, surface_lift(dm.norm, params, dm.duration))
+    lift = surface_lift(dm.norm, params, dm.duration, cfg.boundary_smoothing)
+    dual_cfg, cnn_cfg = model_configs(cfg, seq_len, lift)
     if name == "cnn":
         rate = (seq_len - 1) / dm.duration
         return CNNModule(CNNBaseline(cnn_cfg), cfg, dm.norm, seq_len, surface_rate_hz=rate)
@@ -200,14 +216,12 @@ def fit(
     estimators: tuple[str, ...] = ESTIMATORS,
     extra_callbacks: list | None = None,
     nested_run: bool = True,
-    on_trained: Callable[[str], None] | None = None,
-) -> dict[str, dict[str, float]]:
-    """Train each estimator; returns its final validation metrics {name: {key: value}}.
+) -> dict[str, Trained]:
+    """Train each estimator; returns what it trained, {name: Trained}.
 
     Must run inside an active MLflow run (the stage's); each estimator gets a nested run, or
     with `nested_run=False` (one estimator only: an Optuna trial's run) logs into the active run.
-    `on_trained(name)` runs inside that run once estimator `name` is complete in `models_dir`
-    (the pipeline's model export: `drillpinn.pipeline.train.exporter`).
+    Each estimator's final weights are in `models_dir/<name>.ckpt` when it is returned.
     """
     import lightning.pytorch as pl
     import mlflow
@@ -226,7 +240,7 @@ def fit(
     )
     dm.setup()
     fp = run_fingerprint(cfg, data_dir, split_dir, budget)
-    results: dict[str, dict[str, float]] = {}
+    results: dict[str, Trained] = {}
     for name in estimators:
         if name not in ESTIMATORS:
             raise ValueError(f"unknown estimator {name!r}; allowed: {', '.join(ESTIMATORS)}")
@@ -299,7 +313,7 @@ def fit(
             if ckpt.best_model_path:
                 mlflow.log_artifact(ckpt.best_model_path, artifact_path="checkpoints")
                 mlflow.set_tag("best_checkpoint", Path(ckpt.best_model_path).name)
-            if on_trained is not None:
-                on_trained(name)
-        results[name] = metrics
+            run_id = run.info.run_id
+        module.eval()
+        results[name] = Trained(name, module.model, final, run_id, metrics)
     return results

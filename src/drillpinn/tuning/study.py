@@ -227,7 +227,7 @@ def make_objective(
                 extra_callbacks=[PyTorchLightningPruningCallback(trial, monitor=OBJECTIVE_KEY)],
                 nested_run=False,
             )
-        value = objective(results["dual_pinn"])
+        value = objective(results["dual_pinn"].metrics)
         if not math.isfinite(value):
             raise ValueError(f"trial {trial.number}: objective is {value} (training diverged)")
         return value
