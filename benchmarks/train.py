@@ -81,7 +81,7 @@ def main() -> None:
     DualPINNModule.log_dict = CNNModule.log_dict = lambda *a, **k: None
     CNNModule.log = lambda *a, **k: None
     dual_cfg, cnn_cfg = model_configs(
-        cfg, seq_len, surface_lift(norm, sim.string_params(), sim.duration)
+        cfg, seq_len, surface_lift(norm, sim.string_params(), sim.duration, cfg.boundary_smoothing)
     )
     dual = DualPINNModule(DualPINN(dual_cfg), cfg, norm, seq_len, sim.duration, t_label)
     lengths = np.linspace(sim.length_min, sim.length_max, b)

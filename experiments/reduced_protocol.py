@@ -12,10 +12,11 @@
         comparison on validation wells.
     python experiments/reduced_protocol.py variant_data DIR '{"field": {"from_rest": 0.5}}'
         data/sim's wells (same seed and count) with `simulate` overrides, into DIR.
-    python experiments/reduced_protocol.py score CKPT DATA [N_WELLS]
+    python experiments/reduced_protocol.py score CKPT DATA [N_WELLS] [NOISE]
         μk, μs (mean relative error, with its 95 % bootstrap interval over wells) and ω, τ
         (pooled relative L2) of a checkpoint on the first N_WELLS (100) validation wells of the
-        split, read from the dataset DATA.
+        split, read from the dataset DATA, with seeded white noise of NOISE (0) × each
+        channel's training std on the surface signals (as the noise suites).
     python experiments/reduced_protocol.py lift [N_WELLS]
         how well the local head's boundary lift reproduces the simulated surface node on the
         first N_WELLS (100) wells: τ_m − J_TD·dω_TD/dt (central, backward, forward differences)
@@ -71,7 +72,7 @@ def train(name: str, overrides: dict, epochs: int, wells: int, data: str = "data
             budget=FitBudget(max_epochs=epochs, max_wells=wells),
             estimators=("dual_pinn",),
         )
-    result = {k: v for k, v in res["dual_pinn"].items() if "loss" not in k}
+    result = {k: v for k, v in res["dual_pinn"].metrics.items() if "loss" not in k}
     result["minutes"] = (time.time() - t0) / 60
     (out / "result.json").write_text(json.dumps(result, indent=1))
     return result
@@ -157,7 +158,7 @@ def paper_data(directory: str, overrides: dict | None = None) -> dict:
     return {"written": str(out), "n_wells": cfg.n_wells}
 
 
-def score(ckpt: str, data: str, n: int) -> dict:
+def score(ckpt: str, data: str, n: int, noise: float = 0.0) -> dict:
     import torch
 
     from drillpinn.data.dataset import read_dataset
@@ -170,6 +171,10 @@ def score(ckpt: str, data: str, n: int) -> dict:
     split, _ = read_split(ROOT / "data/split")
     ids = split.val[:n]
     surface, length = np.asarray(ds.surface[ids]), ds.manifest["length_m"].to_numpy()[ids]
+    if noise:  # white noise as the noise suites add it: a fraction of each channel's train std
+        std = np.asarray(ds.surface[split.train], dtype=np.float64).reshape(-1, 2).std(axis=0)
+        rng = np.random.default_rng(0)
+        surface = (surface + noise * std * rng.standard_normal(surface.shape)).astype(np.float32)
     mu_true = ds.manifest[["mu_k", "mu_s"]].to_numpy()[ids]
     from drillpinn.evaluation.uncertainty import bootstrap_mean
 
@@ -197,7 +202,8 @@ def main(argv: list[str]) -> None:
     elif what == "variant_data":
         result = paper_data(rest[0], json.loads(rest[1]))
     elif what == "score":
-        result = score(rest[0], rest[1], int(rest[2]) if len(rest) > 2 else 100)
+        noise = float(rest[3]) if len(rest) > 3 else 0.0
+        result = score(rest[0], rest[1], int(rest[2]) if len(rest) > 2 else 100, noise)
     elif what == "lift":
         result = lift(int(rest[0]) if rest else 100)
     elif what == "profile":

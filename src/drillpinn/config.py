@@ -253,6 +253,10 @@ class TrainConfig(Section):
     n_modes: int = Field(ge=1, description="Fourier head: modes")
     n_basis: int = Field(ge=1, description="local head: depth basis functions per channel")
     knots_per_patch: int = Field(ge=1, description="local head: time controls per token")
+    boundary_smoothing: Literal["central", "adaptive"] = Field(
+        description="local head: the measured boundary from the raw samples (central) or a "
+        "Savitzky-Golay filter picked per well by its measured noise (adaptive)"
+    )
     cnn_channels: list[Annotated[int, Field(ge=1)]] = Field(min_length=1)
     cnn_kernel: int = Field(ge=1)
     # hardware / scale-out (design.md decision 11)

@@ -14,10 +14,10 @@ CONFIG = dict(
 )
 
 
-def _field(dtype=torch.float64, batch=3, scale=0.3) -> tuple[LocalField, torch.Tensor]:
+def _field(dtype=torch.float64, batch=3, scale=0.3, lift=LIFT) -> tuple[LocalField, torch.Tensor]:
     """A local field of a randomly initialised head (weights large enough to matter)."""
     cfg = StateTransformerConfig(
-        **CONFIG, head="local", lift=LIFT, n_basis=4, knots_per_patch=3, trunk_hidden=8
+        **CONFIG, head="local", lift=lift, n_basis=4, knots_per_patch=3, trunk_hidden=8
     )
     net = StateTransformer(cfg).to(dtype)
     for p in net.parameters():
@@ -62,6 +62,33 @@ def test_surface_torque_is_what_the_top_drive_transmits():
     t = torch.linspace(0, 1, SEQ_LEN, dtype=torch.float64)
     tau_top = field.on_grid(t, torch.zeros(1, dtype=torch.float64))[:, :, 0, 1] * LIFT.tau_ref
     torch.testing.assert_close(tau_top, expected)
+
+
+def test_adaptive_boundary_is_imposed_exactly_as_read():
+    """With `smoothing="adaptive"` the lift carries the filtered reading of the samples
+    (models/boundary.py): ω(t, 0), τ(t, 0) equal it exactly, τ(t, L) = 0 still, and the
+    derivatives stay exact."""
+    from dataclasses import replace
+
+    from drillpinn.models.boundary import boundary_signals
+
+    lift = replace(LIFT, smoothing="adaptive")
+    field, surface = _field(lift=lift)
+    phys = _physical(surface)
+    dt = lift.duration / (SEQ_LEN - 1)
+    w, tau, dw = boundary_signals(phys[..., 0], phys[..., 1], dt, "adaptive", STD[0])
+    assert not torch.allclose(w, phys[..., 0])  # unit-variance noise: a wide filter
+    t = torch.linspace(0, 1, SEQ_LEN, dtype=torch.float64)
+    grid = field.on_grid(t, torch.tensor([0.0, 1.0], dtype=torch.float64))
+    torch.testing.assert_close(grid[:, :, 0, 0] * lift.omega_ref, w)
+    torch.testing.assert_close(grid[:, :, 0, 1] * lift.tau_ref, tau - lift.top_inertia * dw)
+    assert float(grid[:, :, -1, 1].abs().max()) == 0.0
+    coords = torch.rand(3, 20, 2, dtype=torch.float64, requires_grad=True)
+    values, d_dt, _ = field.with_derivatives(coords)
+    (g,) = torch.autograd.grad(values[..., 1].sum(), coords)
+    torch.testing.assert_close(g[..., 0], d_dt[..., 1])
+    with pytest.raises(ValueError, match="smoothing must be one of central, adaptive"):
+        replace(LIFT, smoothing="median")
 
 
 def test_derivatives_match_autograd():

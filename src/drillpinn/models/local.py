@@ -30,8 +30,9 @@ multiplied by a function that vanishes where they hold). With the measured surfa
 
 so ω(t, 0) is the measured speed, τ(t, 0) the torque the top drive transmits (its equation of
 motion J_TD dω_TD/dt = τ_m − τ(t, 0)) and τ(t, L) = 0 at the free bit, for any weights. w and q
-are linear interpolants of the samples (dω_TD/dt by central differences), so surface errors are
-those of the measurements and of that difference.
+are linear interpolants of the samples, read through ``boundary.py`` (``SurfaceLift.smoothing``:
+the raw samples with dω_TD/dt by central differences, or a Savitzky–Golay filter picked per well
+by the noise it measures), so surface errors are those of the measurements and of that reading.
 
 Derivatives (for the physics residuals) are exact and built in the forward pass, like the
 Fourier head's: B-spline weights have closed-form derivatives, the trunk is differentiated in
@@ -47,6 +48,7 @@ from dataclasses import dataclass
 import torch
 from torch import Tensor, nn
 
+from drillpinn.models.boundary import SMOOTHING, boundary_signals
 from drillpinn.models.fourier import N_STATE, CoordinateBranch
 from drillpinn.models.validation import require_float, require_int
 
@@ -67,6 +69,9 @@ class SurfaceLift:
         omega_ref, tau_ref: state scales [rad/s], [N m] (normalised state = physical / ref).
         length_mean, length_std: of the L normaliser [m].
         top_inertia: J_TD [kg m²]. bha_length: [m]. duration: window T [s].
+        smoothing: how the measured boundary is read from the samples (``boundary.py``):
+            "central" (raw samples, central differences; estimators saved before the option
+            existed) or "adaptive" (a Savitzky–Golay filter picked per well by its noise).
     """
 
     surface_mean: tuple[float, float]
@@ -78,8 +83,14 @@ class SurfaceLift:
     top_inertia: float
     bha_length: float
     duration: float
+    smoothing: str = "central"
 
     def __post_init__(self) -> None:
+        if self.smoothing not in SMOOTHING:
+            raise ValueError(
+                f"SurfaceLift.smoothing must be one of {', '.join(SMOOTHING)}, "
+                f"got {self.smoothing!r}"
+            )
         for name in ("surface_mean", "surface_std"):
             value = tuple(float(v) for v in getattr(self, name))
             if len(value) != N_SURFACE or not all(math.isfinite(v) for v in value):
@@ -161,7 +172,9 @@ class LocalHead(nn.Module):
         physical = surface * self.surface_std + self.surface_mean  # (batch, seq_len, 2) SI
         omega_td, tau_m = physical[..., 0], physical[..., 1]
         dt = lift.duration / (surface.shape[1] - 1)
-        d_omega = torch.gradient(omega_td, spacing=dt, dim=1)[0]  # central, one-sided at ends
+        omega_td, tau_m, d_omega = boundary_signals(
+            omega_td, tau_m, dt, lift.smoothing, lift.surface_std[0]
+        )
         w = omega_td / lift.omega_ref
         q = (tau_m - lift.top_inertia * d_omega) / lift.tau_ref
         length = scalars[:, 0] * lift.length_std + lift.length_mean  # (batch,) [m]
