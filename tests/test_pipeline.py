@@ -183,3 +183,21 @@ def test_dvc_repro_on_shrunk_params(tmp_path, repo_root, shrunk_mapping):
     assert "Running stage 'evaluate'" not in refused.stdout
     assert {p: (proj / p).read_bytes() for p in kept} == kept
     assert (proj / "reports" / "figures").is_dir() and (proj / "models" / "cnn.ckpt").is_file()
+
+    # a field window range with no whole second used to pass validation and crash simulate
+    # after DVC had removed data/sim; it is refused first now, and data/sim stays
+    raw["evaluate"]["latency_repeats"] = 1
+    raw["simulate"]["field"]["window_start_s"] = [1.5, 1.7]
+    (proj / "params.yaml").write_text(yaml.safe_dump(raw, sort_keys=False))
+    sim_kept = (proj / "data" / "sim" / "manifest.parquet").read_bytes()
+    refused = subprocess.run(
+        [str(Path(sys.executable).parent / "dvc"), "repro", "evaluate"],
+        cwd=proj,
+        env=env,
+        capture_output=True,
+        text=True,
+    )
+    assert refused.returncode != 0
+    assert "window_start_s = [1.5, 1.7] holds no whole second" in refused.stderr + refused.stdout
+    assert "Running stage 'simulate'" not in refused.stdout
+    assert (proj / "data" / "sim" / "manifest.parquet").read_bytes() == sim_kept
