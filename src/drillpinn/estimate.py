@@ -562,13 +562,23 @@ def summary(
     envelope: Envelope,
     warnings: list[str],
     state_out: str | None = None,
+    method: str = "network",
+    mu_spread: dict[str, Any] | None = None,
+    cost_s: float | None = None,
+    filter_info: dict[str, Any] | None = None,
 ) -> dict[str, Any]:
-    """The JSON document of one estimate."""
+    """The JSON document of one estimate; the same keys for every method (`method`: network,
+    assimilation or hybrid). The filter methods (`drillpinn.estimate_filter`) add the
+    ensemble's spread of μ, their cost [s] and their settings; the network leaves them null."""
     from drillpinn import __version__
 
     return {
+        "method": method,
         "mu_k": est.mu_k,
         "mu_s": est.mu_s,
+        "mu_spread": mu_spread,
+        "cost_s": cost_s,
+        "filter": filter_info,
         "length_m": float(length),
         "input": {
             "file": input_file,

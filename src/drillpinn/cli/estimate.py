@@ -7,10 +7,16 @@ import argparse
 import sys
 from pathlib import Path
 
-from drillpinn.argtypes import depth_count, finite_positive
+from drillpinn.argtypes import depth_count, finite_positive, whole_number
 from drillpinn.errors import InputError
 
 DEFAULT_MODEL = "models/dual_pinn.estimator"
+# restated from drillpinn.estimate_filter (not imported here: `--help` loads no numpy);
+# a test keeps them equal
+METHODS = ("network", "assimilation", "hybrid")
+FILTER_METHODS = ("assimilation", "hybrid")
+PRIOR_REL_STD = (0.03, 0.11)
+DEFAULT_MEMBERS = 32
 
 ESTIMATE_EPILOG = """\
 input CSV (one row per sample, header names case-insensitive, no other columns):
@@ -32,6 +38,16 @@ severity index, peak torque), the window, resampling and model used (also printe
 tau_last (x,); --plot the surface signals, the bit speed against the surface speed and the
 profiles at the last time.
 Every output is checked before any work and written atomically.
+
+--method (docs/estimate.md): network (default) the dual PINN, milliseconds; assimilation the
+ensemble Kalman filter of drillpinn.assimilation on the same window (the simulator kept in step
+with the measured signals; about 8 s per 100-s window with 32 members on one core, a progress
+bar on stderr); hybrid the same filter started from the network's μ with a relative 1σ spread
+of --prior-rel-std (default 0.03 0.11: the dual PINN's validation mean relative errors 2.3 %
+and 8.8 % taken as its spread). The filter simulates the simulate defaults (reference variant,
+1000 cells, ω_c 1.5 rad/s) on the estimator's survey. Every method writes the same JSON keys:
+method, and for the filter methods mu_spread (the ensemble std of μ: a spread, not an
+interval), cost_s and filter (seed, settings, string, prior); null for the network.
 """
 
 
@@ -81,6 +97,37 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         metavar="N",
         help="depths of the state grid, 0 … L (default: %(default)s)",
     )
+    p.add_argument(
+        "--method",
+        choices=METHODS,
+        default="network",
+        help="network: the dual PINN (milliseconds); assimilation: the ensemble Kalman filter "
+        "on the simulator (about 8 s per 100-s window); hybrid: the filter started from the "
+        "network's μ (default: %(default)s)",
+    )
+    p.add_argument(
+        "--prior-rel-std",
+        type=float,
+        nargs=2,
+        metavar=("MUK", "MUS"),
+        help=f"hybrid: the prior's std relative to the network's μk, μs, each in (0, 1] "
+        f"(default: {PRIOR_REL_STD[0]:g} {PRIOR_REL_STD[1]:g}, the dual PINN's validation "
+        "mean relative errors 2.3 %% and 8.8 %% taken as a 1σ spread)",
+    )
+    p.add_argument(
+        "--seed",
+        type=whole_number(0),
+        metavar="N",
+        help="assimilation, hybrid: seed of the filter's draws; the same seed gives the same "
+        "numbers (default: 0)",
+    )
+    p.add_argument(
+        "--members",
+        type=whole_number(2, 4096),
+        metavar="N",
+        help=f"assimilation, hybrid: ensemble size (default: {DEFAULT_MEMBERS}, chosen on "
+        "validation wells; the cost is proportional to it)",
+    )
     p.set_defaults(run=run)
 
 
@@ -92,6 +139,7 @@ def run(args: argparse.Namespace) -> int:
     from drillpinn import files
 
     # --- validation, all of it before any work ----------------------------------------------
+    _check_method_flags(args)
     given = _check_outputs(args)
     record = est.read_surface_csv(args.input)
     uri = _model_source(args)
@@ -109,7 +157,15 @@ def run(args: argparse.Namespace) -> int:
     warnings += check_window(record, window, estimator, args.length)
 
     # --- work -------------------------------------------------------------------------------
-    result = est.estimate_window(estimator, window, args.length, args.n_depths)
+    spread = cost_s = info = None
+    if args.method == "network":
+        result = est.estimate_window(estimator, window, args.length, args.n_depths)
+    else:
+        fe = _run_filter(args, estimator, window)
+        result, spread, cost_s, info = fe.estimate, fe.spread(), fe.cost_s, fe.info
+        from drillpinn.estimate_filter import filter_warnings
+
+        warnings += filter_warnings(fe, window, info["string"]["omega_c_rad_per_s"])
     warnings += est.result_warnings(result)
     for message in warnings:
         print(f"drillpinn: warning: {message}", file=sys.stderr)
@@ -123,6 +179,10 @@ def run(args: argparse.Namespace) -> int:
         envelope=envelope,
         warnings=warnings,
         state_out=None if args.state_out is None else str(args.state_out),
+        method=args.method,
+        mu_spread=spread,
+        cost_s=cost_s,
+        filter_info=info,
     )
     if args.plot is not None:
         # Render in memory first: a plotting failure must not leave outputs without the plot.
@@ -135,7 +195,7 @@ def run(args: argparse.Namespace) -> int:
                 estimate=result,
                 length=args.length,
                 bha_length=envelope.bha_length,
-                model=Path(args.model).name if model.kind == "file" else args.model,
+                model=_figure_label(args, model),
             ),
             args.plot,
         )
@@ -149,6 +209,68 @@ def run(args: argparse.Namespace) -> int:
         print(f"wrote {path}", file=sys.stderr)
     print(json.dumps(doc, indent=2, sort_keys=True))
     return 0
+
+
+def _check_method_flags(args: argparse.Namespace) -> None:
+    """The filter's options only with a filter method; the hybrid's prior spread in (0, 1]."""
+    if args.method not in FILTER_METHODS:
+        for flag, value in (("--seed", args.seed), ("--members", args.members)):
+            if value is not None:
+                raise InputError(
+                    f"{flag} applies to --method assimilation or hybrid, not {args.method}"
+                )
+    if args.prior_rel_std is not None:
+        if args.method != "hybrid":
+            raise InputError(f"--prior-rel-std applies to --method hybrid, not {args.method}")
+        for name, value in zip(("MUK", "MUS"), args.prior_rel_std, strict=True):
+            if not 0 < value <= 1:  # NaN fails too
+                raise InputError(
+                    f"--prior-rel-std {name} = {value:g} is not allowed; must be in (0, 1]"
+                )
+
+
+def _run_filter(args: argparse.Namespace, estimator, window):
+    """The filter methods, with a progress bar on stderr: the filter from its own prior, or
+    (hybrid) from the network's μ."""
+    from tqdm import tqdm
+
+    from drillpinn import estimate as est
+    from drillpinn import estimate_filter as ef
+
+    prior = None
+    if args.method == "hybrid":
+        net = est.estimate_window(estimator, window, args.length, n_depths=None)
+        rel = ef.PRIOR_REL_STD if args.prior_rel_std is None else tuple(args.prior_rel_std)
+        prior = ef.hybrid_prior(net.mu_k, net.mu_s, rel)
+    duration = window.t_end - window.t_start
+    with tqdm(
+        total=round(duration, 3),
+        desc=f"{args.method}: assimilating",
+        unit="s",
+        file=sys.stderr,
+        bar_format="{desc} {percentage:3.0f}%|{bar}| {n:.1f}/{total:g} s [{elapsed}<{remaining}]",
+    ) as bar:
+        fe = ef.assimilate_window(
+            window,
+            args.length,
+            ef.FilterString(estimator.envelope.well),
+            est.field_times(estimator),
+            args.n_depths,
+            seed=0 if args.seed is None else args.seed,
+            settings=ef.filter_settings(args.members),
+            prior=prior,
+            on_progress=lambda fraction: bar.update(round(fraction * duration, 3) - bar.n),
+        )
+    return fe
+
+
+def _figure_label(args: argparse.Namespace, model) -> str:
+    name = Path(args.model).name if model.kind == "file" else args.model
+    if args.method == "network":
+        return name
+    if args.method == "hybrid":
+        return f"EnKF from {name}'s μ (hybrid)"
+    return "EnKF on the simulator (assimilation)"
 
 
 def _check_outputs(args: argparse.Namespace) -> list[tuple[Path, str]]:
