@@ -20,6 +20,7 @@ LAYERS = {
     **dict.fromkeys(("estimate", "sim_export", "serving", "evaluation", "training"), 6),
     "suites": 6,
     **dict.fromkeys(("plotting", "plausibility", "pyfunc_model", "tuning"), 7),
+    "estimate_filter": 7,
     "pipeline": 8,
     "cli": 9,
 }

@@ -493,7 +493,9 @@ def test_record_too_short_is_refused_before_the_model_or_torch_loads(trained, tm
 def test_estimate_imports_no_dataset_simulator_or_params_machinery(trained, tmp_path):
     """A whole `drillpinn estimate` process must stay within ≤ 3 s (README), almost all of it
     imports: the dataset module (simulator, numba), the typed params.yaml (pydantic, yaml),
-    mlflow and matplotlib are not needed for a file model without --plot."""
+    mlflow and matplotlib are not needed for a file model without --plot, nor the filter of
+    the slow methods (drillpinn.assimilation, drillpinn.estimate_filter) for the default
+    --method network."""
     csv = write_csv(tmp_path / "surface.csv", si_columns(trained))
     argv = ["estimate", "-i", str(csv), "-L", str(trained.length), "-m", str(trained.model)]
     heavy = ("numba", "pydantic", "yaml", "mlflow", "matplotlib", "lightning")
@@ -501,10 +503,149 @@ def test_estimate_imports_no_dataset_simulator_or_params_machinery(trained, tmp_
         "import sys; from drillpinn import cli; "
         f"rc = cli.main({argv!r}); "
         f"print(rc, [m for m in sys.modules if m.split('.')[0] in {heavy!r} "
-        "or m.startswith(('drillpinn.data', 'drillpinn.config', 'drillpinn.sim.simulate'))])"
+        "or m.startswith(('drillpinn.data', 'drillpinn.config', 'drillpinn.sim.simulate', "
+        "'drillpinn.assimilation', 'drillpinn.estimate_filter'))])"
     )
     done = subprocess.run(
         [sys.executable, "-c", probe], capture_output=True, text=True, timeout=120, cwd=tmp_path
     )
     assert done.returncode == 0, done.stderr
     assert done.stdout.strip().splitlines()[-1] == "0 []", done.stderr
+
+
+# ---------------------------------------------------------------------------------------------
+# --method: the network, the filter, the hybrid
+
+FILTER_FLAGS = ["--members", 4, "--n-depths", 5]
+
+
+def _estimate(trained, tmp_path, method: str, *extra) -> tuple[int, dict, Path]:
+    csv = write_csv(tmp_path / "surface.csv", si_columns(trained))
+    out = tmp_path / f"{method}.json"
+    argv = ["estimate", "-i", csv, "-L", trained.length, "-m", trained.model, "-o", out]
+    if method != "network":
+        argv += ["--method", method, *FILTER_FLAGS]
+    rc = run_cli([*argv, *extra])
+    return rc, (json.loads(out.read_text()) if rc == 0 else {}), out
+
+
+def _keys(doc: dict) -> dict:
+    """The document's keys, and those of its objects, one level down."""
+    return {k: sorted(v) if isinstance(v, dict) else None for k, v in doc.items()}
+
+
+def test_every_method_writes_the_same_json_keys(trained, tmp_path, capsys):
+    docs, errs = {}, {}
+    for method in ("network", "assimilation", "hybrid"):
+        state, png = tmp_path / f"{method}.npz", tmp_path / f"{method}.png"
+        rc, docs[method], _ = _estimate(
+            trained, tmp_path, method, "--state-out", state, "--plot", png
+        )
+        assert rc == 0
+        errs[method] = capsys.readouterr().err
+        assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+        with np.load(state) as z:
+            assert z["omega"].shape[1] == (100 if method == "network" else 5)
+            assert float(z["mu_k"]) == docs[method]["mu_k"]
+    net, enkf, hyb = docs["network"], docs["assimilation"], docs["hybrid"]
+    assert set(net) == set(enkf) == set(hyb)
+    # the filter's objects have the same keys as each other; the network's are null
+    assert _keys(enkf) == _keys(hyb)
+    assert {k: v for k, v in _keys(net).items() if k not in ("mu_spread", "filter")} == {
+        k: v for k, v in _keys(enkf).items() if k not in ("mu_spread", "filter")
+    }
+    assert [d["method"] for d in (net, enkf, hyb)] == ["network", "assimilation", "hybrid"]
+    assert net["mu_spread"] is net["cost_s"] is net["filter"] is None
+    for doc in (enkf, hyb):
+        spread = doc["mu_spread"]
+        assert 0 < spread["mu_k"] < 1 and 0 < spread["mu_s"] < 1
+        assert "a spread, not a calibrated interval" in spread["meaning"]
+        assert doc["cost_s"] > 0 and doc["filter"]["settings"]["n_members"] == 4
+        assert doc["filter"]["seed"] == 0 and doc["driller"]["peak_torque_Nm"] > 0
+        assert 0 < doc["mu_k"] < doc["mu_s"]
+    # the hybrid starts from the network's μ with the default relative spread
+    prior = hyb["filter"]["prior"]
+    assert [prior["mu_k"], prior["mu_s"]] == [net["mu_k"], net["mu_s"]]
+    assert prior["rel_std"] == pytest.approx([0.03, 0.11])
+    assert enkf["filter"]["prior"]["kind"] == "default"
+    # a progress bar on stderr for the filter methods only
+    assert "assimilating" not in errs["network"]
+    for method in ("assimilation", "hybrid"):
+        assert f"{method}: assimilating 100%" in errs[method]
+
+
+def test_the_network_json_is_the_old_one_plus_the_method_keys(trained, tmp_path):
+    """--method network (the default) writes what `summary` wrote before the methods, every
+    value the same, plus the method keys (null but `method`)."""
+    rc, doc, _ = _estimate(trained, tmp_path, "network")
+    assert rc == 0
+    record = est.read_surface_csv(Path(doc["input"]["file"]))
+    window = est.select_window(record, trained.estimator.seq_len, trained.estimator.duration)
+    old = est.summary(
+        est.estimate_window(trained.estimator, window, trained.length),
+        input_file=doc["input"]["file"],
+        record=record,
+        window=window,
+        model=est.load_model(trained.model),
+        length=trained.length,
+        envelope=trained.estimator.envelope,
+        warnings=[],
+    )
+    new = {"method": "network", "mu_spread": None, "cost_s": None, "filter": None}
+    assert json.dumps(doc, sort_keys=True) == json.dumps({**old, **new}, sort_keys=True)
+    assert {k: old[k] for k in new} == new  # summary's defaults are the network's
+
+
+def test_the_filter_seed_makes_reruns_identical(trained, tmp_path):
+    runs = [_estimate(trained, tmp_path, "assimilation", "--seed", seed)[1] for seed in (3, 3, 4)]
+    mu = [(d["mu_k"], d["mu_s"], d["mu_spread"]["mu_k"], d["driller"]) for d in runs]
+    assert mu[0] == mu[1] and mu[0][:3] != mu[2][:3]
+    assert runs[0]["filter"]["seed"] == 3
+
+
+def test_the_hybrid_prior_spread_can_be_set(trained, tmp_path):
+    rc, doc, _ = _estimate(trained, tmp_path, "hybrid", "--prior-rel-std", 0.2, 1)
+    assert rc == 0 and doc["filter"]["prior"]["rel_std"] == pytest.approx([0.2, 1.0])
+    assert doc["filter"]["prior"]["mu_s_std"] == pytest.approx(doc["filter"]["prior"]["mu_s"])
+
+
+@pytest.mark.parametrize(
+    ("extra", "expected"),
+    [
+        (["--method", "kalman"], "argument --method: invalid choice: 'kalman'"),
+        (
+            ["--method", "hybrid", "--prior-rel-std", 0, 0.1],
+            "MUK = 0 is not allowed; must be in (0, 1]",
+        ),
+        (["--method", "hybrid", "--prior-rel-std", 0.03, 1.5], "MUS = 1.5 is not allowed"),
+        (["--method", "hybrid", "--prior-rel-std", -0.1, 0.1], "MUK = -0.1 is not allowed"),
+        (["--method", "hybrid", "--prior-rel-std", 0.1, "nan"], "MUS = nan is not allowed"),
+        (["--method", "hybrid", "--prior-rel-std", 0.1], "expected 2 arguments"),
+        (["--method", "hybrid", "--prior-rel-std", 0.1, "x"], "invalid float value: 'x'"),
+        (["--prior-rel-std", 0.1, 0.1], "--prior-rel-std applies to --method hybrid, not network"),
+        (
+            ["--method", "assimilation", "--prior-rel-std", 0.1, 0.1],
+            "--prior-rel-std applies to --method hybrid, not assimilation",
+        ),
+        (["--seed", 1], "--seed applies to --method assimilation or hybrid, not network"),
+        (["--members", 8], "--members applies to --method assimilation or hybrid"),
+        (["--method", "assimilation", "--members", 1], "'1' is not allowed; must be in 2 … 4096"),
+        (["--method", "assimilation", "--seed", -1], "'-1' is not allowed; must be >= 0"),
+    ],
+)
+def test_a_bad_method_option_is_refused_in_one_line(trained, tmp_path, capsys, extra, expected):
+    csv = write_csv(tmp_path / "surface.csv", si_columns(trained))
+    argv = ["estimate", "-i", csv, "-L", trained.length, "-m", trained.model]
+    _refused([*argv, *extra, "-o", tmp_path / "e.json"], capsys, tmp_path, expected)
+    # _refused read stderr: run again for the line count (nothing was written either time)
+    run_cli([*argv, *extra])
+    assert len(capsys.readouterr().err.strip().splitlines()) == 1
+
+
+def test_the_command_restates_the_library_defaults():
+    from drillpinn import estimate_filter as ef
+    from drillpinn.cli import estimate as command
+
+    assert command.METHODS == ef.METHODS and command.FILTER_METHODS == ef.FILTER_METHODS
+    assert command.PRIOR_REL_STD == ef.PRIOR_REL_STD
+    assert command.DEFAULT_MEMBERS == ef.filter_settings().n_members
