@@ -96,3 +96,20 @@ def test_a_window_off_the_simulator_steps_is_refused(window):
 def test_label_offsets_land_on_simulator_steps():
     t_hat = np.array([0.0, 0.2 / 100.0 + 1e-9, 0.5, 1.0])  # float32 label times are near, not on
     np.testing.assert_allclose(ef.label_offsets(t_hat, 100.0), [0.0, 0.2, 50.0, 100.0], atol=1e-12)
+
+
+@pytest.mark.parametrize(
+    ("start_speed", "bit_min", "warned"),
+    [(6.0, 3.0, True), (0.0, 3.0, False), (6.0, 0.5, False)],
+)
+def test_a_window_that_says_nothing_on_mu_s_is_warned(start_speed, bit_min, warned):
+    t = np.linspace(0.0, 10.0, 11)
+    surface = np.column_stack([np.full(t.size, start_speed), np.full(t.size, 2e4)])
+    window = est.Window(t, surface, 1.0, 1.0, t.size)
+    omega = np.full((t.size, 3), 6.0)
+    omega[4, -1] = bit_min  # the bit's slowest moment: stuck below ω_c = 1.5 rad/s or not
+    e = est.Estimate(0.3, 0.5, t, np.linspace(0, 3000, 3), omega, np.zeros_like(omega))
+    fe = ef.FilterEstimate(e, (0.01, 0.02), 1.0, {})
+    found = ef.filter_warnings(fe, window, 1.5)
+    assert bool(found) == warned
+    assert all("μs is hardly observed" in w for w in found)

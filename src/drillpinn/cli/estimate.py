@@ -41,7 +41,7 @@ Every output is checked before any work and written atomically.
 
 --method (docs/estimate.md): network (default) the dual PINN, milliseconds; assimilation the
 ensemble Kalman filter of drillpinn.assimilation on the same window (the simulator kept in step
-with the measured signals; about 8 s per 100-s window with 32 members on one core, a progress
+with the measured signals; 6-13 s per 100-s window with 32 members, measured, a progress
 bar on stderr); hybrid the same filter started from the network's μ with a relative 1σ spread
 of --prior-rel-std (default 0.03 0.11: the dual PINN's validation mean relative errors 2.3 %
 and 8.8 % taken as its spread). The filter simulates the simulate defaults (reference variant,
@@ -102,7 +102,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         choices=METHODS,
         default="network",
         help="network: the dual PINN (milliseconds); assimilation: the ensemble Kalman filter "
-        "on the simulator (about 8 s per 100-s window); hybrid: the filter started from the "
+        "on the simulator (seconds: 6-13 s per 100-s window); hybrid: the filter started from the "
         "network's μ (default: %(default)s)",
     )
     p.add_argument(
