@@ -37,6 +37,7 @@ stages:
       - src/drillpinn/config.py
       - src/drillpinn/data/__init__.py
       - src/drillpinn/data/dataset.py
+      - src/drillpinn/distributed.py
       - src/drillpinn/errors.py
       - src/drillpinn/files.py
       - src/drillpinn/paths.py
@@ -86,6 +87,7 @@ stages:
       - src/drillpinn/config.py
       - src/drillpinn/data/__init__.py
       - src/drillpinn/data/dataset.py
+      - src/drillpinn/distributed.py
       - src/drillpinn/errors.py
       - src/drillpinn/files.py
       - src/drillpinn/paths.py
@@ -134,6 +136,7 @@ stages:
       - src/drillpinn/data/__init__.py
       - src/drillpinn/data/dataset.py
       - src/drillpinn/data/split.py
+      - src/drillpinn/distributed.py
       - src/drillpinn/errors.py
       - src/drillpinn/files.py
       - src/drillpinn/normaliser.py
@@ -170,6 +173,7 @@ stages:
       - src/drillpinn/data/__init__.py
       - src/drillpinn/data/dataset.py
       - src/drillpinn/data/split.py
+      - src/drillpinn/distributed.py
       - src/drillpinn/errors.py
       - src/drillpinn/files.py
       - src/drillpinn/normaliser.py
@@ -208,6 +212,7 @@ stages:
       - src/drillpinn/argtypes.py
       - src/drillpinn/config.py
       - src/drillpinn/data
+      - src/drillpinn/distributed.py
       - src/drillpinn/errors.py
       - src/drillpinn/files.py
       - src/drillpinn/metrics.py
@@ -254,6 +259,7 @@ stages:
       - src/drillpinn/argtypes.py
       - src/drillpinn/config.py
       - src/drillpinn/data
+      - src/drillpinn/distributed.py
       - src/drillpinn/errors.py
       - src/drillpinn/estimator.py
       - src/drillpinn/estimator_file.py
@@ -320,6 +326,7 @@ stages:
       - src/drillpinn/data/__init__.py
       - src/drillpinn/data/dataset.py
       - src/drillpinn/data/split.py
+      - src/drillpinn/distributed.py
       - src/drillpinn/driller.py
       - src/drillpinn/errors.py
       - src/drillpinn/estimator.py

@@ -28,9 +28,20 @@ DEVICES = 2
 # CPU's kernels, while scoring one rank's validation well only, training on half the wells or
 # drawing other label or collocation points is off by percents.
 RTOL_DUAL = 1e-5
+# The residual losses are small differences of large terms (the top-drive BC residual compares
+# the lift's filtered surface torque with the raw one, models/boundary.py), so the same float32
+# reordering shows relatively larger there: measured 1.4e-5 at most.
+RTOL_RESIDUAL = 1e-4
 # The CNN's BatchNorm normalises by each rank's wells on CPUs (torch's SyncBatchNorm is GPU-only):
 # measured 2.5e-3 relative at most.
 RTOL_CNN = 2e-2
+
+
+def _tolerance(key: str) -> float:
+    if key.startswith("cnn/"):
+        return RTOL_CNN
+    residual = ("loss_bc", "loss_pde", "loss_raw_", "weighted_bc", "weighted_pde")
+    return RTOL_RESIDUAL if any(r in key for r in residual) else RTOL_DUAL
 
 
 def _write_params(project: Path, raw: dict, **train) -> None:
@@ -113,8 +124,7 @@ def test_ddp_on_two_cpu_processes_matches_one_process(
     off = {
         key: (value, ddp[key])
         for key, value in sorted(single.items())
-        if ddp[key]
-        != pytest.approx(value, rel=RTOL_CNN if key.startswith("cnn/") else RTOL_DUAL, abs=1e-9)
+        if ddp[key] != pytest.approx(value, rel=_tolerance(key), abs=1e-9)
     }
     assert not off, f"(single process, DDP) beyond tolerance: {off}"
 

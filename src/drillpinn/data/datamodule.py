@@ -4,7 +4,10 @@ A sample is one well: its normalised surface sequence, known scalars, normalised
 full state-label grid (normalised) and the raw motor torque for the boundary residual. Which
 label and collocation points a step uses is drawn in the training step from a generator seeded
 by (seed, global step), and the shuffle order from (seed, epoch): a run resumed from a
-checkpoint sees exactly the batches an uninterrupted run sees.
+checkpoint sees exactly the batches an uninterrupted run sees. Under DDP each rank takes every
+world-th well of that order (the data module's own split: `fit` turns Lightning's distributed
+sampler off, which would shuffle the order again), so the ranks' batches at batch_size B / world
+together are the single-process batches at B.
 """
 
 from __future__ import annotations
@@ -61,20 +64,36 @@ class WellDataset(Dataset):
 
 
 class EpochSeededSampler(Sampler[int]):
-    """Shuffle from (seed, epoch); Lightning calls `set_epoch` before each epoch."""
+    """Shuffle from (seed, epoch) (or keep the order, `shuffle=False`); Lightning calls
+    `set_epoch` before each epoch.
 
-    def __init__(self, n: int, seed: int):
+    With `world` > 1 (DDP) rank `rank` takes the positions rank, rank + world, … of the order,
+    padded with the order's first wells to an equal share for every rank (as torch's
+    DistributedSampler pads).
+    """
+
+    def __init__(self, n: int, seed: int, rank: int = 0, world: int = 1, shuffle: bool = True):
+        if not 0 <= rank < world:
+            raise ValueError(f"rank {rank} is not in [0, world size {world})")
         self.n, self.seed, self.epoch = n, seed, 0
+        self.rank, self.world, self.shuffle = rank, world, shuffle
 
     def set_epoch(self, epoch: int) -> None:
         self.epoch = epoch
 
     def __iter__(self) -> Iterator[int]:
-        g = torch.Generator().manual_seed(self.seed * 1_000_003 + self.epoch)
-        return iter(torch.randperm(self.n, generator=g).tolist())
+        if self.shuffle:
+            g = torch.Generator().manual_seed(self.seed * 1_000_003 + self.epoch)
+            order = torch.randperm(self.n, generator=g).tolist()
+        else:
+            order = list(range(self.n))
+        if self.world == 1:
+            return iter(order)
+        padded = order + order[: len(self) * self.world - self.n]
+        return iter(padded[self.rank :: self.world])
 
     def __len__(self) -> int:
-        return self.n
+        return -(-self.n // self.world)
 
 
 class WellDataModule(pl.LightningDataModule):
@@ -110,16 +129,30 @@ class WellDataModule(pl.LightningDataModule):
         self.duration = float(meta["config"]["duration"])
         self.t_label = torch.as_tensor(np.asarray(self.dataset.t_label), dtype=torch.float32)
 
+    def _ranks(self) -> tuple[int, int]:
+        """(rank, world size) of the attached Trainer; (0, 1) without one."""
+        trainer = self.trainer
+        return (0, 1) if trainer is None else (trainer.global_rank, trainer.world_size)
+
     def train_dataloader(self) -> DataLoader:
         return DataLoader(
             self.train_set,
             batch_size=self.batch_size,
-            sampler=EpochSeededSampler(len(self.train_set), self.seed),
+            sampler=EpochSeededSampler(len(self.train_set), self.seed, *self._ranks()),
             num_workers=self.num_workers,
             drop_last=False,
         )
 
     def val_dataloader(self) -> DataLoader:
+        rank, world = self._ranks()
+        if world == 1:
+            return DataLoader(
+                self.val_set,
+                batch_size=self.batch_size,
+                shuffle=False,
+                num_workers=self.num_workers,
+            )
+        sampler = EpochSeededSampler(len(self.val_set), self.seed, rank, world, shuffle=False)
         return DataLoader(
-            self.val_set, batch_size=self.batch_size, shuffle=False, num_workers=self.num_workers
+            self.val_set, batch_size=self.batch_size, sampler=sampler, num_workers=self.num_workers
         )

@@ -13,6 +13,7 @@ from typing import Any
 from drillpinn import tracking
 from drillpinn.argtypes import CommandFailed, exit_status
 from drillpinn.config import Params, load_params
+from drillpinn.distributed import is_rank_zero
 from drillpinn.files import directory_hash
 from drillpinn.paths import PARAMS_FILE
 from drillpinn.tracking_check import check_tracking_uri, is_locked, locked_message
@@ -126,6 +127,8 @@ def run_tracked(
     uri = tracking.tracking_uri(root, uri_override)
     check_tracking_uri(uri)
     values = getattr(params, section or stage).model_dump()
+    if not is_rank_zero():  # another DDP rank of the train stage: rank 0 owns the MLflow run
+        return run(params, work, uri, resume)
     try:
         with tracked_stage(stage, values, root, uri, data_dir) as metrics:
             metrics.update(run(params, work, uri, resume))

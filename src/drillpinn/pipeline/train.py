@@ -49,6 +49,7 @@ def run_train(
     (`drillpinn.plausibility` checks records against them), computed from the data here, outside
     the training fingerprint.
     """
+    from drillpinn.distributed import is_rank_zero
     from drillpinn.training.fit import ESTIMATORS, fit, is_trained
 
     cfg = params.train
@@ -63,7 +64,7 @@ def run_train(
     stats = dataset_input_stats(data_dir, split_dir, noise)
     if resume and is_trained(cfg, data_dir, split_dir, models_dir, budget):
         results: dict[str, dict[str, float]] = {"reused": {"finished_models": 1.0}}
-        for name in ESTIMATORS:
+        for name in ESTIMATORS if is_rank_zero() else ():
             export_estimator(models_dir, name, stats)
     else:
         trained = fit(
@@ -77,9 +78,10 @@ def run_train(
             progress=progress,
             budget=budget,
         )
-        export_trained(models_dir, trained, stats=stats)
+        if is_rank_zero():  # DDP: rank 0 writes the outputs
+            export_trained(models_dir, trained, stats=stats)
         results = {name: t.metrics for name, t in trained.items()}
-    if shipped_file is not None:
+    if shipped_file is not None and is_rank_zero():
         ship(models_dir / "dual_pinn.estimator", shipped_file)
     return {f"{name}/{key}": value for name, m in results.items() for key, value in m.items()}
 

@@ -5,6 +5,12 @@ stage's run, with a checkpoint every epoch in `models/<name>/`. A run that was k
 resumed from `models/<name>/latest.ckpt` when the fingerprint of its config and data matches
 (`models/<name>/state.json`); a changed config starts afresh. The final weights are copied
 atomically to `models/<name>.ckpt` only when training completes.
+
+Under DDP (`train.strategy: ddp`, `devices` > 1) every rank runs `fit`; only rank 0
+(`drillpinn.distributed.is_rank_zero`) clears or writes `models/` and opens MLflow runs (the
+pipeline exports on rank 0 only). The others train beside it and return the same validation
+metrics. For the
+batches of a single-process run at batch B, set `batch_size` to B / (devices × num_nodes).
 """
 
 from __future__ import annotations
@@ -34,8 +40,8 @@ class Trained:
 
     name: str
     network: Any  # torch.nn.Module: the DualPINN or the CNNBaseline, in eval mode
-    checkpoint: Path
-    run_id: str
+    checkpoint: Path  # written by rank 0 (under DDP the other ranks return its path)
+    run_id: str | None  # None on a DDP rank other than 0 (rank 0 owns the MLflow runs)
     metrics: dict[str, float]
 
 
@@ -119,13 +125,16 @@ def is_trained(
     return True
 
 
-def _resume_path(ckpt_dir: Path, fp: str, resume: bool) -> Path | None:
-    """latest.ckpt of an unfinished run with the same fingerprint, else None (dir cleared)."""
+def _resume_path(ckpt_dir: Path, fp: str, resume: bool, write: bool = True) -> Path | None:
+    """latest.ckpt of an unfinished run with the same fingerprint, else None (dir cleared,
+    unless `write` is False: a DDP rank other than 0 reads what rank 0 left)."""
     state_file = ckpt_dir / "state.json"
     if resume and state_file.is_file() and (ckpt_dir / f"{LATEST}.ckpt").is_file():
         state = json.loads(state_file.read_text())
         if state.get("fingerprint") == fp and not state.get("complete"):
             return ckpt_dir / f"{LATEST}.ckpt"
+    if not write:
+        return None
     if ckpt_dir.exists():
         shutil.rmtree(ckpt_dir)
     ckpt_dir.mkdir(parents=True)
@@ -229,6 +238,7 @@ def fit(
     from lightning.pytorch.loggers import MLFlowLogger
 
     from drillpinn.data.datamodule import WellDataModule
+    from drillpinn.distributed import is_rank_zero
     from drillpinn.training.history import LossHistory
 
     if not nested_run and len(estimators) != 1:
@@ -240,24 +250,27 @@ def fit(
     )
     dm.setup()
     fp = run_fingerprint(cfg, data_dir, split_dir, budget)
+    zero = is_rank_zero()
     results: dict[str, Trained] = {}
     for name in estimators:
         if name not in ESTIMATORS:
             raise ValueError(f"unknown estimator {name!r}; allowed: {', '.join(ESTIMATORS)}")
         ckpt_dir = models_dir / name
-        resume_from = _resume_path(ckpt_dir, fp, resume)
+        resume_from = _resume_path(ckpt_dir, fp, resume, write=zero)
         pl.seed_everything(cfg.seed, workers=True, verbose=False)
         module = build_module(name, cfg, dm, sim_cfg)
         run_args = (
             {"train": logged},
             {"estimator": name, "resumed": str(bool(resume_from))},
         )
-        with (
-            tracking.tracked_run(f"train/{name}", *run_args, nested=True)
-            if nested_run
-            else _active_run(*run_args)
-        ) as run:
-            logger = MLFlowLogger(tracking_uri=uri, run_id=run.info.run_id)
+        if not zero:  # another DDP rank: no MLflow run (its logger logs nothing off rank 0)
+            context = contextlib.nullcontext(None)
+        elif nested_run:
+            context = tracking.tracked_run(f"train/{name}", *run_args, nested=True)
+        else:
+            context = _active_run(*run_args)
+        with context as run:
+            logger = MLFlowLogger(tracking_uri=uri, run_id=run.info.run_id if zero else None)
             # Two checkpoints: `latest` after every epoch (resume point and final weights) and
             # `best` by val/score (logged for inspection only: the final model is never picked
             # on the validation wells). ModelCheckpoint's own save_last only copies the
@@ -286,6 +299,11 @@ def fit(
                 devices=cfg.devices,
                 num_nodes=cfg.num_nodes,
                 strategy=cfg.strategy,
+                # DDP: the data module splits the wells among the ranks itself (datamodule.py),
+                # and on GPUs the CNN's BatchNorm uses the global batch's statistics (torch's
+                # SyncBatchNorm is GPU-only: on CPUs each rank normalises by its own wells)
+                use_distributed_sampler=False,
+                sync_batchnorm=cfg.accelerator == "gpu" and cfg.devices * cfg.num_nodes > 1,
                 deterministic=True,
                 logger=logger,
                 callbacks=[
@@ -307,13 +325,14 @@ def fit(
                 k: float(v) for k, v in trainer.callback_metrics.items() if k.startswith("val/")
             }
             final = models_dir / f"{name}.ckpt"
-            with files.atomic_open(final) as fh:
-                fh.write((ckpt_dir / f"{LATEST}.ckpt").read_bytes())
-            files.write_json(ckpt_dir / "state.json", {"fingerprint": fp, "complete": True})
-            if ckpt.best_model_path:
-                mlflow.log_artifact(ckpt.best_model_path, artifact_path="checkpoints")
-                mlflow.set_tag("best_checkpoint", Path(ckpt.best_model_path).name)
-            run_id = run.info.run_id
+            run_id = run.info.run_id if zero else None
+            if trainer.is_global_zero:
+                with files.atomic_open(final) as fh:
+                    fh.write((ckpt_dir / f"{LATEST}.ckpt").read_bytes())
+                files.write_json(ckpt_dir / "state.json", {"fingerprint": fp, "complete": True})
+                if ckpt.best_model_path:
+                    mlflow.log_artifact(ckpt.best_model_path, artifact_path="checkpoints")
+                    mlflow.set_tag("best_checkpoint", Path(ckpt.best_model_path).name)
         module.eval()
         results[name] = Trained(name, module.model, final, run_id, metrics)
     return results

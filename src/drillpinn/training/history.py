@@ -42,10 +42,12 @@ class LossHistory(pl.Callback):
         self.rows.append({"step": trainer.global_step, "epoch": trainer.current_epoch, **logged})
 
     def on_train_epoch_end(self, trainer, pl_module) -> None:
-        self._save()
+        if trainer.is_global_zero:  # DDP: one writer
+            self._save()
 
     def on_fit_end(self, trainer, pl_module) -> None:
-        self._save()
+        if trainer.is_global_zero:
+            self._save()
 
     def _save(self) -> None:
         if self.rows:

@@ -10,6 +10,12 @@ physics residuals (through F_k, F_s) reach network 1, which then learns from L_L
 
 Every random draw of a step (label points, collocation points, look-back) comes from a generator
 seeded by (seed, global_step), so a resumed run repeats the uninterrupted one exactly.
+
+Under DDP each rank holds the rows rank, rank + world, … of the global batch (the distributed
+sampler splits the training order by stride), so a draw is made for the global batch and each
+rank keeps its own rows; the validation rows of all ranks are gathered before the metrics. A
+DDP run at batch_size = B / world therefore sees the batches and draws of a single-process run
+at B, whenever the wells divide evenly among the ranks.
 """
 
 from __future__ import annotations
@@ -49,6 +55,11 @@ def _augment_generator(seed: int, step: int) -> torch.Generator:
     base = _step_generator(seed, step).initial_seed()
     state = np.random.SeedSequence([base, _AUGMENT_STREAM]).generate_state(1)[0]
     return torch.Generator().manual_seed(int(state))
+
+
+def _own_rows(draw: Tensor, rank: int, world: int) -> Tensor:
+    """This rank's rows of a draw made for the global batch (the first dimension)."""
+    return draw if world == 1 else draw[rank::world]
 
 
 def augmentation(cfg: AugmentConfig) -> Augmentation | None:
@@ -103,6 +114,28 @@ class _EstimatorModule(pl.LightningModule):
         )
         self._val: list[dict[str, Tensor]] = []
 
+    def ranks(self) -> tuple[int, int]:
+        """(rank, world size) of this process (0, 1 outside a distributed Trainer)."""
+        trainer = self._trainer
+        if trainer is None:
+            return 0, 1
+        return trainer.global_rank, trainer.world_size
+
+    def gathered(self, rows: dict[str, Tensor]) -> dict[str, Tensor]:
+        """The validation rows of every rank in the single-process order, each well once.
+
+        Rank r holds the sequential order's rows r, r + world, …; the distributed sampler pads
+        the last ones with repeats of the first wells, dropped here by well id.
+        """
+        _, world = self.ranks()
+        if world == 1:
+            return rows
+        # all_gather: (world, rows, ...); interleaving the ranks restores the sequential order
+        rows = {k: self.all_gather(v).transpose(0, 1).flatten(0, 1) for k, v in rows.items()}
+        _, first = np.unique(rows["well"].cpu().numpy(), return_index=True)
+        keep = torch.as_tensor(np.sort(first), device=rows["well"].device)
+        return {k: v[keep] for k, v in rows.items()}
+
     def param_groups(self) -> list[dict[str, Any]]:
         """The optimiser's parameter groups: one at `lr` (the state network's differs)."""
         return [{"params": list(self.parameters()), "lr": self.train_cfg.lr}]
@@ -139,15 +172,21 @@ class _EstimatorModule(pl.LightningModule):
         if self.surface_rate_hz is None:
             raise ValueError("train.augment is enabled but the module was given no surface_rate_hz")
         g = _augment_generator(self.train_cfg.seed, self.global_step)
+        rank, world = self.ranks()
+        surface = batch["surface"]
+        if world > 1:  # augment the global batch (each well on its own), keep this rank's rows
+            full = surface.new_zeros((surface.shape[0] * world, *surface.shape[1:]))
+            full[rank::world] = surface
+            surface = full
         surface = augment_batch(
-            batch["surface"],
+            surface,
             self.norm.surface_mean,
             self.norm.surface_std,
             self.surface_rate_hz,
             self.augmentation,
             g,
         )
-        return {**batch, "surface": surface}
+        return {**batch, "surface": _own_rows(surface, rank, world)}
 
     def validation_step(self, batch: dict[str, Tensor], batch_idx: int) -> None:
         self._shared_step(batch, "val")
@@ -158,14 +197,15 @@ class _EstimatorModule(pl.LightningModule):
     def on_validation_epoch_end(self) -> None:
         if not self._val:
             return
-        rows = {k: torch.cat([v[k] for v in self._val]) for k in self._val[0]}
+        rows = self.gathered({k: torch.cat([v[k] for v in self._val]) for k in self._val[0]})
         metrics = mu_metrics(rows["mu_true"], rows["mu_pred"], "val")
         for name in ("omega", "tau"):
             if f"{name}_rel_l2" in rows:
                 metrics[f"val/{name}_rel_l2"] = float(rows[f"{name}_rel_l2"].mean())
                 metrics[f"val/{name}_mae"] = float(rows[f"{name}_mae"].mean())
-        self.log_dict(metrics, prog_bar=False)
-        self.log("val/score", score(metrics, "val"), prog_bar=True)
+        # the same values on every rank (gathered rows): sync_dist only keeps Lightning quiet
+        self.log_dict(metrics, prog_bar=False, sync_dist=True)
+        self.log("val/score", score(metrics, "val"), prog_bar=True, sync_dist=True)
 
     def _shared_step(self, batch: dict[str, Tensor], split: str) -> Tensor:
         raise NotImplementedError
@@ -246,7 +286,9 @@ class DualPINNModule(_EstimatorModule):
     def _label_points(self, state: Tensor, n: int, g: torch.Generator) -> tuple[Tensor, Tensor]:
         """Random label points: coords (batch, n, 2) and targets (batch, n, 2)."""
         b, n_t, n_x, _ = state.shape
-        flat = torch.randint(0, n_t * n_x, (b, n), generator=g).to(state.device)
+        rank, world = self.ranks()
+        flat = torch.randint(0, n_t * n_x, (b * world, n), generator=g)
+        flat = _own_rows(flat, rank, world).to(state.device)
         it, ix = flat // n_x, flat % n_x
         coords = torch.stack([self.t_label[it], ix.to(state.dtype) / (n_x - 1)], dim=-1)
         target = state.reshape(b, n_t * n_x, 2).gather(1, flat[..., None].expand(b, n, 2))
@@ -265,8 +307,11 @@ class DualPINNModule(_EstimatorModule):
         profile = self.profile.select(batch["well"].cpu()).to(device=self.device)
         scales = self._scales(profile)
         mu_hat = out.mu_hat if cfg.physics_to_param_net else out.mu_hat.detach()
-        col = sample_collocation(len(batch["well"]), cfg.n_collocation, g)
-        col_int, col_top, col_bit = (c.to(self.device) for c in (col.interior, col.top, col.bit))
+        rank, world = self.ranks()
+        col = sample_collocation(len(batch["well"]) * world, cfg.n_collocation, g)
+        col_int, col_top, col_bit = (
+            _own_rows(c, rank, world).to(self.device) for c in (col.interior, col.top, col.bit)
+        )
         v, d_t, d_x = out.state.with_derivatives(col_int)
         v_top, dt_top, _ = out.state.with_derivatives(col_top)
         tau_m = interpolate_signal(batch["tau_m"], col_top[..., 0])
@@ -292,6 +337,8 @@ class DualPINNModule(_EstimatorModule):
         weights = torch.tensor([getattr(cfg, f"w_{t}") for t in TERMS])
         if self.balancer is not None and split == "train":
             stacked = torch.stack([losses[t].detach() for t in TERMS])
+            if self.ranks()[1] > 1:  # the global batch's mean losses, the same on every rank
+                stacked = self.all_gather(stacked).mean(dim=0)
             weights = weights * self.balancer.update(stacked, g)
         weighted = {t: weights[i].item() * losses[t] for i, t in enumerate(TERMS)}
         total = sum(weighted.values())
@@ -299,7 +346,13 @@ class DualPINNModule(_EstimatorModule):
         log = {f"{split}/loss": total}
         log.update({f"{split}/loss_{k}": v for k, v in losses.items()})
         log.update({f"{split}/weighted_{k}": v for k, v in weighted.items()})
-        self.log_dict(log, batch_size=n, on_step=split == "train", on_epoch=split != "train")
+        self.log_dict(
+            log,
+            batch_size=n,
+            on_step=split == "train",
+            on_epoch=split != "train",
+            sync_dist=split != "train",  # a validation epoch's mean over all ranks' wells
+        )
         if split == "val":
             self._collect_val(batch)
         return total
@@ -316,6 +369,7 @@ class DualPINNModule(_EstimatorModule):
         pred = self.norm.state_inverse(pred.double())
         true = self.norm.state_inverse(state.reshape(b, -1, 2).double())
         row = {
+            "well": batch["well"],
             "mu_true": self.norm.mu_inverse(batch["mu"].double()),
             "mu_pred": self.norm.mu_inverse(out.mu_hat.double()),
         }
@@ -345,11 +399,17 @@ class CNNModule(_EstimatorModule):
         loss = torch.mean((mu_hat - batch["mu"]) ** 2)
         n = len(batch["well"])
         self.log(
-            f"{split}/loss", loss, batch_size=n, on_step=split == "train", on_epoch=split != "train"
+            f"{split}/loss",
+            loss,
+            batch_size=n,
+            on_step=split == "train",
+            on_epoch=split != "train",
+            sync_dist=split != "train",
         )
         if split == "val":
             self._val.append(
                 {
+                    "well": batch["well"],
                     "mu_true": self.norm.mu_inverse(batch["mu"].double()),
                     "mu_pred": self.norm.mu_inverse(mu_hat.detach().double()),
                 }
