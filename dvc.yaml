@@ -316,6 +316,7 @@ stages:
       - stages/evaluate.py
       - src/drillpinn/__init__.py
       - src/drillpinn/argtypes.py
+      - src/drillpinn/assimilation
       - src/drillpinn/config.py
       - src/drillpinn/data/__init__.py
       - src/drillpinn/data/dataset.py

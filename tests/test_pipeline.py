@@ -147,7 +147,9 @@ def test_dvc_repro_on_shrunk_params(tmp_path, repo_root, shrunk_mapping):
     assert "Running stage 'train'" in out and "Running stage 'evaluate'" in out
     assert "Running stage 'simulate'" not in out
     metrics = json.loads((proj / "reports" / "metrics.json").read_text())
-    assert set(metrics) == {"val", "test", "suites"}
+    assert set(metrics) == {"val", "test", "test_subset", "suites"}
+    n_filter = shrunk_mapping["evaluate"]["assimilation"]["n_wells"]
+    assert metrics["test_subset"]["model_based"]["n_wells"] == n_filter
     assert metrics["suites"]["mid_operation"]["dual_pinn"]["n_wells"] == 2
     assert (proj / "data" / "suites" / "logger" / "surface.npy").is_file()
     assert (proj / "reports" / "robustness.md").is_file()

@@ -1,4 +1,5 @@
-"""The evaluate stage on the shrunk pipeline, and the model-based baseline's exactness."""
+"""The evaluate stage on the shrunk pipeline, the open-loop replay's exactness and the
+filter rows (model_based, hybrid) on the first test wells."""
 
 from __future__ import annotations
 
@@ -10,7 +11,12 @@ import pytest
 from drillpinn import driller
 from drillpinn.data.dataset import read_dataset
 from drillpinn.evaluation.evaluate import evaluate
-from drillpinn.evaluation.predict import feasible_mu, predict_model_based
+from drillpinn.evaluation.predict import (
+    feasible_mu,
+    hybrid_prior,
+    predict_assimilation,
+    predict_replay,
+)
 from drillpinn.evaluation.robustness import FACTOR
 from drillpinn.suites import suite_names
 
@@ -31,13 +37,14 @@ FULL_KEYS = {
     ),
     "cnn": ("mu_k_rel_err", "mu_s_rel_err", "mu_k_err_std", "mu_s_err_std"),
     "torque_drag": ("mu_k_rel_err", "mu_s_rel_err"),
-    "model_based": ("omega_mae", "tau_mae", "omega_rel_l2", "tau_rel_l2", "pde_residual"),
+    "replay": ("omega_mae", "tau_mae", "omega_rel_l2", "tau_rel_l2", "pde_residual"),
 }
-FIELD_ESTIMATORS = ("dual_pinn", "model_based", "model_based_cnn", "model_based_torque_drag")
+FIELD_ESTIMATORS = ("dual_pinn", "replay", "replay_cnn", "replay_torque_drag")
 ESTIMATORS = {"dual_pinn", "cnn", "torque_drag", *FIELD_ESTIMATORS}
+FILTERS = ("model_based", "hybrid")
 
 
-def test_model_based_with_true_mu_reproduces_the_labels_of_windows_from_rest(shrunk_params):
+def test_replay_with_true_mu_reproduces_the_labels_of_windows_from_rest(shrunk_params):
     """Open-loop replay from rest re-creates a window that started from rest exactly (paper
     scenario), and not one that started mid-operation (field scenario: the string was already
     twisted, which a replay from rest does not know)."""
@@ -47,16 +54,16 @@ def test_model_based_with_true_mu_reproduces_the_labels_of_windows_from_rest(shr
     ds = generate(paper)
     ids = list(range(ds.n_wells))
     mu = ds.manifest[["mu_k", "mu_s"]].to_numpy()
-    est = predict_model_based(paper, ds, ids, mu)
+    est = predict_replay(paper, ds, ids, mu)
     np.testing.assert_array_equal(est.omega, ds.omega)
     np.testing.assert_array_equal(est.tau, ds.tau)
-    wrong = predict_model_based(paper, ds, ids, mu * [0.5, 1.0])
+    wrong = predict_replay(paper, ds, ids, mu * [0.5, 1.0])
     assert np.abs(wrong.tau - ds.tau).max() > 100.0  # N m: the baseline depends on μ
     field = generate(shrunk_params.simulate)
     late = np.flatnonzero(field.manifest["window_start_s"].to_numpy() > 0).tolist()
     assert late
     mu = field.manifest[["mu_k", "mu_s"]].to_numpy()[late]
-    replay = predict_model_based(shrunk_params.simulate, field, late, mu)
+    replay = predict_replay(shrunk_params.simulate, field, late, mu)
     assert np.abs(replay.omega[:, 0] - field.omega[late][:, 0]).max() > 0.5  # rad/s at t = 0
 
 
@@ -64,6 +71,36 @@ def test_feasible_mu_clips_into_the_cone():
     out = feasible_mu(np.array([[0.5, 0.4], [-0.1, 0.3], [0.2, -1.0]]))
     assert np.all(out[:, 0] <= out[:, 1]) and np.all(out > 0)
     np.testing.assert_allclose(out[0], [0.4, 0.4])
+
+
+def test_hybrid_with_a_tight_prior_at_the_truth_stays_near_it(shrunk_params, shrunk_test_set):
+    """The evaluate stage's filter call on the shrunk test wells (4 s, 4 members): started at
+    the true μ with a 1 % spread, the hybrid ends within 15 % of it on each coefficient
+    (measured: at most 5 % with seed 0, 10 % over seeds 0-3; four members correlate spuriously),
+    while from its default prior (μs 0.4, μk/μs 0.6) the filter is several times further off
+    on these wells (measured: mean error 0.38 against 0.03 with seed 0)."""
+    cfg = shrunk_params.evaluate.assimilation.model_copy(update={"prior_rel_std": [0.01, 0.01]})
+    ds = read_dataset(shrunk_test_set)
+    ids = list(range(cfg.n_wells))
+    mu = ds.manifest[["mu_k", "mu_s"]].to_numpy()[ids]
+    prior = hybrid_prior(cfg, shrunk_params.simulate, mu)
+    np.testing.assert_allclose(prior.mean, mu)  # inside the training range: unchanged
+    sim = shrunk_params.simulate
+    hybrid = predict_assimilation(cfg, sim, ds, ids, prior, progress=False)
+    hybrid_err = np.abs(hybrid.mu / mu - 1)
+    assert hybrid_err.max() < 0.15
+    assert hybrid.omega.shape == ds.omega[ids].shape and np.all(np.isfinite(hybrid.omega))
+    assert hybrid.latency_field_ms > 0
+    own = predict_assimilation(cfg, sim, ds, ids, progress=False)
+    assert np.abs(own.mu / mu - 1).mean() > 3 * hybrid_err.mean()
+
+
+def test_hybrid_prior_clips_the_ratio_into_the_training_range(shrunk_params):
+    cfg, sim = shrunk_params.evaluate.assimilation, shrunk_params.simulate
+    prior = hybrid_prior(cfg, sim, np.array([[0.5, 0.4], [0.05, 0.5], [0.3, 0.5]]))
+    ratio = prior.mean[:, 0] / prior.mean[:, 1]
+    np.testing.assert_allclose(ratio, [sim.ratio_max, sim.ratio_min, 0.6])
+    np.testing.assert_allclose(prior.std, np.asarray(cfg.prior_rel_std) * prior.mean)
 
 
 @pytest.mark.slow
@@ -85,7 +122,7 @@ def test_evaluate_writes_every_key_and_figure(
         suites=suites,
     )
     metrics = json.loads((reports / "metrics.json").read_text())
-    assert metrics == headline and set(metrics) == {"val", "test", "suites"}
+    assert metrics == headline and set(metrics) == {"val", "test", "test_subset", "suites"}
     n = {"val": 2, "test": shrunk_params.test.n_wells}
     for split_name in ("val", "test"):
         block = metrics[split_name]
@@ -105,7 +142,18 @@ def test_evaluate_writes_every_key_and_figure(
                 assert np.isfinite(block[name][key]) and block[name][key] >= 0, (name, key)
     assert "omega_rel_l2" not in metrics["test"]["cnn"]
     assert "bit_rpm_mae" not in metrics["test"]["torque_drag"]
-    assert "mu_k_rel_err" not in metrics["test"]["model_based"]
+    assert "mu_k_rel_err" not in metrics["test"]["replay"]
+    # the filters: on the first n_wells test wells, beside every other estimator there
+    n_sub = shrunk_params.evaluate.assimilation.n_wells
+    assert n_sub < shrunk_params.test.n_wells  # a subset: its n is not the test set's
+    subset = metrics["test_subset"]
+    assert set(subset) == ESTIMATORS | set(FILTERS)
+    assert not any(k.startswith("model_based_") for s in metrics.values() for k in s)
+    for name, values in subset.items():
+        assert values["n_wells"] == n_sub, name
+    for name in FILTERS:
+        for key in ("mu_k_rel_err", "mu_s_rel_err", "omega_rel_l2", "tau_rel_l2"):
+            assert np.isfinite(subset[name][key]) and subset[name][key] >= 0, (name, key)
 
     full = json.loads((reports / "metrics_full.json").read_text())
     for split_name in ("val", "test"):
@@ -141,10 +189,29 @@ def test_evaluate_writes_every_key_and_figure(
         for key in ("settling_omega_rel_l2", "settling_tau_rel_l2"):
             assert np.isfinite(full["test"][name][key]), (name, key)
     assert len(full["torque_drag_calibration"]) > 0
+    for name in FILTERS:
+        for key in ("mu_k_rel_err", "mu_s_rel_err", "omega_rel_l2", *driller.ERROR_KEYS):
+            iv = full["test_subset"][name]["intervals"][key]
+            assert iv["low"] <= iv["estimate"] <= iv["high"] and iv["n"] == n_sub, (name, key)
+        diff = full["paired"]["test_subset"][f"{name}_vs_dual_pinn"]["mu_k_rel_err"]
+        assert diff["low"] <= diff["estimate"] <= diff["high"] and diff["n"] == n_sub
+    # the subset's dual PINN row is the test row's first wells, rescored
+    test_mu = full["test"]["dual_pinn"]["mu_k_rel_err"]
+    sub_mu = full["test_subset"]["dual_pinn"]["mu_k_rel_err"]
+    est = np.loadtxt(reports / "plots" / "mu_estimates.csv", delimiter=",", skiprows=1)
+    rel = np.abs(est[:, 3] - est[:, 1]) / est[:, 1]  # mu_k_dual_pinn vs mu_k_true
+    assert test_mu == pytest.approx(rel.mean()) and sub_mu == pytest.approx(rel[:n_sub].mean())
+    proto = full["subset_protocol"]
+    assert proto["n_wells"] == n_sub and proto["omega_c"] == shrunk_params.simulate.omega_c
+    members = shrunk_params.evaluate.assimilation.n_members
+    assert proto["cost"]["model_based"]["simulations"] == members
+    assert proto["cost"]["replay"]["simulations"] == 1
 
     timings = json.loads((reports / "timings.json").read_text())
     assert timings["stage_wall_s"] == {"simulate": 1.0}
     assert timings["latency_ms"]["test"]["dual_pinn"]["latency_field_ms"] > 0
+    wall = timings["subset_wall_s_per_well_window"]
+    assert wall["model_based"] > 0 and wall["hybrid"] > 0 and wall["dual_pinn"] > 0
 
     figures = sorted(p.name for p in (reports / "figures").iterdir())
     assert {
@@ -165,6 +232,10 @@ def test_evaluate_writes_every_key_and_figure(
     assert "| peak torque along the string, rel. error |" in report
     assert "## What a driller reads (test wells)" in report and "settling well" in report
     assert "## Test wells (the claims)" in report and "latency" not in report.split("timings")[1]
+    section = report.split("## Model-based estimation")[1].split("\n## ")[0]
+    assert f"(first {n_sub} test wells)" in section and "hybrid − dual_pinn" in section
+    assert f"| wells (n) | {n_sub} |" in section and "open-loop replay" in section
+    assert "model_based_cnn" not in report
     regimes = (reports / "regimes.md").read_text()
     assert "stuck_fraction" in regimes and "friction_ratio" in regimes
     rows = (reports / "plots" / "mu_estimates.csv").read_text().splitlines()

@@ -18,7 +18,7 @@ def test_seed_aggregate_by_hand():
     ]
     out = aggregate(runs)
     assert out["dual_pinn"]["mu_k_rel_err"] == pytest.approx({"mean": 0.03, "std": 0.01, "n": 2})
-    assert "mu_s_rel_err" not in out["dual_pinn"] and out["model_based"] == {}
+    assert "mu_s_rel_err" not in out["dual_pinn"] and out["replay"] == {}
 
 
 @pytest.mark.slow

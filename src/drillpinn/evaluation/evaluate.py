@@ -9,9 +9,13 @@ Writes into `reports/`:
     robustness.md      the out-of-distribution suites (data/suites/, `drillpinn.suites`): μ,
                        field and driller's errors per suite and estimator, the ratio to the
                        paper suite (metrics.json `suites`: the headline keys only)
-    timings.json       latencies and stage wall times: not a DVC output (not hashed), so that
+    timings.json       latencies, the filters' wall time per well and window and stage wall
+                       times: not a DVC output (not hashed), so that
                        every hashed output of a rerun is reproducible to the bit
     figures/, plots/mu_estimates.csv (test wells), report.md
+The ensemble Kalman filter rows (`model_based`, `hybrid`) run on the first
+`evaluate.assimilation.n_wells` test wells only; every estimator is scored again on those wells
+(`test_subset` in both JSON files) for a like-for-like comparison.
 Relative errors are fractions. The claims are the `test` figures; `val` is shown beside them
 because every choice was made on it.
 """
@@ -34,9 +38,11 @@ from drillpinn.data.split import read_split
 from drillpinn.evaluation import plots
 from drillpinn.evaluation.predict import (
     Prediction,
+    hybrid_prior,
+    predict_assimilation,
     predict_cnn,
     predict_dual,
-    predict_model_based,
+    predict_replay,
 )
 from drillpinn.evaluation.regimes import regime_markdown, regime_plot, regime_table
 from drillpinn.evaluation.report import write_report
@@ -57,7 +63,7 @@ from drillpinn.metrics import field_metrics, mu_metrics
 SPLITS = ("val", "test")
 HEADLINE = ("mu_k_rel_err", "mu_s_rel_err", "omega_rel_l2", "tau_rel_l2", *driller.ERROR_KEYS)
 # the suites: μ and field in metrics.json, the rest in metrics_full.json; no re-simulations
-# (the model-based rows) there, to keep the stage fast
+# (the replay and filter rows) there, to keep the stage fast
 SUITE_HEADLINE = ("mu_k_rel_err", "mu_s_rel_err", "omega_rel_l2", "tau_rel_l2")
 # frozen dual PINNs of `reference_dir` evaluated beside the default (name = file stem), with
 # their label in the figures: the paper's head (the pipeline of commit b3db0ab) and the local
@@ -66,22 +72,27 @@ REFERENCES = {
     "fourier_head": "dual PINN, Fourier head (paper)",
     "paper_scenario": "dual PINN trained on the paper scenario",
 }
-# estimator -> whether its μ is its own (the model-based rows borrow a network's μ)
+# estimator -> whether its μ is its own (the replay rows borrow another estimator's μ; the
+# filters estimate their own)
 OWN_MU = {
     "dual_pinn": True,
     "cnn": True,
     "torque_drag": True,
-    "model_based": False,
-    "model_based_cnn": False,
-    "model_based_torque_drag": False,
+    "replay": False,
+    "replay_cnn": False,
+    "replay_torque_drag": False,
+    "model_based": True,
+    "hybrid": True,
     **dict.fromkeys(REFERENCES, True),
 }
-# model-based estimator -> the estimator whose μ it re-simulates with
-MODEL_BASED = {
-    "model_based": "dual_pinn",
-    "model_based_cnn": "cnn",
-    "model_based_torque_drag": "torque_drag",
+# open-loop replay from rest -> the estimator whose μ it re-simulates with
+REPLAY = {
+    "replay": "dual_pinn",
+    "replay_cnn": "cnn",
+    "replay_torque_drag": "torque_drag",
 }
+SUBSET = "test_subset"  # the first evaluate.assimilation.n_wells test wells
+FILTERS = ("model_based", "hybrid")
 # label in the space-time maps -> dual-PINN estimator drawn (one column pair each)
 STATE_MAPS = {"dual PINN (local head)": "dual_pinn", **{v: k for k, v in REFERENCES.items()}}
 # (a, b, keys): per-well paired differences a − b reported for each split
@@ -89,11 +100,18 @@ COMPARISONS = (
     ("dual_pinn", "cnn", ("mu_k_rel_err", "mu_s_rel_err")),
     ("dual_pinn", "torque_drag", ("mu_k_rel_err", "mu_s_rel_err")),
     ("cnn", "torque_drag", ("mu_k_rel_err", "mu_s_rel_err")),
-    ("dual_pinn", "model_based", ("omega_rel_l2", "tau_rel_l2")),
+    ("dual_pinn", "replay", ("omega_rel_l2", "tau_rel_l2")),
     *(
         ("dual_pinn", r, ("mu_k_rel_err", "mu_s_rel_err", "omega_rel_l2", "tau_rel_l2"))
         for r in REFERENCES
     ),
+)
+# the filters against the dual PINN on the subset, a − b as in COMPARISONS
+_FILTER_KEYS = ("mu_k_rel_err", "mu_s_rel_err", "omega_rel_l2", "tau_rel_l2", *driller.ERROR_KEYS)
+SUBSET_COMPARISONS = (
+    ("hybrid", "dual_pinn", _FILTER_KEYS),
+    ("model_based", "dual_pinn", _FILTER_KEYS),
+    ("hybrid", "model_based", _FILTER_KEYS),
 )
 
 
@@ -148,9 +166,11 @@ def intervals(values: dict[str, PerWell], n_boot: int, seed: int) -> dict[str, d
     return {key: bootstrap(v, n_boot=n_boot, seed=seed).as_dict() for key, v in values.items()}
 
 
-def comparisons(errors: dict[str, dict], n_boot: int, seed: int) -> dict[str, dict]:
+def comparisons(
+    errors: dict[str, dict], n_boot: int, seed: int, pairs=COMPARISONS
+) -> dict[str, dict]:
     out = {}
-    for a, b, keys in COMPARISONS:
+    for a, b, keys in pairs:
         if a not in errors or b not in errors:
             continue
         block = {}
@@ -235,8 +255,8 @@ def run_estimators(
     for name, reference in (references or {}).items():
         est[name] = predict_dual(reference, wells.ds, wells.ids, repeats)
     est["torque_drag"] = _torque_drag(params, wells, engineer)
-    for name, source in MODEL_BASED.items():
-        est[name] = predict_model_based(params.simulate, wells.ds, wells.ids, est[source].mu)
+    for name, source in REPLAY.items():
+        est[name] = predict_replay(params.simulate, wells.ds, wells.ids, est[source].mu)
     return est
 
 
@@ -303,11 +323,73 @@ def _latencies(estimates: dict[str, Prediction]) -> dict[str, dict[str, float]]:
         if e.latency_field_ms is not None:
             block["latency_field_ms"] = e.latency_field_ms
         out[name] = block
-    for name, source in MODEL_BASED.items():
-        # μ comes from the network: its latency is part of the model-based estimate's (the
+    for name, source in REPLAY.items():
+        # μ comes from the network: its latency is part of the replay's (the
         # torque-and-drag formula is not timed)
         out[name]["latency_field_ms"] += out[source].get("latency_ms", 0.0)
     return out
+
+
+def _first(est: Prediction, n: int) -> Prediction:
+    """The estimate of the first n wells."""
+    field = (None, None) if est.omega is None else (est.omega[:n], est.tau[:n])
+    return Prediction(est.mu[:n], *field, est.latency_ms, est.latency_field_ms)
+
+
+def evaluate_subset(
+    params: Params,
+    wells: Wells,
+    estimates: dict[str, Prediction],
+    norm,
+    boot: dict,
+    progress: bool = True,
+) -> tuple[dict[str, Any], dict[str, Any], dict[str, Any], dict[str, Any]]:
+    """The filters (`FILTERS`) on the first `evaluate.assimilation.n_wells` of `wells`, and
+    every estimator of `estimates` (on all of `wells`) scored again on those wells: (full
+    blocks, headline blocks, paired differences, the protocol: the settings and the cost per
+    well and window, deterministic work in `cost` and the wall time [s] in `wall_s`)."""
+    cfg = params.evaluate.assimilation
+    n = cfg.n_wells
+    sub = Wells(SUBSET, wells.ds, wells.ids[:n])
+    est = {e: _first(p, n) for e, p in estimates.items()}
+    est["model_based"] = predict_assimilation(
+        cfg, params.simulate, sub.ds, sub.ids, desc="model_based (EnKF)", progress=progress
+    )
+    prior = hybrid_prior(cfg, params.simulate, est["dual_pinn"].mu)
+    est["hybrid"] = predict_assimilation(
+        cfg, params.simulate, sub.ds, sub.ids, prior, "hybrid (EnKF)", progress
+    )
+    residual = _residual_fn(params, sub, norm)
+    errors = {e: per_well(sub, p, OWN_MU[e]) for e, p in est.items()}
+    full, headline = {}, {}
+    for e, p in est.items():
+        full[e], headline[e] = _scored(sub, p, errors[e], OWN_MU[e], boot, HEADLINE, residual)
+    paired = comparisons(errors, **boot, pairs=SUBSET_COMPARISONS + COMPARISONS)
+    return full, headline, paired, _subset_cost(params, est)
+
+
+def _subset_cost(params: Params, est: dict[str, Prediction]) -> dict[str, Any]:
+    """Per well and window: simulator runs of the window and filter analyses (deterministic,
+    metrics_full.json), and the measured wall time [s] (timings.json)."""
+    cfg = params.evaluate.assimilation
+    analyses = round(params.simulate.duration / cfg.update_s)
+    cost, wall = {}, {}
+    for e, p in est.items():
+        runs = cfg.n_members if e in FILTERS else int(e in REPLAY)
+        cost[e] = {"simulations": runs, "analyses": analyses if e in FILTERS else 0}
+        ms = p.latency_field_ms if p.latency_field_ms is not None else p.latency_ms
+        if np.isfinite(ms):
+            # the replays' μ comes from another estimator: its time is part of theirs
+            source = REPLAY.get(e)
+            wall[e] = 1e-3 * (ms + (est[source].latency_ms if source else 0.0))
+    return {
+        "window_s": params.simulate.duration,
+        "n_wells": cfg.n_wells,
+        "omega_c": params.simulate.omega_c,
+        "settings": cfg.model_dump(),
+        "cost": cost,
+        "wall_s": {e: w for e, w in wall.items() if np.isfinite(w)},
+    }
 
 
 def _load(path: Path):
@@ -332,6 +414,7 @@ def evaluate(
     stage_times: dict[str, float] | None = None,
     reference_dir: Path | None = None,
     suites: dict[str, Path] | None = None,
+    progress: bool = True,
 ) -> dict[str, Any]:
     """Run the comparison on both splits and write every report file; returns the headline
     metrics (metrics.json's content: {split: {estimator: {key: value, "n_wells": n}}}, and
@@ -339,7 +422,8 @@ def evaluate(
 
     `reference_dir`: where the frozen `REFERENCES` estimators named in
     `params.evaluate.references` lie. `suites`: name -> directory of each out-of-distribution
-    suite, in report order (the paper suite first); none: no robustness section."""
+    suite, in report order (the paper suite first); none: no robustness section.
+    `progress`: progress bars over the filters."""
     from drillpinn.evaluation.torque_drag import TorqueDragBaseline
 
     cfg = params.evaluate
@@ -379,6 +463,11 @@ def evaluate(
         }
         timings["latency_ms"][name] = _latencies(estimates)
         errors_by_split[name], estimates_by_split[name] = errors, estimates
+    full[SUBSET], headline[SUBSET], full["paired"][SUBSET], cost = evaluate_subset(
+        params, splits["test"], estimates_by_split["test"], norm, boot, progress
+    )
+    timings["subset_wall_s_per_well_window"] = cost.pop("wall_s")
+    full["subset_protocol"] = cost
     full["torque_drag_calibration"] = engineer.to_dict()
     robustness_md = None
     if suites:
@@ -563,7 +652,7 @@ def _figures(
                 "series": {
                     "true": truth["tau"][p, :, 0],
                     "dual PINN": est.tau[p, :, 0],
-                    "model-based (re-simulated)": estimates["model_based"].tau[p, :, 0],
+                    "replay from rest (open loop)": estimates["replay"].tau[p, :, 0],
                 },
             }
         )
@@ -578,7 +667,7 @@ def _figures(
                         for label, e in STATE_MAPS.items()
                         if e in estimates
                     },
-                    "model-based (re-simulated)": estimates["model_based"].omega[p, :, -1],
+                    "replay from rest (open loop)": estimates["replay"].omega[p, :, -1],
                 },
             }
         )

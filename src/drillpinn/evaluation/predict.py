@@ -3,9 +3,11 @@
 Estimators (design.md decision 7):
     dual_pinn    network 1 gives μ, network 2 the field on the label grid;
     cnn          μ only;
-    model_based  the simulator re-run with the dual PINN's μ and the measured motor torque
-                 (every 0.01-s controller sample, replayed open loop), a non-learned state
-                 estimate; `model_based_cnn` does the same with the CNN's μ.
+    replay       the simulator re-run from rest with the dual PINN's μ and the measured motor
+                 torque (every 0.01-s controller sample, replayed open loop), a non-learned state
+                 estimate; `replay_cnn` does the same with the CNN's μ;
+    model_based  the ensemble Kalman filter (`drillpinn.assimilation`) from its own prior;
+    hybrid       the same filter started from the dual PINN's μ.
 The simulator needs 0 < μk ≤ μs: estimates are clipped into that cone first (documented in the
 report; with the true μ the re-simulation reproduces the labels to round-off).
 """
@@ -17,7 +19,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from drillpinn.config import SimulateConfig
+from drillpinn.assimilation import EnKFSettings, MuPrior, assimilate
+from drillpinn.config import AssimilationConfig, SimulateConfig
 from drillpinn.data.dataset import Dataset
 from drillpinn.estimator import Estimator, FieldEstimate
 from drillpinn.sim.simulate import simulate
@@ -91,9 +94,7 @@ def feasible_mu(mu: np.ndarray) -> np.ndarray:
     return np.stack([mu_k, mu_s], axis=1)
 
 
-def predict_model_based(
-    cfg: SimulateConfig, ds: Dataset, ids: list[int], mu: np.ndarray
-) -> Prediction:
+def predict_replay(cfg: SimulateConfig, ds: Dataset, ids: list[int], mu: np.ndarray) -> Prediction:
     """Re-simulate the wells from rest with estimated μ, their measured motor torque (open
     loop) and their own ω_c (a window that does not start from rest is replayed from rest)."""
     mu = feasible_mu(mu)
@@ -120,3 +121,61 @@ def predict_model_based(
     # real-time latency: one well alone (the batch amortises nothing a rig would have)
     lat = _median_ms(lambda: run(slice(0, 1)), repeats=1)
     return Prediction(mu, res.omega, res.tau, float("nan"), lat)
+
+
+def filter_settings(cfg: AssimilationConfig) -> EnKFSettings:
+    """The filter's settings from params.yaml's `evaluate.assimilation` (the rest: defaults)."""
+    return EnKFSettings(
+        n_members=cfg.n_members,
+        update_s=cfg.update_s,
+        torque_obs_std=cfg.torque_obs_std,
+        inflation=cfg.inflation,
+        param_jitter=cfg.param_jitter,
+    )
+
+
+def hybrid_prior(cfg: AssimilationConfig, sim: SimulateConfig, mu: np.ndarray) -> MuPrior:
+    """The hybrid's prior: the network's (μk, μs) with std `prior_rel_std` × each value.
+
+    The filter needs 0 < μk < μs: μs is floored at MU_FLOOR and μk/μs clipped into the training
+    range [ratio_min, ratio_max] (a ratio near 1 would make the spread of logit μk/μs blow up)."""
+    mu_s = np.maximum(mu[:, 1], MU_FLOOR)
+    ratio = np.clip(mu[:, 0] / mu_s, sim.ratio_min, min(sim.ratio_max, 0.99))
+    mean = np.stack([ratio * mu_s, mu_s], axis=1)
+    return MuPrior(mean=mean, std=np.asarray(cfg.prior_rel_std) * mean)
+
+
+def predict_assimilation(
+    cfg: AssimilationConfig,
+    sim: SimulateConfig,
+    ds: Dataset,
+    ids: list[int],
+    prior: MuPrior | None = None,
+    desc: str = "filter",
+    progress: bool = True,
+) -> Prediction:
+    """(μk, μs) and the fields on the label grid of the wells `ids` from the ensemble Kalman
+    filter (`prior`: its own default when None). Every well is filtered with `sim.omega_c`:
+    a field well's own threshold is unknown to every estimator. `latency_field_ms`: the wall
+    time per well of the whole window (all wells in one batch)."""
+    from tqdm import tqdm
+
+    surface, length = _inputs(ds, ids)
+    with tqdm(total=100, desc=desc, unit="%", disable=not progress) as bar:
+
+        def advance(fraction: float) -> None:
+            bar.update(round(100 * fraction) - bar.n)
+
+        res = assimilate(
+            surface,
+            np.asarray(ds.t_surface),
+            length,
+            sim,
+            filter_settings(cfg),
+            cfg.seed,
+            t_label=np.asarray(ds.t_label),
+            x_label=np.asarray(ds.x_label[ids]),
+            prior=prior,
+            on_progress=advance,
+        )
+    return Prediction(res.mu, res.omega, res.tau, float("nan"), 1e3 * res.cost_s / len(ids))

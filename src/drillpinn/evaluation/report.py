@@ -51,9 +51,24 @@ ESTIMATORS = (
     "paper_scenario",
     "cnn",
     "torque_drag",
+    "replay",
+    "replay_cnn",
+    "replay_torque_drag",
     "model_based",
-    "model_based_cnn",
-    "model_based_torque_drag",
+    "hybrid",
+)
+# the first evaluate.assimilation.n_wells test wells, where the filters run (evaluate.SUBSET)
+SUBSET = "test_subset"
+# rows compared point by point between the filters and the dual PINN
+FILTER_ROWS = (
+    "mu_k_rel_err",
+    "mu_s_rel_err",
+    "omega_rel_l2",
+    "tau_rel_l2",
+    "bit_rpm_mae",
+    "stuck_fraction_err_pp",
+    "severity_err",
+    "peak_torque_rel_err",
 )
 
 
@@ -147,6 +162,80 @@ def goal_lines(full: dict[str, Any]) -> list[str]:
     return out
 
 
+def filter_lines(full: dict[str, Any]) -> list[str]:
+    """The filters' section: the like-for-like table on their wells, the point-by-point
+    comparison with the dual PINN and the cost (none without the subset)."""
+    if SUBSET not in full:
+        return []
+    sub, proto = full[SUBSET], full["subset_protocol"]
+    cfg, n = proto["settings"], proto["n_wells"]
+    lines = [
+        f"## Model-based estimation: the ensemble Kalman filter (first {n} test wells)",
+        "",
+        f"`model_based` is the ensemble Kalman filter of `drillpinn.assimilation` "
+        f"(docs/assimilation.md) from its own prior; `hybrid` the same filter started from the "
+        f"dual PINN's μ with a std of {cfg['prior_rel_std'][0]:g} × μk and "
+        f"{cfg['prior_rel_std'][1]:g} × μs. Both keep the simulator in step with the measured "
+        f"surface signals over the whole {proto['window_s']:g}-s window ({cfg['n_members']} "
+        f"members, an analysis every {cfg['update_s']:g} s, torque observation error "
+        f"{cfg['torque_obs_std']:g} N·m, inflation {cfg['inflation']:g}, parameter jitter "
+        f"{cfg['param_jitter']:g}, seed {cfg['seed']}; params.yaml `evaluate.assimilation`) "
+        f"and run on the first {n} test wells only, so every other estimator is scored again "
+        f"on those wells below. The filters use ω_c = {proto['omega_c']:g} rad/s "
+        "(`simulate.omega_c`) for every well: a field well's own stick/slip threshold is "
+        "unknown to every estimator. The `replay` rows are open-loop replays from rest, "
+        "not filters. The filters' fields are the ensemble mean, causal (the forecast between "
+        "analyses); their μ is the ensemble mean after the last analysis.",
+        "",
+        split_table(sub),
+        "",
+        "Point by point against the dual PINN on the same wells (paired per-well difference "
+        "a − b, negative: a has the smaller error):",
+        "",
+    ]
+    paired = full["paired"].get(SUBSET, {})
+    for key in FILTER_ROWS:
+        label, kind = next((lab, k) for r, lab, k in ROWS if r == key)
+        if key not in sub.get("dual_pinn", {}):
+            continue
+        cells = [
+            f"{e} {fmt_interval(sub[e], key, kind)}"
+            for e in ("dual_pinn", "model_based", "hybrid")
+            if e in sub
+        ]
+        diffs = [
+            f"{comp.split('_vs_')[0]} − dual_pinn {_diff(paired[comp][key], kind)}"
+            for comp in ("model_based_vs_dual_pinn", "hybrid_vs_dual_pinn")
+            if key in paired.get(comp, {})
+        ]
+        lines.append(f"- {label}: " + "; ".join(cells + diffs))
+    cost = proto["cost"]
+    lines += [
+        "",
+        f"Cost per well and {proto['window_s']:g}-s window: "
+        + "; ".join(
+            f"{e} {c['simulations']} simulator runs of the window"
+            + (f" and {c['analyses']} analyses" if c["analyses"] else "")
+            for e, c in cost.items()
+            if c["simulations"]
+        )
+        + "; the networks one forward pass, torque-and-drag one formula. The wall time in "
+        "seconds per well and window is in timings.json (`subset_wall_s_per_well_window`; "
+        "not hashed, it differs from run to run).",
+        "",
+    ]
+    return lines
+
+
+def _diff(d: dict[str, Any], kind: str) -> str:
+    """A paired difference and its interval, with its verdict."""
+    scale, unit = (100, " pp") if kind == "pct" else (1, "")
+    return (
+        f"{scale * d['estimate']:+.2f}{unit} [{scale * d['low']:+.2f}, "
+        f"{scale * d['high']:+.2f}] ({d['verdict']})"
+    )
+
+
 def driller_lines(full: dict[str, Any]) -> list[str]:
     """The driller's quantities: definitions, the truth's scale and the example wells."""
     truth = full["truth"].get("test", {})
@@ -238,10 +327,13 @@ def write_report(
         "errors are pooled over each well's label grid. Brackets: 95 % percentile bootstrap "
         "interval over wells. `torque_drag` is the engineer's soft-string back-calculation "
         "(Johancsik et al. 1984) with one linear calibration fitted on the training wells; "
-        "`model_based` re-simulates each well with the dual PINN's μ and the measured motor "
-        "torque, `model_based_cnn` with the CNN's μ, `model_based_torque_drag` with the "
-        "torque-and-drag μ (the cnn and torque_drag rows estimate μ only: their fields are "
-        "those re-simulations). Latencies and wall times are in timings.json (not hashed).",
+        "`replay` is an open-loop replay from rest: it re-simulates each well from rest with "
+        "the dual PINN's μ and the measured motor torque, `replay_cnn` with the CNN's μ, "
+        "`replay_torque_drag` with the torque-and-drag μ (the cnn and torque_drag rows estimate "
+        "μ only: their fields are those replays). `model_based` (the ensemble Kalman filter) "
+        "and `hybrid` (the filter started from the dual PINN's μ) run on a subset of the test "
+        "wells: their own section below. Latencies and wall times are in timings.json (not "
+        "hashed).",
         "",
         "## Test wells (the claims)",
         "",
@@ -252,6 +344,7 @@ def write_report(
         "",
         paired_table(full["paired"]["test"]),
         "",
+        *filter_lines(full),
         "## Goals and the paper (test wells)",
         "",
         *goal_lines(full),

@@ -37,7 +37,7 @@ HEADLINE = {
         "tau_mae",
     ),
     "cnn": ("mu_k_rel_err", "mu_s_rel_err", "mu_k_err_std", "mu_s_err_std"),
-    "model_based": ("omega_rel_l2", "tau_rel_l2"),
+    "replay": ("omega_rel_l2", "tau_rel_l2"),
 }
 
 
