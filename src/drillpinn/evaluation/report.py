@@ -214,7 +214,7 @@ def filter_lines(full: dict[str, Any]) -> list[str]:
         "",
         f"Cost per well and {proto['window_s']:g}-s window: "
         + "; ".join(
-            f"{e} {c['simulations']} simulator runs of the window"
+            f"{e} {c['simulations']} simulator run{'s' * (c['simulations'] != 1)} of the window"
             + (f" and {c['analyses']} analyses" if c["analyses"] else "")
             for e, c in cost.items()
             if c["simulations"]
