@@ -61,7 +61,7 @@ def _val_wells(data: str, split: str, wells: str):
     return ds, np.asarray(indices["val"][int(start or 0) : int(stop)])
 
 
-def _network_prior(ds, wells, rel_std: float):
+def _network_prior(ds, wells, rel_std: float | list[float]):
     """The hybrid's prior: the shipped dual PINN's (μk, μs) on these wells, std = rel_std × μ."""
     from drillpinn.assimilation import MuPrior
     from drillpinn.estimator import Estimator
@@ -70,7 +70,7 @@ def _network_prior(ds, wells, rel_std: float):
     est = Estimator.load(ESTIMATOR)
     mu = est.mu(np.asarray(ds.surface[wells]), ds.manifest["length_m"].to_numpy()[wells])
     mu[:, 0] = np.minimum(mu[:, 0], 0.98 * mu[:, 1])  # the prior needs μk < μs
-    return MuPrior(mean=mu, std=rel_std * mu)
+    return MuPrior(mean=mu, std=np.asarray(rel_std, dtype=float) * mu)
 
 
 def run(data: str, split: str, wells: str, seconds: float, settings_json: list[str]) -> None:

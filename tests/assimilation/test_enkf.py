@@ -169,3 +169,34 @@ def test_bad_inputs_are_refused_in_one_line(sim_cfg, change, message):
 def test_bad_settings_are_refused(kwargs, message):
     with pytest.raises(InputError, match=message):
         EnKFSettings(**kwargs)
+
+
+@pytest.fixture(scope="module")
+def turning_record(sim_cfg) -> dict:
+    """40 s at 150 rpm from rest with μk/μs = 0.9: past the start-up the bit never sticks."""
+    res = simulate(
+        sim_cfg.string_params(), wellB(), LENGTH, 0.4, 0.36, 150.0, 40.0,
+        t_field=np.arange(0, 40.01, 0.5), depths=DEPTHS,
+    )  # fmt: skip
+    surface = np.stack([res.omega_td[:, ::5], res.tau_m[:, ::5]], axis=-1)
+    bit = res.omega[0, res.t_field >= 20.0 - 1e-9, -1]
+    assert bit.min() > 2 * sim_cfg.omega_c  # turning throughout the window below
+    return {"surface": surface, "t": res.t[::5]}
+
+
+@pytest.mark.parametrize("localise", [True, False])
+def test_mu_s_is_held_where_no_member_sticks(turning_record, sim_cfg, localise):
+    """On a window where the string turns throughout, μs does not act on the observations:
+    localised, every analysis keeps it (the ensemble mean of μs never moves once no member
+    sticks) while μk is still estimated; without localisation it follows the sampled (noise)
+    correlations."""
+    surface, t = _window(turning_record, 20.0, 40.0)
+    settings = EnKFSettings(n_members=16, localise_mu_s=localise, prior_mu_s=0.5)
+    res = assimilate(surface, t, [LENGTH], sim_cfg, settings, seed=0)
+    late = res.mu_history[0, res.t_update >= 10.0]  # (update, 2) once the start has settled
+    mu_s_moves = float(np.ptp(late[:, 1]))
+    if localise:
+        assert mu_s_moves == 0.0
+        assert abs(res.mu[0, 0] / 0.36 - 1) < 0.15
+    else:
+        assert mu_s_moves > 1e-4

@@ -72,6 +72,10 @@ class EnKFSettings:
         update_string: whether the analysis corrects α, β along the string (else only ω_TD and
             the friction).
         n_cells: the filter model's cell count (None: that of the simulate config).
+        localise_mu_s: update μs only in a well where a member has a stuck cell (|ω| < ω_c)
+            at the start or the end of the interval: elsewhere μs does not act on the
+            observations, so its sampled correlation with them is noise (a localisation of the
+            gain in the sense of covariance localisation); its random walk pauses there too.
     """
 
     n_members: int = 32
@@ -91,6 +95,7 @@ class EnKFSettings:
     speed_std: float = 0.5
     update_string: bool = True
     n_cells: int | None = None
+    localise_mu_s: bool = True
 
     def __post_init__(self) -> None:
         if self.n_members < 2:
@@ -371,6 +376,7 @@ def assimilate(
         stepper.set_integral(np.repeat(surface[:, 0, 1], settings.n_members) / ki)
     bounds = [*range(0, n_s - 1, per_update), n_s - 1]
     history = []
+    stuck_start = _stuck(stepper, wc)
     for a, b in itertools.pairwise(bounds):
         k0, k1 = a * stride, b * stride
         mu = to_physical(theta).reshape(-1, 2)
@@ -390,7 +396,9 @@ def assimilate(
             shape = (n_w, n_m, inside.size, n_x)
             omega[:, inside] = out.omega.reshape(shape).mean(axis=1)
             tau[:, inside] = out.tau.reshape(shape).mean(axis=1)
-        theta = _update(stepper, theta, y, d, obs_std, settings, rng)
+        stuck_end = _stuck(stepper, wc)
+        theta = _update(stepper, theta, y, d, obs_std, settings, rng, stuck_start | stuck_end)
+        stuck_start = _stuck(stepper, wc)
         history.append(to_physical(theta).mean(axis=1))
         if on_progress is not None:
             on_progress(b / (n_s - 1))
@@ -413,6 +421,16 @@ def assimilate(
     )
 
 
+def _stuck(stepper: EnsembleStepper, omega_c: np.ndarray) -> np.ndarray:
+    """(well,) whether any member of the well has a cell turning slower than ω_c now."""
+    state = stepper.get_state()
+    speed = 0.5 * np.abs(state.alpha + state.beta)  # cell speeds (member, cell) [rad/s]
+    slow = (speed < np.repeat(np.asarray(omega_c, dtype=float), stepper.n_members)[:, None]).any(
+        axis=1
+    )
+    return slow.reshape(-1, stepper.n_members).any(axis=1)
+
+
 def _update(
     stepper: EnsembleStepper,
     theta: np.ndarray,
@@ -421,9 +439,12 @@ def _update(
     obs_std: float,
     settings: EnKFSettings,
     rng: np.random.Generator,
+    stuck: np.ndarray | None = None,
 ) -> np.ndarray:
     """Analyse the stepper's state and the parameters `theta` (well, member, 2) in place of the
-    stepper's state; return the updated parameters after their random-walk step."""
+    stepper's state; return the updated parameters after their random-walk step. With
+    `settings.localise_mu_s`, log μs keeps its forecast in the wells where `stuck` (well,) is
+    False."""
     n_w, n_m = theta.shape[:2]
     state = stepper.get_state()
     n_c = stepper.n_cells
@@ -431,7 +452,16 @@ def _update(
     if settings.update_string:
         parts = [state.alpha.reshape(n_w, n_m, n_c), state.beta.reshape(n_w, n_m, n_c), *parts]
     z = analyse(np.concatenate(parts, axis=2), y, d, obs_std, settings.inflation, rng)
+    forecast = theta
     theta = z[..., -2:] + settings.param_jitter * rng.standard_normal(theta.shape)
+    if settings.localise_mu_s and stuck is not None and not stuck.all():
+        # where no member sticks, μs keeps its forecast and μk its analysis: the ratio is
+        # re-expressed for the kept μs (clipped below to μk < μs)
+        free = ~stuck
+        mu_k = to_physical(theta[free])[..., 0]
+        log_mu_s = forecast[free][..., 0]
+        ratio = np.clip(mu_k / np.exp(log_mu_s), 1e-6, 1 - 1e-6)
+        theta[free] = np.stack([log_mu_s, np.log(ratio / (1 - ratio))], axis=-1)
     theta[..., 0] = np.clip(theta[..., 0], *_LOG_MU_S)
     theta[..., 1] = np.clip(theta[..., 1], *_LOGIT_RATIO)
     alpha, beta = state.alpha, state.beta
