@@ -5,7 +5,11 @@ search space on it (trials of about a second) and a fresh MLflow store per test.
 from __future__ import annotations
 
 import copy
+import os
 import shutil
+import subprocess
+import sys
+from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
@@ -122,6 +126,63 @@ def shrunk_params() -> Params:
     return parse_params(shrunk_raw())
 
 
+GIT = ["git", "-c", "user.name=t", "-c", "user.email=t@t", "-c", "commit.gpgsign=false"]
+
+
+def copy_project(root: Path, dest: Path) -> None:
+    """A git repository at `dest` holding this project's tracked and untracked (not ignored)
+    files, committed."""
+    files = subprocess.run(
+        ["git", "ls-files", "--cached", "--others", "--exclude-standard"],
+        cwd=root,
+        capture_output=True,
+        text=True,
+        check=True,
+    ).stdout.split()
+    for rel in files:
+        src = root / rel
+        if src.is_file():
+            (dest / rel).parent.mkdir(parents=True, exist_ok=True)
+            shutil.copy2(src, dest / rel)
+    subprocess.run(["git", "init", "-q"], cwd=dest, check=True)
+    subprocess.run([*GIT, "add", "-A"], cwd=dest, check=True)
+    subprocess.run([*GIT, "commit", "-qm", "copy"], cwd=dest, check=True)
+
+
+def run_dvc(cwd: Path, env: dict, *args: str) -> str:
+    """This environment's `dvc` with `args` in `cwd`; its output (the test fails if it does)."""
+    out = subprocess.run(
+        [str(Path(sys.executable).parent / "dvc"), *args],
+        cwd=cwd,
+        env=env,
+        capture_output=True,
+        text=True,
+    )
+    assert out.returncode == 0, out.stdout + out.stderr
+    return out.stdout + out.stderr
+
+
+@pytest.fixture
+def dvc() -> Callable[..., str]:
+    """`dvc(cwd, env, *args)`: `run_dvc`."""
+    return run_dvc
+
+
+@pytest.fixture
+def shrunk_project(tmp_path, repo_root, shrunk_mapping) -> tuple[Path, dict[str, str]]:
+    """A committed git copy of this project in tmp_path/proj with the shrunk params.yaml
+    written over (not committed), and the environment to run `dvc` in it: this venv's
+    executables first on PATH, MLflow in tmp_path."""
+    proj = tmp_path / "proj"
+    proj.mkdir()
+    copy_project(repo_root, proj)
+    (proj / "params.yaml").write_text(yaml.safe_dump(shrunk_mapping, sort_keys=False))
+    env = dict(os.environ)
+    env["PATH"] = f"{Path(sys.executable).parent}{os.pathsep}{env['PATH']}"
+    env["MLFLOW_TRACKING_URI"] = f"sqlite:///{tmp_path / 'mlflow.db'}"
+    return proj, env
+
+
 @pytest.fixture(scope="session")
 def shrunk_data(shrunk_params, tmp_path_factory) -> tuple[Path, Path]:
     """The shrunk dataset and split, built once: (data_dir, split_dir)."""
@@ -190,6 +251,7 @@ def shrunk_models(shrunk_params, shrunk_data, tmp_path_factory) -> tuple[Path, s
 # a tiny search space on the shrunk config: trials of about a second
 
 TINY_TUNE = {
+    "study_name": "drillpinn",  # the tests load the study by this name, whatever params.yaml's is
     "n_trials": 3,
     "max_epochs": 2,
     "max_wells": None,

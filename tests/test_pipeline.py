@@ -3,8 +3,6 @@
 from __future__ import annotations
 
 import json
-import os
-import shutil
 import subprocess
 import sys
 from pathlib import Path
@@ -83,66 +81,29 @@ def test_interrupted_write_keeps_previous_dataset(shrunk_params, tmp_path, monke
     assert [p.name for p in data.parent.iterdir()] == ["sim"]  # no temporary left behind
 
 
-def _copy_project(root: Path, dest: Path) -> None:
-    files = subprocess.run(
-        ["git", "ls-files", "--cached", "--others", "--exclude-standard"],
-        cwd=root,
-        capture_output=True,
-        text=True,
-        check=True,
-    ).stdout.split()
-    for rel in files:
-        src = root / rel
-        if src.is_file():
-            (dest / rel).parent.mkdir(parents=True, exist_ok=True)
-            shutil.copy2(src, dest / rel)
-    git = ["git", "-c", "user.name=t", "-c", "user.email=t@t", "-c", "commit.gpgsign=false"]
-    subprocess.run(["git", "init", "-q"], cwd=dest, check=True)
-    subprocess.run([*git, "add", "-A"], cwd=dest, check=True)
-    subprocess.run([*git, "commit", "-qm", "copy"], cwd=dest, check=True)
-
-
-def _dvc(cwd: Path, env: dict, *args: str) -> str:
-    out = subprocess.run(
-        [str(Path(sys.executable).parent / "dvc"), *args],
-        cwd=cwd,
-        env=env,
-        capture_output=True,
-        text=True,
-    )
-    assert out.returncode == 0, out.stdout + out.stderr
-    return out.stdout + out.stderr
-
-
 @pytest.mark.slow
-def test_dvc_repro_on_shrunk_params(tmp_path, repo_root, shrunk_mapping):
-    proj = tmp_path / "proj"
-    proj.mkdir()
-    _copy_project(repo_root, proj)
-    (proj / "params.yaml").write_text(yaml.safe_dump(shrunk_mapping, sort_keys=False))
-    env = dict(os.environ)
-    env["PATH"] = f"{Path(sys.executable).parent}{os.pathsep}{env['PATH']}"
-    env["MLFLOW_TRACKING_URI"] = f"sqlite:///{tmp_path / 'mlflow.db'}"
+def test_dvc_repro_on_shrunk_params(shrunk_project, shrunk_mapping, dvc):
+    proj, env = shrunk_project
 
-    first = _dvc(proj, env, "repro", "split")
+    first = dvc(proj, env, "repro", "split")
     assert "Running stage 'simulate'" in first and "Running stage 'split'" in first
     assert read_dataset(proj / "data" / "sim").n_wells == 8
     assert (proj / "data" / "split" / "indices.json").is_file()
 
-    again = _dvc(proj, env, "repro", "split")
+    again = dvc(proj, env, "repro", "split")
     assert "Running stage" not in again
 
     raw = yaml.safe_load((proj / "params.yaml").read_text())
     raw["split"]["seed"] = 123
     (proj / "params.yaml").write_text(yaml.safe_dump(raw, sort_keys=False))
-    changed = _dvc(proj, env, "repro", "split")
+    changed = dvc(proj, env, "repro", "split")
     assert "Running stage 'split'" in changed and "Running stage 'simulate'" not in changed
 
     names = sorted(r.info.run_name for r in _runs(env["MLFLOW_TRACKING_URI"]))
     assert names == ["simulate", "split", "split"]
 
     # the rest of the DAG: the test wells, train and evaluate, then nothing left to do
-    out = _dvc(proj, env, "repro", "evaluate")
+    out = dvc(proj, env, "repro", "evaluate")
     assert "Running stage 'simulate_test'" in out and "Running stage 'simulate_suites'" in out
     assert "Running stage 'train'" in out and "Running stage 'evaluate'" in out
     assert "Running stage 'simulate'" not in out
@@ -154,14 +115,14 @@ def test_dvc_repro_on_shrunk_params(tmp_path, repo_root, shrunk_mapping):
     assert metrics["test"]["dual_pinn"]["n_wells"] == shrunk_mapping["test"]["n_wells"]
     assert (proj / "models" / "dual_pinn.ckpt").is_file()
     assert (proj / "models" / "dual_pinn.estimator").is_file()
-    assert "Running stage" not in _dvc(proj, env, "repro", "evaluate")
-    shown = _dvc(proj, env, "metrics", "show")
+    assert "Running stage" not in dvc(proj, env, "repro", "evaluate")
+    shown = dvc(proj, env, "metrics", "show")
     assert "test.dual_pinn.mu_k_rel_err" in shown and "val.cnn.mu_s_rel_err" in shown
     # a training fingerprint includes the split: another split seed retrains, not reuses
     raw = yaml.safe_load((proj / "params.yaml").read_text())
     raw["split"]["seed"] = 321
     (proj / "params.yaml").write_text(yaml.safe_dump(raw, sort_keys=False))
-    again = _dvc(proj, env, "repro", "evaluate")
+    again = dvc(proj, env, "repro", "evaluate")
     assert "Running stage 'train'" in again and "Running stage 'simulate_test'" not in again
     assert "Running stage 'simulate_suites'" in again  # the noise scale is the training wells'
     state = json.loads((proj / "models" / "cnn" / "state.json").read_text())
