@@ -117,7 +117,8 @@ evaluate:
     seed: 0
 tune:                   # Optuna sweep over train keys (docs/tuning.md); writes reports/tuning/
   seed: 2025
-  study_name: drillpinn # change it when you change the space or budget (old trials stay comparable)
+  study_name: drillpinn-local-1 # change it when you change the space or budget (old trials
+                                # stay comparable); -local-1: the local state head's space
   n_trials: 40          # trials each worker (each `dvc repro tune`) adds to the study
   max_epochs: 10        # per-trial budget: epochs ...
   max_wells: 400        # ... on the first max_wells train wells (max_wells/4 val wells); null = all
@@ -125,6 +126,7 @@ tune:                   # Optuna sweep over train keys (docs/tuning.md); writes 
   pruner_warmup_epochs: 2   # ... nor before epoch 2 of a trial
   log_uniform:          # [low, high], sampled log-uniformly
     lr: [1.0e-4, 3.0e-3]
+    lr_state: [1.0e-3, 2.0e-2]  # network 2 (the local state head), around its default 0.005
     w_l2: [0.1, 10.0]   # the w_* are sampled only in trials with balancing = none
     w_data: [0.1, 10.0]
     w_pde: [1.0e-4, 0.1]  # around the train defaults (the raw residuals are large)
@@ -136,5 +138,7 @@ tune:                   # Optuna sweep over train keys (docs/tuning.md); writes 
     d_model: [32, 64, 128]
     n_heads: [2, 4]     # every head count must divide every d_model
     patch_len: [10, 20, 40]
-    n_modes: [16, 32, 64]
+    n_basis: [8, 16, 24]        # local head: depth basis functions per channel
+    knots_per_patch: [2, 5, 10] # local head: time controls per token (0.5, 0.2, 0.1 s apart
+                                # in a 1-s token, patch_len 20)
     n_collocation: [256, 512, 1024, 2048]

@@ -70,6 +70,7 @@ def test_fixed_trial_gives_exactly_its_point():
     point = {
         "balancing": "none",
         "lr": 2e-4,
+        "lr_state": 8e-3,
         "w_l2": 1.5,
         "w_data": 0.5,
         "w_pde": 0.05,
@@ -78,7 +79,8 @@ def test_fixed_trial_gives_exactly_its_point():
         "d_model": 128,
         "n_heads": 4,
         "patch_len": 40,
-        "n_modes": 16,
+        "n_basis": 24,
+        "knots_per_patch": 2,
         "n_collocation": 256,
     }
     cfg = suggest(FixedTrial(point), params.tune, params.train)

@@ -22,7 +22,12 @@ def test_real_tune_section_loads(raw):
     tune = parse_params(raw).tune
     assert tune.n_trials >= 1 and tune.max_epochs < parse_params(raw).train.epochs
     assert set(tune.space()) >= {"lr", "w_l2", "w_data", "w_pde", "w_bc", "balancing"}
-    assert set(tune.space()) >= {"d_model", "n_heads", "n_layers", "patch_len", "n_modes"}
+    assert set(tune.space()) >= {"d_model", "n_heads", "n_layers", "patch_len"}
+    # the default model's local state head (issue 18 item 1); the Fourier head's n_modes would
+    # be a dead key while `state_head` is not in the space
+    assert parse_params(raw).train.state_head == "local"
+    assert set(tune.space()) >= {"lr_state", "n_basis", "knots_per_patch"}
+    assert "n_modes" not in tune.space() or "state_head" in tune.space()
     assert "n_collocation" in tune.space()
 
 
@@ -54,7 +59,7 @@ def test_real_tune_section_loads(raw):
         ("choices.optimizer", ["adam"], "tune.choices: unknown parameter 'optimizer'"),
         ("choices.n_heads", [3], "tune.choices.n_heads = 3 does not divide tune.choices.d_model"),
         ("choices.patch_len", [20, 5000], "tune.choices.patch_len = [20, 5000] reaches beyond"),
-        ("int_range.n_modes", [8, 64], "n_modes given under both int_range and choices"),
+        ("int_range.n_basis", [8, 24], "n_basis given under both int_range and choices"),
     ],
 )
 def test_bad_tune_values_name_the_key(raw, path, value, expected):
