@@ -4,10 +4,12 @@ from __future__ import annotations
 
 import csv
 
+import mlflow
 import pytest
 import yaml
 
 from drillpinn.cli import main
+from drillpinn.tuning.plots import HISTORY_FILE, IMPORTANCE_FILE
 
 
 @pytest.mark.parametrize(
@@ -70,6 +72,15 @@ def test_tune_runs_a_trial_and_writes_results(
     assert best["study"]["name"] == "cli" and set(best["train"]) <= set(tiny_raw["train"])
     rows = list(csv.DictReader((tmp_path / "reports" / "tuning" / "trials.csv").open()))
     assert [(r["number"], r["state"]) for r in rows] == [("0", "COMPLETE")]
+    # the figures beside them and on the study's parent run (one trial: no importances yet)
+    assert (tmp_path / "reports" / "tuning" / HISTORY_FILE).is_file()
+    assert not (tmp_path / "reports" / "tuning" / IMPORTANCE_FILE).exists()
+    client = mlflow.MlflowClient(mlflow_uri)
+    (parent,) = mlflow.search_runs(
+        experiment_names=["drillpinn"], filter_string="run_name = 'tune/cli'", output_format="list"
+    )
+    logged = [a.path for a in client.list_artifacts(parent.info.run_id, "plots")]
+    assert logged == [f"plots/{HISTORY_FILE}"]
 
 
 def test_bad_storage_is_refused_before_any_work(

@@ -400,18 +400,21 @@ def tune_project(
     """One worker in project directory `work` (the tune stage and `drillpinn tune`).
 
     Data from `work/data/{sim,split}`; study in `storage` or `<project root>/STORAGE_FILE`;
-    MLflow at `uri_override` or the project's store; results written to `work/TUNING_DIR`.
+    MLflow at `uri_override` or the project's store; results written to `work/TUNING_DIR`, its
+    figures (`tuning.plots`) there and on the study's parent run.
     The grace period for dead workers' trials is 3 × `heartbeat_interval`.
     """
     from drillpinn.paths import DATA_DIR, SPLIT_DIR
+    from drillpinn.tuning.plots import log_plots, write_plots
 
     root = tracking.project_root(work)
+    uri = tracking.tracking_uri(root, uri_override)
     result = run_study(
         params,
         work / DATA_DIR,
         work / SPLIT_DIR,
         root,
-        tracking.tracking_uri(root, uri_override),
+        uri,
         storage or root / STORAGE_FILE,
         study_name=study_name,
         n_trials=n_trials,
@@ -419,4 +422,6 @@ def tune_project(
         heartbeat_interval=heartbeat_interval,
         grace_period=3 * heartbeat_interval,
     )
-    return result, write_results(result.study, work / TUNING_DIR)
+    written = write_results(result.study, work / TUNING_DIR)
+    log_plots(uri, result.parent_run_id, write_plots(result.study, work / TUNING_DIR))
+    return result, written
