@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import pytest
 
-from drillpinn.training.distributed import is_rank_zero
+from drillpinn.distributed import is_rank_zero
 
 
 @pytest.mark.parametrize(
