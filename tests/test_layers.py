@@ -9,6 +9,7 @@ LAYERS = {
     **dict.fromkeys(("__init__", "errors"), 0),
     **dict.fromkeys(("paths", "provenance", "argtypes", "files", "metrics", "input_stats"), 1),
     **dict.fromkeys(("tracking", "tracking_check", "shipped", "estimator_file", "window"), 1),
+    **dict.fromkeys(("distributed",), 1),
     **dict.fromkeys(("normaliser", "startup"), 1),
     "sim": 2,
     "config": 3,
@@ -20,6 +21,7 @@ LAYERS = {
     **dict.fromkeys(("estimate", "sim_export", "serving", "evaluation", "training"), 6),
     "suites": 6,
     **dict.fromkeys(("plotting", "plausibility", "pyfunc_model", "tuning"), 7),
+    "estimate_filter": 7,
     "pipeline": 8,
     "cli": 9,
 }

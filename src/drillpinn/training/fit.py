@@ -5,6 +5,12 @@ stage's run, with a checkpoint every epoch in `models/<name>/`. A run that was k
 resumed from `models/<name>/latest.ckpt` when the fingerprint of its config and data matches
 (`models/<name>/state.json`); a changed config starts afresh. The final weights are copied
 atomically to `models/<name>.ckpt` only when training completes.
+
+Under DDP (`train.strategy: ddp`, `devices` > 1) every rank runs `fit`; only rank 0
+(`drillpinn.distributed.is_rank_zero`) clears or writes `models/` and opens MLflow runs (the
+pipeline exports on rank 0 only). The others train beside it and return the same validation
+metrics. For the
+batches of a single-process run at batch B, set `batch_size` to B / (devices × num_nodes).
 """
 
 from __future__ import annotations
@@ -13,7 +19,7 @@ import contextlib
 import hashlib
 import json
 import shutil
-from collections.abc import Callable, Iterator
+from collections.abc import Iterator
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -23,6 +29,20 @@ from drillpinn.config import SimulateConfig, TrainConfig
 
 ESTIMATORS = ("dual_pinn", "cnn")
 LATEST = "latest"  # models/<name>/latest.ckpt: the end of the last completed epoch
+
+
+@dataclass(frozen=True)
+class Trained:
+    """One estimator as `fit` trained it: the network, its final weights as a Lightning
+    checkpoint (`models/<name>.ckpt`), the MLflow run it was trained in, and its final
+    validation metrics. Exporting it (estimator file, MLflow model) is the pipeline's job
+    (`drillpinn.pipeline.train.export_trained`)."""
+
+    name: str
+    network: Any  # torch.nn.Module: the DualPINN or the CNNBaseline, in eval mode
+    checkpoint: Path  # written by rank 0 (under DDP the other ranks return its path)
+    run_id: str | None  # None on a DDP rank other than 0 (rank 0 owns the MLflow runs)
+    metrics: dict[str, float]
 
 
 @dataclass(frozen=True)
@@ -105,13 +125,16 @@ def is_trained(
     return True
 
 
-def _resume_path(ckpt_dir: Path, fp: str, resume: bool) -> Path | None:
-    """latest.ckpt of an unfinished run with the same fingerprint, else None (dir cleared)."""
+def _resume_path(ckpt_dir: Path, fp: str, resume: bool, write: bool = True) -> Path | None:
+    """latest.ckpt of an unfinished run with the same fingerprint, else None (dir cleared,
+    unless `write` is False: a DDP rank other than 0 reads what rank 0 left)."""
     state_file = ckpt_dir / "state.json"
     if resume and state_file.is_file() and (ckpt_dir / f"{LATEST}.ckpt").is_file():
         state = json.loads(state_file.read_text())
         if state.get("fingerprint") == fp and not state.get("complete"):
             return ckpt_dir / f"{LATEST}.ckpt"
+    if not write:
+        return None
     if ckpt_dir.exists():
         shutil.rmtree(ckpt_dir)
     ckpt_dir.mkdir(parents=True)
@@ -119,10 +142,10 @@ def _resume_path(ckpt_dir: Path, fp: str, resume: bool) -> Path | None:
     return None
 
 
-def surface_lift(norm, params, duration: float):
+def surface_lift(norm, params, duration: float, smoothing: str = "central"):
     """The local state head's physical constants: the normaliser of the training wells, the
-    simulated string's top-drive inertia and BHA length, the window (`models.local.SurfaceLift`).
-    """
+    simulated string's top-drive inertia and BHA length, the window, and how the measured
+    boundary is read (`models.local.SurfaceLift`)."""
     from drillpinn.models.local import SurfaceLift
 
     return SurfaceLift(
@@ -135,6 +158,7 @@ def surface_lift(norm, params, duration: float):
         top_inertia=params.top_drive.inertia,
         bha_length=params.bha.length,
         duration=duration,
+        smoothing=smoothing,
     )
 
 
@@ -149,7 +173,8 @@ def build_module(name: str, cfg: TrainConfig, dm, sim_cfg: SimulateConfig):
 
     seq_len = int(dm.train_set.surface.shape[1])
     params = sim_cfg.string_params()
-    dual_cfg, cnn_cfg = model_configs(cfg, seq_len, surface_lift(dm.norm, params, dm.duration))
+    lift = surface_lift(dm.norm, params, dm.duration, cfg.boundary_smoothing)
+    dual_cfg, cnn_cfg = model_configs(cfg, seq_len, lift)
     if name == "cnn":
         rate = (seq_len - 1) / dm.duration
         return CNNModule(CNNBaseline(cnn_cfg), cfg, dm.norm, seq_len, surface_rate_hz=rate)
@@ -200,14 +225,12 @@ def fit(
     estimators: tuple[str, ...] = ESTIMATORS,
     extra_callbacks: list | None = None,
     nested_run: bool = True,
-    on_trained: Callable[[str], None] | None = None,
-) -> dict[str, dict[str, float]]:
-    """Train each estimator; returns its final validation metrics {name: {key: value}}.
+) -> dict[str, Trained]:
+    """Train each estimator; returns what it trained, {name: Trained}.
 
     Must run inside an active MLflow run (the stage's); each estimator gets a nested run, or
     with `nested_run=False` (one estimator only: an Optuna trial's run) logs into the active run.
-    `on_trained(name)` runs inside that run once estimator `name` is complete in `models_dir`
-    (the pipeline's model export: `drillpinn.pipeline.train.exporter`).
+    Each estimator's final weights are in `models_dir/<name>.ckpt` when it is returned.
     """
     import lightning.pytorch as pl
     import mlflow
@@ -215,6 +238,7 @@ def fit(
     from lightning.pytorch.loggers import MLFlowLogger
 
     from drillpinn.data.datamodule import WellDataModule
+    from drillpinn.distributed import is_rank_zero
     from drillpinn.training.history import LossHistory
 
     if not nested_run and len(estimators) != 1:
@@ -226,24 +250,27 @@ def fit(
     )
     dm.setup()
     fp = run_fingerprint(cfg, data_dir, split_dir, budget)
-    results: dict[str, dict[str, float]] = {}
+    zero = is_rank_zero()
+    results: dict[str, Trained] = {}
     for name in estimators:
         if name not in ESTIMATORS:
             raise ValueError(f"unknown estimator {name!r}; allowed: {', '.join(ESTIMATORS)}")
         ckpt_dir = models_dir / name
-        resume_from = _resume_path(ckpt_dir, fp, resume)
+        resume_from = _resume_path(ckpt_dir, fp, resume, write=zero)
         pl.seed_everything(cfg.seed, workers=True, verbose=False)
         module = build_module(name, cfg, dm, sim_cfg)
         run_args = (
             {"train": logged},
             {"estimator": name, "resumed": str(bool(resume_from))},
         )
-        with (
-            tracking.tracked_run(f"train/{name}", *run_args, nested=True)
-            if nested_run
-            else _active_run(*run_args)
-        ) as run:
-            logger = MLFlowLogger(tracking_uri=uri, run_id=run.info.run_id)
+        if not zero:  # another DDP rank: no MLflow run (its logger logs nothing off rank 0)
+            context = contextlib.nullcontext(None)
+        elif nested_run:
+            context = tracking.tracked_run(f"train/{name}", *run_args, nested=True)
+        else:
+            context = _active_run(*run_args)
+        with context as run:
+            logger = MLFlowLogger(tracking_uri=uri, run_id=run.info.run_id if zero else None)
             # Two checkpoints: `latest` after every epoch (resume point and final weights) and
             # `best` by val/score (logged for inspection only: the final model is never picked
             # on the validation wells). ModelCheckpoint's own save_last only copies the
@@ -272,6 +299,11 @@ def fit(
                 devices=cfg.devices,
                 num_nodes=cfg.num_nodes,
                 strategy=cfg.strategy,
+                # DDP: the data module splits the wells among the ranks itself (datamodule.py),
+                # and on GPUs the CNN's BatchNorm uses the global batch's statistics (torch's
+                # SyncBatchNorm is GPU-only: on CPUs each rank normalises by its own wells)
+                use_distributed_sampler=False,
+                sync_batchnorm=cfg.accelerator == "gpu" and cfg.devices * cfg.num_nodes > 1,
                 deterministic=True,
                 logger=logger,
                 callbacks=[
@@ -293,13 +325,14 @@ def fit(
                 k: float(v) for k, v in trainer.callback_metrics.items() if k.startswith("val/")
             }
             final = models_dir / f"{name}.ckpt"
-            with files.atomic_open(final) as fh:
-                fh.write((ckpt_dir / f"{LATEST}.ckpt").read_bytes())
-            files.write_json(ckpt_dir / "state.json", {"fingerprint": fp, "complete": True})
-            if ckpt.best_model_path:
-                mlflow.log_artifact(ckpt.best_model_path, artifact_path="checkpoints")
-                mlflow.set_tag("best_checkpoint", Path(ckpt.best_model_path).name)
-            if on_trained is not None:
-                on_trained(name)
-        results[name] = metrics
+            run_id = run.info.run_id if zero else None
+            if trainer.is_global_zero:
+                with files.atomic_open(final) as fh:
+                    fh.write((ckpt_dir / f"{LATEST}.ckpt").read_bytes())
+                files.write_json(ckpt_dir / "state.json", {"fingerprint": fp, "complete": True})
+                if ckpt.best_model_path:
+                    mlflow.log_artifact(ckpt.best_model_path, artifact_path="checkpoints")
+                    mlflow.set_tag("best_checkpoint", Path(ckpt.best_model_path).name)
+        module.eval()
+        results[name] = Trained(name, module.model, final, run_id, metrics)
     return results
