@@ -314,6 +314,55 @@ stages:
           # the trained default that ships (design.md decision 18): in git, not in the cache
           cache: false
           persist: true
+  calibrate:
+    # split-conformal μ intervals of the dual PINN on the validation wells (drillpinn.intervals)
+    cmd: python stages/calibrate.py
+    deps:
+      - stages/calibrate.py
+      - src/drillpinn/__init__.py
+      - src/drillpinn/argtypes.py
+      - src/drillpinn/config.py
+      - src/drillpinn/data/__init__.py
+      - src/drillpinn/data/dataset.py
+      - src/drillpinn/data/split.py
+      - src/drillpinn/distributed.py
+      - src/drillpinn/driller.py
+      - src/drillpinn/errors.py
+      - src/drillpinn/estimator.py
+      - src/drillpinn/estimator_file.py
+      - src/drillpinn/files.py
+      - src/drillpinn/input_stats.py
+      - src/drillpinn/intervals.py
+      - src/drillpinn/models
+      - src/drillpinn/normaliser.py
+      - src/drillpinn/paths.py
+      - src/drillpinn/pipeline/__init__.py
+      - src/drillpinn/pipeline/calibrate.py
+      - src/drillpinn/pipeline/stage.py
+      - src/drillpinn/shipped/__init__.py
+      - src/drillpinn/sim/__init__.py
+      - src/drillpinn/sim/grid.py
+      - src/drillpinn/sim/kernel.py
+      - src/drillpinn/sim/params.py
+      - src/drillpinn/sim/simulate.py
+      - src/drillpinn/sim/well.py
+      - src/drillpinn/startup.py
+      - src/drillpinn/tracking.py
+      - src/drillpinn/tracking_check.py
+      - data/params_ok.json
+      - data/sim
+      - data/split
+      - models/dual_pinn.estimator
+    params:
+      - train.num_threads
+    outs:
+      - models/dual_pinn.intervals.json:
+          persist: true
+      - src/drillpinn/shipped/dual_pinn.intervals.json:
+          # beside the estimator that ships (in git, not in the cache)
+          cache: false
+          persist: true
+
   evaluate:
     # timings (latency, wall times) go to reports/timings.json, deliberately not an output:
     # every file DVC hashes here is reproducible to the bit
@@ -335,6 +384,7 @@ stages:
       - src/drillpinn/evaluation
       - src/drillpinn/files.py
       - src/drillpinn/input_stats.py
+      - src/drillpinn/intervals.py
       - src/drillpinn/metrics.py
       - src/drillpinn/models
       - src/drillpinn/normaliser.py
@@ -364,6 +414,7 @@ stages:
       - data/suites
       - data/split
       - models/dual_pinn.estimator
+      - models/dual_pinn.intervals.json
       - models/cnn.estimator
       - models/dual_pinn/history.csv
       - models/cnn/history.csv

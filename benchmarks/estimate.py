@@ -18,6 +18,7 @@ the default params.yaml architecture: latency does not depend on the weights.
 from __future__ import annotations
 
 import argparse
+import json
 import os
 import time
 from pathlib import Path
@@ -69,6 +70,33 @@ def untrained_estimator(params) -> Estimator:
     return Estimator(
         "dual_pinn", DualPINN(dual), norm, params.seq_len, sim.duration, t_label, envelope
     )
+
+
+def _calibrated(spec: str, model: Estimator) -> est.LoadedModel:
+    """The model as `estimate` loads it, beside its calibration: the model's own
+    `dual_pinn.intervals.json` when there is one, else a copy in a temporary folder with a
+    synthetic calibration (the file's size and the work do not depend on its numbers)."""
+    import tempfile
+
+    from drillpinn import intervals as iv
+
+    if not est.is_model_uri(spec) and iv.sidecar(spec).is_file():
+        return est.load_model(spec)
+    folder = Path(tempfile.mkdtemp(prefix="drillpinn-bench-"))
+    path = folder / "dual_pinn.estimator"
+    model.save(path)
+    rng = np.random.default_rng(0)
+    mu_hat = rng.uniform(0.2, 0.6, (200, 2))
+    regimes = np.array(list(iv.REGIMES) * 100)
+    cal = iv.Calibration.fit(
+        mu_hat,
+        mu_hat * np.exp(0.05 * rng.normal(size=(200, 2))),
+        regimes,
+        iv.sha256_of(path),
+        "synthetic",
+    )
+    iv.sidecar(path).write_text(json.dumps(cal.to_json()))
+    return est.LoadedModel(model, str(path), "file")
 
 
 def main() -> None:
@@ -125,6 +153,13 @@ def main() -> None:
             grid = torch.meshgrid(t, torch.linspace(0.0, 1.0, args.n_depths), indexing="ij")
             out.state(torch.stack(grid, dim=-1).reshape(1, -1, 2))
 
+    loaded = _calibrated(args.model, model)
+
+    def mu_with_interval() -> None:
+        mu_only = est.estimate_window(model, window, LENGTH, None)
+        interval, _ = est.mu_interval(loaded, window, LENGTH, mu_only)
+        assert interval is not None
+
     n = args.repeats
     coarse = round(duration) + 1
     # numba's parallel kernel resets the OpenMP thread count that torch shares: set it after
@@ -134,6 +169,7 @@ def main() -> None:
             lambda: est.select_window(record, model.seq_len, duration), n
         ),
         "mu only": time_ms(lambda: est.estimate_window(model, window, LENGTH, None), n),
+        "mu + 90 % interval": time_ms(mu_with_interval, n),
         f"mu + field ({field.t.size} x {args.n_depths} grid, label times)": time_ms(
             lambda: est.estimate_window(model, window, LENGTH, args.n_depths), n
         ),

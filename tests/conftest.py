@@ -220,8 +220,11 @@ def shrunk_suites(shrunk_params, shrunk_data, tmp_path_factory) -> Path:
 def shrunk_models(shrunk_params, shrunk_data, tmp_path_factory) -> tuple[Path, str]:
     """Both estimators trained 1 epoch on the shrunk data and exported as the train stage does
     (models/<name>.ckpt and models/<name>.estimator, with the training windows' input
-    statistics), the dual PINN registered in MLflow: (models_dir, tracking_uri)."""
+    statistics), the dual PINN registered in MLflow and its μ intervals calibrated as the
+    calibrate stage does (on the 2 validation wells: unbounded at the reported level):
+    (models_dir, tracking_uri)."""
     from drillpinn import tracking
+    from drillpinn.pipeline.calibrate import run_calibrate
     from drillpinn.pipeline.train import dataset_input_stats, export_trained
     from drillpinn.training.fit import FitBudget, fit
 
@@ -245,6 +248,7 @@ def shrunk_models(shrunk_params, shrunk_data, tmp_path_factory) -> tuple[Path, s
             trained,
             stats=dataset_input_stats(data, split, shrunk_params.train.augment.noise_max),
         )
+    run_calibrate(data, split, base / "models" / "dual_pinn.estimator")
     return base / "models", uri
 
 

@@ -18,6 +18,7 @@ LAYERS = {
     "estimator": 5,
     "driller": 5,
     "assimilation": 5,
+    "intervals": 5,
     **dict.fromkeys(("estimate", "sim_export", "serving", "evaluation", "training"), 6),
     "suites": 6,
     **dict.fromkeys(("plotting", "plausibility", "pyfunc_model", "tuning"), 7),

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import hashlib
 import json
 import subprocess
 import sys
@@ -106,6 +107,7 @@ def test_dvc_repro_on_shrunk_params(shrunk_project, shrunk_mapping, dvc):
     out = dvc(proj, env, "repro", "evaluate")
     assert "Running stage 'simulate_test'" in out and "Running stage 'simulate_suites'" in out
     assert "Running stage 'train'" in out and "Running stage 'evaluate'" in out
+    assert "Running stage 'calibrate'" in out
     assert "Running stage 'simulate'" not in out
     metrics = json.loads((proj / "reports" / "metrics.json").read_text())
     assert set(metrics) == {"val", "test", "test_subset", "suites"}
@@ -117,6 +119,13 @@ def test_dvc_repro_on_shrunk_params(shrunk_project, shrunk_mapping, dvc):
     assert metrics["test"]["dual_pinn"]["n_wells"] == shrunk_mapping["test"]["n_wells"]
     assert (proj / "models" / "dual_pinn.ckpt").is_file()
     assert (proj / "models" / "dual_pinn.estimator").is_file()
+    cal = json.loads((proj / "models" / "dual_pinn.intervals.json").read_text())
+    assert (
+        cal["estimator_sha256"]
+        == hashlib.sha256((proj / "models" / "dual_pinn.estimator").read_bytes()).hexdigest()
+    )
+    shipped = proj / "src" / "drillpinn" / "shipped" / "dual_pinn.intervals.json"
+    assert json.loads(shipped.read_text()) == cal  # beside the shipped copy of the same model
     assert "Running stage" not in dvc(proj, env, "repro", "evaluate")
     shown = dvc(proj, env, "metrics", "show")
     assert "test.dual_pinn.mu_k_rel_err" in shown and "val.cnn.mu_s_rel_err" in shown

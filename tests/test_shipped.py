@@ -11,8 +11,10 @@ import yaml
 
 from drillpinn import cli
 from drillpinn.estimator import Estimator
+from drillpinn.intervals import Calibration, sha256_of
 from drillpinn.shipped import ESTIMATOR, PROJECT_PATH
 
+SHIPPED_INTERVALS = "src/drillpinn/shipped/dual_pinn.intervals.json"
 REFERENCE_CSV = "wellB_L3000_mus0.50_muk0.30_60rpm_100s_surface_20hz.csv"
 
 
@@ -28,6 +30,12 @@ def test_shipped_file_is_the_default_runs_output(repo_root):
     assert model["md5"] == out["md5"]
     est = Estimator.load(ESTIMATOR)
     assert est.has_field and est.seq_len == 2001
+    # its μ-interval calibration: the calibrate stage's output, made for these bytes
+    (cal_out,) = [o for o in lock["stages"]["calibrate"]["outs"] if o["path"] == SHIPPED_INTERVALS]
+    calibration = ESTIMATOR.parent / "dual_pinn.intervals.json"
+    assert hashlib.md5(calibration.read_bytes()).hexdigest() == cal_out["md5"]
+    cal = Calibration.load(calibration, sha256_of(ESTIMATOR))
+    assert sum(cal.n_wells.values()) >= 100 and not cal.pooled  # the default's validation wells
 
 
 def test_estimate_without_a_project_model_uses_the_shipped_default(
@@ -55,3 +63,8 @@ def test_estimate_without_a_project_model_uses_the_shipped_default(
     # test-well errors (|Δμk| 0.011, |Δμs| 0.057)
     assert est["mu_k"] == pytest.approx(0.30, abs=0.02)
     assert est["mu_s"] == pytest.approx(0.50, abs=0.06)
+    # with its calibrated 90 % interval, which brackets the estimate
+    for key in ("mu_k", "mu_s"):
+        lo, hi = est[f"{key}_interval"]
+        assert lo < est[key] < hi
+    assert est["interval"]["calibration"] == str(ESTIMATOR.parent / "dual_pinn.intervals.json")

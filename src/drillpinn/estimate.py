@@ -541,6 +541,66 @@ def driller_quantities(
     }
 
 
+def mu_interval(
+    model: LoadedModel, window: Window, length: float, est: Estimate, flagged: bool = False
+) -> tuple[dict[str, Any] | None, list[str]]:
+    """The calibrated interval of the network's (μk, μs) (`drillpinn.intervals`), and warnings.
+
+    The calibration is the file beside the estimator (`models/dual_pinn.intervals.json`, the
+    calibrate stage's; the shipped default has its own); its regime (does the bit stick) is read
+    off the estimator's own bit speed on the training label times. `flagged`: the window
+    already drew a warning about being unlike the training windows, where the calibration
+    promises nothing.
+
+    Returns:
+        {level, regime, stuck_fraction, mu_k: [lo, hi], mu_s: [lo, hi], calibration, n_wells}
+        (hi None when unbounded), or None with a warning saying why there is no interval.
+    """
+    from drillpinn import driller
+    from drillpinn import intervals as iv
+
+    if model.kind != "file":
+        return None, [
+            "no μ interval: intervals are calibrated beside estimator files, and the MLflow "
+            "model carries none (pass the .estimator file to get one)"
+        ]
+    path = iv.sidecar(model.source)
+    if not path.is_file():
+        return None, [
+            f"no μ interval: {path} (the calibrate stage's output) is missing; run `dvc repro "
+            "calibrate`"
+        ]
+    try:
+        cal = iv.Calibration.load(path, iv.sha256_of(model.source))
+    except InputError as err:
+        return None, [f"no μ interval: {err}"]
+    estimator = model.estimator
+    bit = estimator.field(window.surface[None], np.array([float(length)]), None, 2).omega
+    stuck = driller.stuck_fraction(bit, np.asarray(estimator.t_label, float), iv.OMEGA_C)
+    regime = iv.regime(stuck)
+    bounds = cal.interval(np.array([[est.mu_k, est.mu_s]]), regime, iv.LEVEL)[0]
+
+    def pair(b: np.ndarray) -> list[float | None]:
+        return [float(b[0]), float(b[1]) if math.isfinite(b[1]) else None]
+
+    doc = {
+        "level": iv.LEVEL,
+        "regime": str(regime[0]),
+        "stuck_fraction": float(stuck[0]),
+        "mu_k": pair(bounds[0]),
+        "mu_s": pair(bounds[1]),
+        "calibration": str(path),
+        "n_wells": cal.n_wells[str(regime[0])],
+    }
+    warnings = []
+    if flagged:
+        warnings.append(
+            f"the {100 * iv.LEVEL:.0f} % μ interval is calibrated on windows like the training "
+            "ones; after the warnings above it may not hold the true μ"
+        )
+    return doc, warnings
+
+
 def result_warnings(est: Estimate) -> list[str]:
     """Warnings about an estimate that is physically doubtful."""
     if est.mu_k > est.mu_s or est.mu_k <= 0:
@@ -566,16 +626,21 @@ def summary(
     mu_spread: dict[str, Any] | None = None,
     cost_s: float | None = None,
     filter_info: dict[str, Any] | None = None,
+    interval: dict[str, Any] | None = None,
 ) -> dict[str, Any]:
     """The JSON document of one estimate; the same keys for every method (`method`: network,
-    assimilation or hybrid). The filter methods (`drillpinn.estimate_filter`) add the
-    ensemble's spread of μ, their cost [s] and their settings; the network leaves them null."""
+    assimilation or hybrid). The network adds its calibrated μ intervals (`mu_interval`; null
+    without a calibration); the filter methods (`drillpinn.estimate_filter`) add the ensemble's
+    spread of μ, their cost [s] and their settings; the network leaves those null."""
     from drillpinn import __version__
 
     return {
         "method": method,
         "mu_k": est.mu_k,
         "mu_s": est.mu_s,
+        "mu_k_interval": None if interval is None else interval["mu_k"],
+        "mu_s_interval": None if interval is None else interval["mu_s"],
+        "interval": interval,
         "mu_spread": mu_spread,
         "cost_s": cost_s,
         "filter": filter_info,

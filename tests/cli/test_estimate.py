@@ -551,9 +551,13 @@ def test_every_method_writes_the_same_json_keys(trained, tmp_path, capsys):
     assert set(net) == set(enkf) == set(hyb)
     # the filter's objects have the same keys as each other; the network's are null
     assert _keys(enkf) == _keys(hyb)
-    assert {k: v for k, v in _keys(net).items() if k not in ("mu_spread", "filter")} == {
-        k: v for k, v in _keys(enkf).items() if k not in ("mu_spread", "filter")
+    own = ("mu_spread", "filter", "interval")  # objects of one kind of method, null in the other
+    assert {k: v for k, v in _keys(net).items() if k not in own} == {
+        k: v for k, v in _keys(enkf).items() if k not in own
     }
+    for doc in (enkf, hyb):  # the filter's spread is no calibrated interval
+        assert doc["interval"] is doc["mu_k_interval"] is doc["mu_s_interval"] is None
+    assert net["interval"]["mu_k"] == net["mu_k_interval"]
     assert [d["method"] for d in (net, enkf, hyb)] == ["network", "assimilation", "hybrid"]
     assert net["mu_spread"] is net["cost_s"] is net["filter"] is None
     for doc in (enkf, hyb):
@@ -581,15 +585,20 @@ def test_the_network_json_is_the_old_one_plus_the_method_keys(trained, tmp_path)
     assert rc == 0
     record = est.read_surface_csv(Path(doc["input"]["file"]))
     window = est.select_window(record, trained.estimator.seq_len, trained.estimator.duration)
+    result = est.estimate_window(trained.estimator, window, trained.length)
+    model = est.load_model(trained.model)
+    interval, notes = est.mu_interval(model, window, trained.length, result)
+    assert notes == [] and interval is not None
     old = est.summary(
-        est.estimate_window(trained.estimator, window, trained.length),
+        result,
         input_file=doc["input"]["file"],
         record=record,
         window=window,
-        model=est.load_model(trained.model),
+        model=model,
         length=trained.length,
         envelope=trained.estimator.envelope,
         warnings=[],
+        interval=interval,
     )
     new = {"method": "network", "mu_spread": None, "cost_s": None, "filter": None}
     assert json.dumps(doc, sort_keys=True) == json.dumps({**old, **new}, sort_keys=True)
@@ -649,3 +658,82 @@ def test_the_command_restates_the_library_defaults():
     assert command.METHODS == ef.METHODS and command.FILTER_METHODS == ef.FILTER_METHODS
     assert command.PRIOR_REL_STD == ef.PRIOR_REL_STD
     assert command.DEFAULT_MEMBERS == ef.filter_settings().n_members
+
+
+# ---------------------------------------------------------------------------------------------
+# calibrated μ intervals
+
+
+def _calibrated_copy(trained, folder: Path, sha: str | None = None) -> Path:
+    """The trained estimator copied into `folder`, beside a calibration with finite bounds
+    (log residuals uniform in ±0.05 on μk, ±0.2 on μs in the turning regime, half that when it
+    sticks; 100 wells each)."""
+    from drillpinn import intervals as iv
+
+    folder.mkdir(parents=True, exist_ok=True)
+    model = folder / "dual_pinn.estimator"
+    model.write_bytes(trained.model.read_bytes())
+    rng = np.random.default_rng(0)
+    n = 200
+    regimes = np.array(["sticks", "turns"] * (n // 2))
+    scale = np.where(regimes == "turns", 1.0, 0.5)[:, None] * [0.05, 0.2]
+    mu_hat = rng.uniform(0.2, 0.6, (n, 2))
+    mu_true = mu_hat * np.exp(rng.uniform(-1, 1, (n, 2)) * scale)
+    cal = iv.Calibration.fit(mu_hat, mu_true, regimes, sha or iv.sha256_of(model), "synthetic")
+    (folder / "dual_pinn.intervals.json").write_text(json.dumps(cal.to_json()))
+    return model
+
+
+def test_the_network_reports_its_calibrated_interval(trained, tmp_path, capsys):
+    model = _calibrated_copy(trained, tmp_path / "m")
+    csv = write_csv(tmp_path / "surface.csv", si_columns(trained))
+    out = tmp_path / "est.json"
+    argv = ["estimate", "-i", csv, "-L", trained.length, "-m", model, "-o", out]
+    assert run_cli(argv) == 0
+    doc = json.loads(out.read_text())
+    iv_doc = doc["interval"]
+    assert iv_doc["level"] == 0.9 and iv_doc["regime"] in ("sticks", "turns")
+    assert iv_doc["calibration"] == str(tmp_path / "m" / "dual_pinn.intervals.json")
+    assert 0 <= iv_doc["stuck_fraction"] <= 1 and iv_doc["n_wells"] == 100
+    # the interval is the point estimate times exp(the regime's calibrated bounds), which
+    # bracket it (the synthetic residuals are centred), and its width is the regime's
+    cal = json.loads((tmp_path / "m" / "dual_pinn.intervals.json").read_text())
+    bounds = cal["bounds"][iv_doc["regime"]]["0.9"]
+    for c, key in enumerate(("mu_k", "mu_s")):
+        lo, hi = doc[f"{key}_interval"]
+        assert lo < doc[key] < hi
+        assert [lo, hi] == pytest.approx(list(doc[key] * np.exp(bounds[c])), rel=1e-12)
+    half = {"sticks": 0.5, "turns": 1.0}[iv_doc["regime"]] * 0.2  # μs: ± that, uniform
+    assert np.log(hi / lo) == pytest.approx(2 * 0.9 * half, rel=0.15)
+    assert "μ interval" not in capsys.readouterr().err
+
+
+def test_no_interval_is_a_warning_not_a_silent_null(trained, tmp_path, capsys):
+    """Without its calibration, or with another estimator's, the estimate is given with null
+    intervals and one warning saying why."""
+    csv = write_csv(tmp_path / "surface.csv", si_columns(trained))
+    bare = tmp_path / "bare" / "dual_pinn.estimator"
+    bare.parent.mkdir()
+    bare.write_bytes(trained.model.read_bytes())
+    foreign = _calibrated_copy(trained, tmp_path / "foreign", sha="0" * 64)
+    for model, expected in ((bare, "is missing"), (foreign, "calibrates another estimator")):
+        out = tmp_path / "est.json"
+        assert run_cli(["estimate", "-i", csv, "-L", trained.length, "-m", model, "-o", out]) == 0
+        doc = json.loads(out.read_text())
+        assert doc["mu_k_interval"] is doc["mu_s_interval"] is doc["interval"] is None
+        warned = [w for w in doc["warnings"] if w.startswith("no μ interval")]
+        assert len(warned) == 1 and expected in warned[0], doc["warnings"]
+        assert f"drillpinn: warning: {warned[0]}" in capsys.readouterr().err
+
+
+def test_a_doubtful_window_says_its_interval_may_not_hold(trained, tmp_path):
+    model = _calibrated_copy(trained, tmp_path / "m")
+    csv = write_csv(tmp_path / "surface.csv", si_columns(trained))
+    out = tmp_path / "est.json"
+    length = 2000.0  # outside the trained range 2500–4000 m: warned
+    assert run_cli(["estimate", "-i", csv, "-L", length, "-m", model, "-o", out]) == 0
+    doc = json.loads(out.read_text())
+    assert doc["mu_k_interval"] is not None
+    assert any(
+        "μ interval is calibrated on windows like the training" in w for w in doc["warnings"]
+    )

@@ -136,7 +136,12 @@ def test_evaluate_writes_every_key_and_figure(
                 "tau_rel_l2",
                 *driller.ERROR_KEYS,
                 "n_wells",
+                "mu_k_coverage_90",
+                "mu_s_coverage_90",
             }
+        # the dual PINN's μ intervals, calibrated on the 2 validation wells: unbounded at 90 %
+        # (too few wells for its tails), so every well is covered
+        assert block["dual_pinn"]["mu_k_coverage_90"] == block["dual_pinn"]["mu_s_coverage_90"] == 1
         for name in FIELD_ESTIMATORS:  # what a driller reads, for every estimate of a field
             for key in driller.ERROR_KEYS:
                 assert np.isfinite(block[name][key]) and block[name][key] >= 0, (name, key)
@@ -189,6 +194,15 @@ def test_evaluate_writes_every_key_and_figure(
         for key in ("settling_omega_rel_l2", "settling_tau_rel_l2"):
             assert np.isfinite(full["test"][name][key]), (name, key)
     assert len(full["torque_drag_calibration"]) > 0
+    # coverage of the μ intervals on val, test and every suite, at every calibrated level
+    assert set(full["coverage"]) == {"val", "test", *suites}
+    for where, block in full["coverage"].items():
+        assert set(block["levels"]) == {"0.5", "0.8", "0.9", "0.95"}
+        cov = block["levels"]["0.9"]["mu_s"]
+        assert cov["low"] <= cov["covered"] <= cov["high"] and cov["mean_width_rel"] is None
+        assert sum(r["n"] for r in block["by_regime"].values()) == cov["n"], where
+    assert full["coverage"]["test"]["levels"]["0.9"]["mu_k"]["n"] == n["test"]
+    assert sum(full["coverage_calibration"]["n_wells"].values()) == n["val"]
     for name in FILTERS:
         for key in ("mu_k_rel_err", "mu_s_rel_err", "omega_rel_l2", *driller.ERROR_KEYS):
             iv = full["test_subset"][name]["intervals"][key]
@@ -221,6 +235,7 @@ def test_evaluate_writes_every_key_and_figure(
         "regimes.png",
         "intervals.png",
         "bit_speed.png",
+        "coverage.png",
     } <= set(figures)
     maps = {f"state_test_well_{w['well_id']}.png" for w in wells.values()}
     assert maps == {f for f in figures if f.startswith("state_test_well_")}
@@ -236,6 +251,7 @@ def test_evaluate_writes_every_key_and_figure(
     assert f"(first {n_sub} test wells)" in section and "hybrid − dual_pinn" in section
     assert f"| wells (n) | {n_sub} |" in section and "open-loop replay" in section
     assert "model_based_cnn" not in report
+    assert "## μ intervals: 90 % coverage" in report and "figures/coverage.png" in report
     regimes = (reports / "regimes.md").read_text()
     assert "stuck_fraction" in regimes and "friction_ratio" in regimes
     rows = (reports / "plots" / "mu_estimates.csv").read_text().splitlines()

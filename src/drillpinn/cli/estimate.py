@@ -157,9 +157,11 @@ def run(args: argparse.Namespace) -> int:
     warnings += check_window(record, window, estimator, args.length)
 
     # --- work -------------------------------------------------------------------------------
-    spread = cost_s = info = None
+    spread = cost_s = info = interval = None
     if args.method == "network":
         result = est.estimate_window(estimator, window, args.length, args.n_depths)
+        interval, notes = est.mu_interval(model, window, args.length, result, bool(warnings))
+        warnings += notes
     else:
         fe = _run_filter(args, estimator, window)
         result, spread, cost_s, info = fe.estimate, fe.spread(), fe.cost_s, fe.info
@@ -183,6 +185,7 @@ def run(args: argparse.Namespace) -> int:
         mu_spread=spread,
         cost_s=cost_s,
         filter_info=info,
+        interval=interval,
     )
     if args.plot is not None:
         # Render in memory first: a plotting failure must not leave outputs without the plot.

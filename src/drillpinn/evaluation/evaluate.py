@@ -4,7 +4,9 @@ Writes into `reports/`:
     metrics.json       headline figures per split and estimator (μk, μs, field, what a driller
                        reads, n_wells): what `dvc metrics show/diff` prints
     metrics_full.json  every metric with its 95 % bootstrap interval over wells, the paired
-                       differences between estimators, the engineer's calibration
+                       differences between estimators, the engineer's calibration, the
+                       coverage of the dual PINN's μ intervals (the calibrate stage's
+                       calibration) on val, test and every suite
     regimes.md         errors by quartile of stuck fraction and of friction ratio (test wells)
     robustness.md      the out-of-distribution suites (data/suites/, `drillpinn.suites`): μ,
                        field and driller's errors per suite and estimator, the ratio to the
@@ -36,6 +38,14 @@ from drillpinn.config import Params
 from drillpinn.data.dataset import Dataset, read_dataset
 from drillpinn.data.split import read_split
 from drillpinn.evaluation import plots
+from drillpinn.evaluation.coverage import (
+    coverage_block,
+    coverage_markdown,
+    coverage_plot,
+)
+from drillpinn.evaluation.coverage import (
+    headline as coverage_headline,
+)
 from drillpinn.evaluation.predict import (
     Prediction,
     hybrid_prior,
@@ -58,6 +68,7 @@ from drillpinn.evaluation.uncertainty import (
     point,
 )
 from drillpinn.files import directory_hash
+from drillpinn.intervals import Calibration, sha256_of, sidecar
 from drillpinn.metrics import field_metrics, mu_metrics
 
 SPLITS = ("val", "test")
@@ -292,10 +303,14 @@ def evaluate_suites(
     engineer,
     boot: dict,
     references: dict | None = None,
-) -> tuple[dict[str, Any], dict[str, Any], dict[str, Any]]:
+    calibration: Calibration | None = None,
+    coverage: dict[str, Any] | None = None,
+) -> tuple[dict[str, Any], dict[str, Any], dict[str, Any], dict[str, Any]]:
     """Every estimator on every suite: (headline {suite: {estimator: SUITE_HEADLINE + n}},
     full {suite: {estimator: every metric, intervals, ratio_to_paper}}, the criterion's
-    verdict (`robustness.add_ratios`), the paired differences {suite: `comparisons`})."""
+    verdict (`robustness.add_ratios`), the paired differences {suite: `comparisons`}).
+    With a `calibration`, the dual PINN's μ-interval coverage of each suite goes into
+    `coverage` {suite: `coverage.coverage_block`}."""
     headline: dict[str, Any] = {}
     full: dict[str, Any] = {}
     paired: dict[str, Any] = {}
@@ -310,6 +325,11 @@ def evaluate_suites(
                 wells, est, errors[e], OWN_MU[e], boot, SUITE_HEADLINE
             )
         paired[name] = comparisons(errors, **boot)
+        if calibration is not None and coverage is not None:
+            dual_est = estimates["dual_pinn"]
+            coverage[name] = coverage_block(
+                calibration, dual_est.mu, dual_est.omega, wells.t, wells.mu_true
+            )
     verdict = add_ratios(full)
     return headline, full, verdict, paired
 
@@ -435,6 +455,7 @@ def evaluate(
         "test": Wells("test", test, list(range(test.n_wells))),
     }
     dual, cnn = (_load(models_dir / f"{name}.estimator") for name in ("dual_pinn", "cnn"))
+    calibration = _calibration(models_dir / "dual_pinn.estimator")
     if cfg.references and reference_dir is None:
         raise ValueError(f"evaluate.references {cfg.references} need a reference_dir")
     references = {n: _load(Path(reference_dir) / f"{n}.estimator") for n in cfg.references}
@@ -444,6 +465,7 @@ def evaluate(
     headline: dict[str, Any] = {}
     timings: dict[str, Any] = {"latency_ms": {}, "stage_wall_s": stage_times or {}}
     errors_by_split, estimates_by_split = {}, {}
+    coverage: dict[str, Any] = {}  # split or suite -> the dual PINN's μ-interval coverage
     for name, wells in splits.items():
         estimates = run_estimators(params, wells, dual, cnn, engineer, references)
         residual = _residual_fn(params, wells, norm)
@@ -462,6 +484,9 @@ def evaluate(
             **_driller_truth(wells),
         }
         timings["latency_ms"][name] = _latencies(estimates)
+        d = estimates["dual_pinn"]
+        coverage[name] = coverage_block(calibration, d.mu, d.omega, wells.t, wells.mu_true)
+        headline[name]["dual_pinn"] |= coverage_headline(coverage[name])
         errors_by_split[name], estimates_by_split[name] = errors, estimates
     full[SUBSET], headline[SUBSET], full["paired"][SUBSET], cost = evaluate_subset(
         params, splits["test"], estimates_by_split["test"], norm, boot, progress
@@ -476,7 +501,9 @@ def evaluate(
             full["suites"],
             full["suites_criterion"],
             full["suites_paired"],
-        ) = evaluate_suites(params, suites, dual, cnn, engineer, boot, references)
+        ) = evaluate_suites(
+            params, suites, dual, cnn, engineer, boot, references, calibration, coverage
+        )
         robustness_md = robustness_markdown(
             full["suites"], full["suites_criterion"], full["suites_paired"]
         )
@@ -486,6 +513,9 @@ def evaluate(
     figures.mkdir(parents=True, exist_ok=True)
     plots.save(regime_plot(regimes), figures / "regimes.png")
     plots.save(plots.estimator_intervals(_interval_view(full)), figures / "intervals.png")
+    full["coverage"] = coverage
+    full["coverage_calibration"] = calibration.to_json()
+    plots.save(coverage_plot(coverage), figures / "coverage.png")
     if robustness_md is not None:
         plots.save(robustness_plot(full["suites"]), figures / "robustness.png")
         files.write_text(reports_dir / "robustness.md", robustness_md)
@@ -511,8 +541,26 @@ def evaluate(
         **{f"suite {n} (sha256)": directory_hash(p) for n, p in (suites or {}).items()},
         "params.yaml (sha256)": _params_hash(params),
     }
-    write_report(reports_dir / "report.md", full, hashes, state_figures, regime_markdown(regimes))
+    write_report(
+        reports_dir / "report.md",
+        full,
+        hashes,
+        state_figures,
+        regime_markdown(regimes) + "\n" + "\n".join(coverage_markdown(coverage, calibration)),
+    )
     return headline
+
+
+def _calibration(model_file: Path) -> Calibration:
+    """The dual PINN's μ-interval calibration (the calibrate stage's sidecar file)."""
+    from drillpinn.errors import InputError
+
+    path = sidecar(model_file)
+    if not path.is_file():
+        raise InputError(
+            f"the interval calibration {str(path)!r} does not exist; run `dvc repro calibrate`"
+        )
+    return Calibration.load(path, sha256_of(model_file))
 
 
 def _interval_view(full: dict[str, Any]) -> dict[str, Any]:

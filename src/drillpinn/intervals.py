@@ -1,0 +1,331 @@
+"""Calibrated intervals for the estimated friction: split conformal, one calibration per regime.
+
+The network gives a point estimate μ̂; how far to trust it depends on the window. The largest
+effect the project has measured is whether the bit sticks: on windows where it never sticks,
+μs only shows through the start of a slip that never comes, and its error is three times that
+of a sticking window (reports/regimes.md). So the calibration splits windows into two regimes
+by what the estimator itself says, the stuck fraction of its own bit speed (`sticks`: at least
+`STUCK_THRESHOLD` of the times after start-up with |ω̂_bit| < `OMEGA_C`), and in each regime holds
+the empirical quantiles of the log ratio r = log(μ / μ̂) over the validation wells (their true μ
+is known). The interval at level 1 − α is
+
+    [μ̂ · exp(r_(k_lo)), μ̂ · exp(r_(k_hi))],   k_lo = ⌊(n + 1) α/2⌋,  k_hi = ⌈(n + 1)(1 − α/2)⌉
+
+(r_(k) the k-th smallest of the regime's n residuals): equal-tailed split conformal prediction
+(Vovk, Gammerman & Shafer 2005; Lei et al. 2018, "Distribution-free predictive inference for
+regression"), which covers a new window of the same distribution with probability ≥ 1 − α per
+regime ("Mondrian" conformal), whatever the network, and is not guaranteed on windows unlike
+the validation ones — the evaluate stage measures coverage on the test wells and on every
+out-of-distribution suite. A log ratio because the errors are relative (μ spans 0.1–0.8) and
+the interval stays positive. A regime with fewer than `MIN_WELLS` validation wells (too few
+for the 95 % level's tails) uses the pooled residuals; with fewer than that in all, a level
+whose tail rank does not exist is unbounded on that side (null in the file; e.g. the shrunk
+test pipeline's two validation wells): conformal prediction claims nothing it cannot.
+
+The calibration is a small JSON file next to the estimator (`<name>.intervals.json`, written by
+the `calibrate` stage), which records the estimator's SHA-256: a calibration is refused for any
+other estimator.
+
+numpy only, pure functions and a JSON reader; no torch.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import math
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from drillpinn.errors import InputError
+
+FORMAT = "drillpinn-intervals"
+VERSION = 1
+SUFFIX = ".intervals.json"  # models/dual_pinn.estimator -> models/dual_pinn.intervals.json
+LEVEL = 0.9  # the level `drillpinn estimate` reports
+LEVELS = (0.5, 0.8, 0.9, 0.95)  # the levels calibrated (the calibration plot's points)
+OMEGA_C = 1.5  # [rad/s] the reference string's stick threshold, applied to the estimated bit
+STUCK_THRESHOLD = 0.02  # estimated stuck fraction from which a window counts as sticking
+REGIMES = ("sticks", "turns")
+COEFFICIENTS = ("mu_k", "mu_s")
+MU_FLOOR = 1e-3  # a point estimate below it is floored before the log ratio
+# the fewest residuals whose equal-tailed quantiles exist at every level: k_lo ≥ 1 at α = 0.05
+MIN_WELLS = math.ceil(2 / (1 - max(LEVELS))) - 1
+
+
+def regime(stuck_fraction: np.ndarray) -> np.ndarray:
+    """(well,) regime names from the estimated stuck fraction (well,) in [0, 1]."""
+    sticks = np.asarray(stuck_fraction, dtype=float) >= STUCK_THRESHOLD
+    return np.where(sticks, REGIMES[0], REGIMES[1])
+
+
+def _ranks(n: int, level: float) -> tuple[int, int]:
+    """1-based ranks (k_lo, k_hi) of the equal-tailed conformal interval of n residuals; a rank
+    outside 1 … n means that bound is unbounded (too few residuals for the level)."""
+    alpha = 1.0 - level
+    k_lo = math.floor((n + 1) * alpha / 2 + 1e-9)
+    k_hi = math.ceil((n + 1) * (1 - alpha / 2) - 1e-9)
+    return k_lo, k_hi
+
+
+def log_ratio(mu_hat: np.ndarray, mu_true: np.ndarray) -> np.ndarray:
+    """r = log(μ / μ̂), (well, 2); μ̂ floored at MU_FLOOR."""
+    return np.log(np.asarray(mu_true, float) / np.maximum(np.asarray(mu_hat, float), MU_FLOOR))
+
+
+@dataclass(frozen=True)
+class Calibration:
+    """Per regime and level, the (low, high) log ratios of (μk, μs); see the module docstring.
+
+    Attributes:
+        bounds: {regime: {level as str: [[lo_k, hi_k], [lo_s, hi_s]]}}.
+        n_wells: {regime: validation wells in it}; pooled: regimes that use the pooled bounds.
+        estimator_sha256: the estimator file calibrated; source: where the residuals came from.
+    """
+
+    bounds: dict[str, dict[str, list[list[float]]]]
+    n_wells: dict[str, int]
+    pooled: tuple[str, ...]
+    estimator_sha256: str
+    source: str
+
+    # -----------------------------------------------------------------------------------------
+    # fit and apply
+
+    @classmethod
+    def fit(
+        cls,
+        mu_hat: np.ndarray,
+        mu_true: np.ndarray,
+        regimes: np.ndarray,
+        estimator_sha256: str,
+        source: str,
+    ) -> Calibration:
+        """Calibrate on wells with known μ: mu_hat, mu_true (well, 2), regimes (well,)."""
+        r = log_ratio(mu_hat, mu_true)
+        regimes = np.asarray(regimes)
+        if r.ndim != 2 or r.shape[1] != 2 or regimes.shape != r.shape[:1]:
+            raise ValueError(
+                f"need (well, 2) μ and (well,) regimes, got {r.shape}, {regimes.shape}"
+            )
+        if not np.isfinite(r).all():
+            raise ValueError("the calibration wells hold a non-finite μ")
+        if len(r) == 0:
+            raise ValueError("calibration needs wells with known μ, got none")
+        pooled_bounds = _bounds(r)
+        bounds, n_wells, pooled = {}, {}, []
+        for name in REGIMES:
+            mine = r[regimes == name]
+            n_wells[name] = len(mine)
+            if len(mine) >= MIN_WELLS:
+                bounds[name] = _bounds(mine)
+            else:
+                bounds[name] = pooled_bounds
+                pooled.append(name)
+        return cls(bounds, n_wells, tuple(pooled), estimator_sha256, source)
+
+    def interval(self, mu_hat: np.ndarray, regimes: np.ndarray, level: float = LEVEL) -> np.ndarray:
+        """(well, 2, 2) [[μk_lo, μk_hi], [μs_lo, μs_hi]] of the point estimates mu_hat (well, 2)."""
+        key = _level_key(level)
+        mu_hat = np.maximum(np.asarray(mu_hat, dtype=float), MU_FLOOR)
+        out = np.empty((*mu_hat.shape, 2))
+        for i, name in enumerate(np.asarray(regimes)):
+            if name not in self.bounds:
+                raise ValueError(f"unknown regime {name!r}; allowed: {', '.join(REGIMES)}")
+            b = np.asarray(self.bounds[name][key])  # (2 coefficients, 2 bounds)
+            out[i] = mu_hat[i][:, None] * np.exp(b)
+        return out
+
+    # -----------------------------------------------------------------------------------------
+    # files
+
+    def to_json(self) -> dict[str, Any]:
+        return {
+            "format": FORMAT,
+            "version": VERSION,
+            "method": "split conformal, equal-tailed, per regime, on log(mu / mu_hat)",
+            "levels": list(LEVELS),
+            "regime_rule": {
+                "omega_c_rad_per_s": OMEGA_C,
+                "stuck_threshold": STUCK_THRESHOLD,
+                "sticks": f"estimated stuck fraction >= {STUCK_THRESHOLD:g}",
+            },
+            "bounds": _jsonable(self.bounds),
+            "n_wells": self.n_wells,
+            "pooled": list(self.pooled),
+            "estimator_sha256": self.estimator_sha256,
+            "source": self.source,
+        }
+
+    @classmethod
+    def load(cls, path: str | Path, estimator_sha256: str | None = None) -> Calibration:
+        """Read a calibration file; with `estimator_sha256`, refuse one made for another model.
+
+        Raises:
+            InputError: unreadable, not a calibration of this format version, or another
+                estimator's (one line naming the file).
+        """
+        path = Path(path)
+        try:
+            doc = json.loads(path.read_text())
+        except (OSError, UnicodeDecodeError, json.JSONDecodeError) as err:
+            raise InputError(f"cannot read the interval calibration {path}: {err}") from err
+        if not isinstance(doc, dict) or doc.get("format") != FORMAT:
+            raise InputError(f"{path} is not a drillpinn interval calibration")
+        if doc.get("version") != VERSION:
+            raise InputError(
+                f"{path} is an interval calibration of version {doc.get('version')!r}; this "
+                f"drillpinn reads version {VERSION}"
+            )
+        try:
+            bounds = {
+                name: {
+                    _level_key(lv): _checked(doc["bounds"][name][_level_key(lv)]) for lv in LEVELS
+                }
+                for name in REGIMES
+            }
+            cal = cls(
+                bounds,
+                {name: int(doc["n_wells"][name]) for name in REGIMES},
+                tuple(str(p) for p in doc.get("pooled", [])),
+                str(doc["estimator_sha256"]),
+                str(doc.get("source", "")),
+            )
+        except (KeyError, TypeError, ValueError) as err:
+            raise InputError(f"{path} is a malformed interval calibration ({err!r})") from err
+        if estimator_sha256 is not None and cal.estimator_sha256 != estimator_sha256:
+            raise InputError(
+                f"{path} calibrates another estimator (sha256 {cal.estimator_sha256[:12]}…, "
+                f"this one is {estimator_sha256[:12]}…); rerun `dvc repro calibrate`"
+            )
+        return cal
+
+
+def _level_key(level: float) -> str:
+    key = f"{float(level):g}"
+    if key not in {f"{lv:g}" for lv in LEVELS}:
+        raise ValueError(
+            f"level {level:g} is not calibrated; allowed: {', '.join(map(str, LEVELS))}"
+        )
+    return key
+
+
+def _bounds(r: np.ndarray) -> dict[str, list[list[float]]]:
+    """{level: [[lo, hi] per coefficient]} of the residuals r (n, 2); ∓inf where n is too small
+    for that level's tail."""
+    srt = np.sort(r, axis=0)
+    n = len(r)
+    out = {}
+    for level in LEVELS:
+        k_lo, k_hi = _ranks(n, level)
+        out[_level_key(level)] = [
+            [
+                float(srt[k_lo - 1, c]) if k_lo >= 1 else -math.inf,
+                float(srt[k_hi - 1, c]) if k_hi <= n else math.inf,
+            ]
+            for c in range(2)
+        ]
+    return out
+
+
+def _checked(value: Any) -> list[list[float]]:
+    """Bounds as read from JSON (null: unbounded) -> two ordered pairs of floats."""
+    try:
+        b = np.array(
+            [
+                [-math.inf if v[0] is None else v[0], math.inf if v[1] is None else v[1]]
+                for v in value
+            ],
+            dtype=float,
+        )
+    except (TypeError, IndexError) as err:
+        raise ValueError(f"bounds {value!r} are not two pairs") from err
+    if b.shape != (2, 2) or np.isnan(b).any() or (b[:, 0] > b[:, 1]).any():
+        raise ValueError(f"bounds {value!r} are not two ordered pairs")
+    return b.tolist()
+
+
+def _jsonable(bounds: dict[str, dict[str, list[list[float]]]]) -> dict[str, Any]:
+    """Infinite bounds as null (JSON has no infinity)."""
+    return {
+        name: {
+            k: [[v if math.isfinite(v) else None for v in pair] for pair in b]
+            for k, b in lv.items()
+        }
+        for name, lv in bounds.items()
+    }
+
+
+def sidecar(estimator_path: str | Path) -> Path:
+    """The calibration file that belongs to an estimator file (same folder, same stem)."""
+    p = Path(estimator_path)
+    return (
+        p.with_name(p.stem + SUFFIX) if p.suffix == ".estimator" else p.with_name(p.name + SUFFIX)
+    )
+
+
+def sha256_of(path: str | Path) -> str:
+    return hashlib.sha256(Path(path).read_bytes()).hexdigest()
+
+
+# ---------------------------------------------------------------------------------------------
+# coverage
+
+
+@dataclass(frozen=True)
+class Coverage:
+    """Fraction of wells whose true value lies in its interval, with its Wilson score interval."""
+
+    level: float
+    covered: float
+    low: float
+    high: float
+    n: int
+    mean_width_rel: float  # mean (hi − lo) / μ_true
+
+    def as_dict(self) -> dict[str, float]:
+        """Plain numbers for JSON; an unbounded interval's width is None."""
+        width = self.mean_width_rel if math.isfinite(self.mean_width_rel) else None
+        return {
+            "level": self.level,
+            "covered": self.covered,
+            "low": self.low,
+            "high": self.high,
+            "n": self.n,
+            "mean_width_rel": width,
+        }
+
+    @property
+    def consistent(self) -> bool:
+        """Whether the binomial 95 % interval of the coverage contains the nominal level."""
+        return self.low <= self.level <= self.high
+
+
+def wilson(k: int, n: int, z: float = 1.959963984540054) -> tuple[float, float]:
+    """Wilson score interval (95 % by default) of a binomial proportion k/n (Wilson 1927)."""
+    if n <= 0:
+        return float("nan"), float("nan")
+    p = k / n
+    denom = 1 + z * z / n
+    centre = (p + z * z / (2 * n)) / denom
+    half = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / denom
+    return max(0.0, centre - half), min(1.0, centre + half)
+
+
+def coverage(intervals: np.ndarray, mu_true: np.ndarray, level: float) -> dict[str, Coverage]:
+    """{coefficient: Coverage} of intervals (well, 2, 2) against mu_true (well, 2)."""
+    mu_true = np.asarray(mu_true, dtype=float)
+    inside = (intervals[..., 0] <= mu_true) & (mu_true <= intervals[..., 1])  # (well, 2)
+    width = (intervals[..., 1] - intervals[..., 0]) / mu_true
+    out = {}
+    n = len(mu_true)
+    for c, name in enumerate(COEFFICIENTS):
+        k = int(inside[:, c].sum())
+        lo, hi = wilson(k, n)
+        out[name] = Coverage(
+            level, k / n if n else float("nan"), lo, hi, n, float(width[:, c].mean())
+        )
+    return out

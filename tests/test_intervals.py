@@ -1,0 +1,135 @@
+"""Split-conformal μ intervals (drillpinn.intervals): coverage on exchangeable data, the
+finite-sample ranks, the regime rule, the file and its refusals, the Wilson interval."""
+
+from __future__ import annotations
+
+import json
+import math
+
+import numpy as np
+import pytest
+
+from drillpinn import intervals as iv
+from drillpinn.errors import InputError
+
+SHA = "ab" * 32
+
+
+def _draw(rng, n: int, scale_turns: float = 0.2, scale_sticks: float = 0.05):
+    """n wells alternating between the regimes, log-normal errors of the regime's scale on μs
+    (a quarter of it on μk) and a bias of +2 % on μs."""
+    regimes = np.array(["turns", "sticks"] * (n // 2))
+    scale = np.where(regimes == "turns", scale_turns, scale_sticks)
+    mu_true = rng.uniform(0.1, 0.8, (n, 2))
+    log_err = rng.normal(size=(n, 2)) * np.stack([scale / 4, scale], axis=1) + [0.0, 0.02]
+    return mu_true * np.exp(log_err), mu_true, regimes
+
+
+@pytest.mark.parametrize("level", iv.LEVELS)
+def test_coverage_is_the_level_on_new_wells_of_the_same_kind(level):
+    """The conformal guarantee: averaged over calibration sets, per regime and coefficient,
+    1 − α ≤ P(covered) ≤ 1 − α + 2/(n + 1) (n = 250 wells per regime). 100 calibration sets,
+    each scored on 4000 new wells: the mean rate lies in that band to within 0.012 (about 4
+    Monte Carlo standard errors); a single set's rate scatters by ≈ sqrt(p(1 − p)/n)."""
+    rng = np.random.default_rng(1)
+    rates = []
+    for _ in range(100):
+        cal = iv.Calibration.fit(*_draw(rng, 500), SHA, "synthetic")
+        mu_hat, mu_true, regimes = _draw(rng, 4000)
+        bounds = cal.interval(mu_hat, regimes, level)
+        assert np.all(bounds[..., 0] < bounds[..., 1])
+        inside = (bounds[..., 0] <= mu_true) & (mu_true <= bounds[..., 1])  # (well, 2)
+        rates.append([inside[regimes == name].mean(axis=0) for name in iv.REGIMES])
+    mean = np.mean(rates, axis=0)  # (regime, coefficient)
+    assert np.all(mean > level - 0.012), mean
+    assert np.all(mean < level + 2 / 251 + 0.012), mean
+
+
+def test_the_regimes_get_their_own_widths():
+    rng = np.random.default_rng(2)
+    cal = iv.Calibration.fit(*_draw(rng, 400), SHA, "synthetic")
+    width = {n: np.diff(cal.bounds[n]["0.9"], axis=1)[:, 0] for n in iv.REGIMES}
+    # μs: the true log-errors' 90 % widths are 2 · 1.645 · 0.2 = 0.66 and 0.16
+    assert width["turns"][1] == pytest.approx(0.66, rel=0.2)
+    assert width["sticks"][1] == pytest.approx(0.16, rel=0.2)
+    assert width["turns"][0] == pytest.approx(0.66 / 4, rel=0.2)
+    # the bias moves the μs interval: centred on log(μ/μ̂) = −0.02
+    centre = np.mean(cal.bounds["sticks"]["0.9"][1])
+    assert centre == pytest.approx(-0.02, abs=0.012)
+
+
+def test_the_ranks_are_the_finite_sample_ones():
+    r = np.arange(1.0, 20.0)[:, None].repeat(2, axis=1) / 100  # n = 19 residuals 0.01 … 0.19
+    cal = iv.Calibration.fit(np.ones((19, 2)), np.exp(r), np.array(["turns"] * 19), SHA, "s")
+    # 90 %: k_lo = ⌊20 · 0.05⌋ = 1, k_hi = ⌈20 · 0.95⌉ = 19: the extremes
+    assert cal.bounds["turns"]["0.9"][1] == pytest.approx([0.01, 0.19])
+    # 50 %: k_lo = ⌊20 · 0.25⌋ = 5, k_hi = ⌈20 · 0.75⌉ = 15
+    assert cal.bounds["turns"]["0.5"][0] == pytest.approx([0.05, 0.15])
+    # 95 % needs k_lo = ⌊20 · 0.025⌋ = 0: unbounded both sides
+    assert cal.bounds["turns"]["0.95"][0] == [-math.inf, math.inf]
+
+
+def test_too_few_wells_in_a_regime_use_the_pooled_residuals_and_unbounded_is_null():
+    rng = np.random.default_rng(3)
+    mu_hat, mu_true, _ = _draw(rng, 60)
+    regimes = np.array(["turns"] * 50 + ["sticks"] * 10)
+    cal = iv.Calibration.fit(mu_hat, mu_true, regimes, SHA, "s")
+    assert cal.pooled == ("sticks",) and cal.n_wells == {"sticks": 10, "turns": 50}
+    pooled = iv.Calibration.fit(mu_hat, mu_true, np.array(["turns"] * 60), SHA, "s")
+    assert cal.bounds["sticks"] == pooled.bounds["turns"]
+    tiny = iv.Calibration.fit(mu_hat[:2], mu_true[:2], regimes[:2], SHA, "s")
+    doc = json.loads(json.dumps(tiny.to_json(), allow_nan=False))  # strict JSON: no Infinity
+    assert doc["bounds"]["turns"]["0.9"] == [[None, None], [None, None]]
+    bounds = tiny.interval(mu_hat[:1], np.array(["turns"]), 0.9)
+    assert bounds[0, :, 0].tolist() == [0.0, 0.0] and np.isinf(bounds[0, :, 1]).all()
+
+
+def test_the_file_round_trips_and_refuses_what_it_is_not(tmp_path):
+    rng = np.random.default_rng(4)
+    cal = iv.Calibration.fit(*_draw(rng, 100), SHA, "synthetic")
+    path = tmp_path / "dual_pinn.intervals.json"
+    path.write_text(json.dumps(cal.to_json()))
+    assert iv.Calibration.load(path, SHA) == cal
+    with pytest.raises(InputError, match="calibrates another estimator"):
+        iv.Calibration.load(path, "cd" * 32)
+    cases = {
+        "not json": ("{", "cannot read"),
+        "other format": (json.dumps({"format": "x"}), "is not a drillpinn interval calibration"),
+        "other version": (json.dumps({**cal.to_json(), "version": 99}), "version 99"),
+    }
+    bad = cal.to_json()
+    bad["bounds"]["turns"]["0.9"] = [[0.1, -0.1], [0.0, 0.1]]
+    cases["unordered bounds"] = (json.dumps(bad), "malformed")
+    for name, (text, expected) in cases.items():
+        path.write_text(text)
+        with pytest.raises(InputError, match=expected) as err:
+            iv.Calibration.load(path)
+        assert "\n" not in str(err.value) and str(path) in str(err.value), name
+
+
+def test_unknown_level_or_regime_is_refused():
+    rng = np.random.default_rng(5)
+    cal = iv.Calibration.fit(*_draw(rng, 100), SHA, "synthetic")
+    with pytest.raises(ValueError, match="not calibrated"):
+        cal.interval(np.ones((1, 2)), np.array(["turns"]), 0.99)
+    with pytest.raises(ValueError, match="unknown regime"):
+        cal.interval(np.ones((1, 2)), np.array(["slides"]), 0.9)
+
+
+def test_regime_rule_and_sidecar_name(tmp_path):
+    got = iv.regime(np.array([0.0, 0.019, 0.02, 0.5]))
+    assert got.tolist() == ["turns", "turns", "sticks", "sticks"]
+    assert iv.sidecar(tmp_path / "dual_pinn.estimator") == tmp_path / "dual_pinn.intervals.json"
+
+
+def test_wilson_interval_matches_the_formula_and_coverage_counts():
+    lo, hi = iv.wilson(90, 100)
+    assert (lo, hi) == pytest.approx((0.8256, 0.9448), abs=1e-4)  # Wilson (1927), z = 1.96
+    assert iv.wilson(0, 10)[0] == 0.0 and iv.wilson(10, 10)[1] == pytest.approx(1.0)
+    mu_true = np.array([[0.3, 0.5], [0.3, 0.5], [0.3, 0.5], [0.3, 0.5]])
+    bounds = np.array([[[0.2, 0.4], [0.4, 0.6]]] * 3 + [[[0.31, 0.4], [0.4, 0.6]]])
+    cov = iv.coverage(bounds, mu_true, 0.9)
+    assert cov["mu_k"].covered == 0.75 and cov["mu_s"].covered == 1.0 and cov["mu_k"].n == 4
+    assert cov["mu_s"].mean_width_rel == pytest.approx(0.4)
+    assert cov["mu_s"].consistent  # 4 of 4 in a Wilson interval that holds 0.9
+    assert not iv.coverage(bounds[3:], mu_true[3:], 0.9)["mu_k"].consistent  # 0 of 1
