@@ -205,10 +205,14 @@ def test_absurd_values_are_warned_before_any_work_and_simulated(tmp_path, capsys
         f"drillpinn: warning: {name}"
         for name in ("--length 20000", "--mu-s 1e+06", "--mu-k 100000", "--rpm 1e+06")
     ]
-    # the torque scale they give: μs × the string's friction torque per unit μ (~1e5 N m)
-    assert len(lines) == 5 and "give a break-away torque of" in lines[4], lines
-    torque = float(lines[4].split("torque of ")[1].split(" N m")[0])
+    # each with the torque scale it gives: μs × the string's friction torque per unit μ
+    # (~1e5 N m) for L and μs, μk × the same for μk, and for the RPM that it sets none
+    assert len(lines) == 4, lines
+    torque = float(lines[1].split("break-away torque on --length 20000: ")[1].split(" N m")[0])
     assert 1e10 < torque < 1e12
+    assert f"break-away torque with --mu-s 1e+06: {torque:.3g} N m" in lines[0]
+    assert "steady rotation torque on --length 20000: " in lines[2]
+    assert "the speed sets no friction torque" in lines[3]
     assert "plausible range 300 … 15000 of a well's measured depth [m]" in lines[0]
     assert "plausible range 5 … 300 of a top-drive speed [RPM]" in lines[3]
     assert all(line.endswith("; simulating it anyway") for line in lines)

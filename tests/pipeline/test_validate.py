@@ -51,11 +51,13 @@ def test_absurd_simulate_values_are_warned_and_still_valid(
     assert main([]) == 0
     assert (tmp_path / STAMP).read_text() == STAMP_TEXT
     lines = capsys.readouterr().err.splitlines()
-    # mu_s_max, the largest mu_k it gives, rpm, the field scenario's top set point, and the
-    # break-away torque of the largest μs on the longest string
-    assert len(lines) == 5, lines
-    assert "simulate.mu_s_max and simulate.length_max give a break-away torque of" in lines[4]
+    # mu_s_max, the largest mu_k it gives, rpm and the field scenario's top set point, each
+    # with the torque scale it gives
+    assert len(lines) == 4, lines
     assert all(line.startswith("validate: warning: ") for line in lines)
     assert "simulate.mu_s_max 1e+06 is outside the plausible range 0.05 … 1" in lines[0]
+    assert "; break-away torques of the drawn wells: " in lines[0]
+    assert "; steady rotation torques of the drawn wells: " in lines[1]
     assert "simulate.rpm 1e+06 is outside the plausible range 5 … 300" in lines[2]
     assert "simulate.field.rpm[1] 60000 is outside the plausible range 5 … 300" in lines[3]
+    assert all("the speed sets no friction torque" in line for line in lines[2:])
