@@ -1,11 +1,15 @@
 stages:
   validate:
     # every params section is checked here first: a refused value stops dvc repro before
-    # any stage removes its outputs (every stage below depends on the stamp)
+    # any stage removes its outputs (every stage below depends on the stamp); so are the
+    # survey and the MLflow store, which can break while params.yaml stays the same: it runs
+    # on every dvc repro, and its byte-identical stamp reruns nothing below it
     cmd: python stages/validate.py
+    always_changed: true
     deps:
       - stages/validate.py
       - src/drillpinn/__init__.py
+      - src/drillpinn/argtypes.py
       - src/drillpinn/config.py
       - src/drillpinn/errors.py
       - src/drillpinn/files.py
@@ -17,6 +21,8 @@ stages:
       - src/drillpinn/sim/params.py
       - src/drillpinn/sim/well.py
       - src/drillpinn/sim_plausibility.py
+      - src/drillpinn/tracking.py
+      - src/drillpinn/tracking_check.py
     params:
       - simulate
       - test

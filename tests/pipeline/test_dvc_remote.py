@@ -71,4 +71,7 @@ def test_push_to_a_local_remote_and_pull_into_a_fresh_clone(
     assert not (clone / ".dvc" / "cache").exists()  # the clone can only get them from the remote
     dvc(clone, env, "pull", *STAGES)
     assert _hashes(clone, outputs) == before
-    assert "up to date" in dvc(clone, env, "status", *STAGES)
+    assert "up to date" in dvc(clone, env, "status", *STAGES[1:])
+    # validate checks the tracking store on every repro (always_changed in dvc.yaml), so
+    # `dvc status` always lists it; its stamp is pulled like every other output
+    assert dvc(clone, env, "status", "validate").split() == ["validate:", "always", "changed"]

@@ -7,20 +7,90 @@ stage's stamp, and this stage depends on every params section: a refused value s
 constant, so a valid change reruns only the stages that declare the changed key. A `simulate`
 value outside the plausible range of a real well (drillpinn.sim_plausibility) is a warning,
 not a refusal.
+
+Besides the typed params (drillpinn.config), two things a later stage would refuse only after
+DVC removed its outputs are checked here: the survey `simulate.well` (it must be readable, and
+reach `simulate.length_max`, on a grid of `simulate.n_cells` cells), and the MLflow tracking
+store every stage writes to (drillpinn.tracking_check: a dead server or a read-only or locked
+store). The store can die while params.yaml stays the same, so dvc.yaml marks this stage
+`always_changed`: it runs on every `dvc repro`, and its constant stamp keeps the stages below
+it up to date.
 """
 
 from __future__ import annotations
 
+import os
 import sys
 from pathlib import Path
 
-from drillpinn.config import ConfigError, load_params
+from drillpinn import tracking
+from drillpinn.argtypes import exit_status
+from drillpinn.config import ConfigError, SimulateConfig, load_params
+from drillpinn.errors import InputError
 from drillpinn.files import write_text
 from drillpinn.paths import PARAMS_FILE
+from drillpinn.sim.grid import build_grid
+from drillpinn.sim.well import resolve_well
 from drillpinn.sim_plausibility import check_section
+from drillpinn.tracking_check import check_tracking_uri
 
 STAMP = Path("data/params_ok.json")
 STAMP_TEXT = '{"params.yaml": "valid"}\n'
+
+
+def check_survey(cfg: SimulateConfig, work: Path) -> None:
+    """Refuse a `simulate.well` that cannot be read (a survey CSV is relative to `work`), a
+    `simulate.length_max` beyond its last station, and a length range whose ends leave a
+    section fewer than two of `simulate.n_cells` cells: the simulate stages refuse each of
+    them only after DVC removed their outputs.
+
+    Raises:
+        ConfigError: one line naming the key, its value and what is allowed.
+    """
+    where = str(work / cfg.well) if cfg.well.lower().endswith(".csv") else cfg.well
+    try:
+        well = resolve_well(where)
+    except InputError as err:
+        raise ConfigError(f"simulate.well = {cfg.well!r}: {err}") from None
+    if cfg.length_max > well.max_depth:
+        raise ConfigError(
+            f"simulate.length_max = {cfg.length_max:g} is beyond the survey {well.name!r}, which "
+            f"covers 0–{well.max_depth:g} m; allowed: up to {well.max_depth:g} m"
+        )
+    params = cfg.string_params()
+    # the pipe's share of the cells grows with L, the BHA's shrinks: the two ends bound both
+    for key in ("length_min", "length_max"):
+        try:
+            build_grid(params, getattr(cfg, key), well)
+        except InputError as err:
+            raise ConfigError(
+                f"simulate.n_cells = {cfg.n_cells} with simulate.{key} = {getattr(cfg, key):g}: "
+                f"{err}"
+            ) from None
+
+
+def check_store(work: Path, override: str | None) -> None:
+    """Refuse the MLflow store the stages would write to (`override`, the stages'
+    MLFLOW_TRACKING_URI, or the project's mlflow.db) when it does not answer or cannot be
+    written, resolved as drillpinn.pipeline.stage resolves it.
+
+    Raises:
+        InputError: one line naming the URI.
+    """
+    check_tracking_uri(tracking.tracking_uri(tracking.project_root(work), override))
+
+
+def validate(work: Path, tracking_override: str | None) -> int:
+    """Check params.yaml at `work`, its survey and the tracking store; warn about implausible
+    `simulate` values; write the stamp. Raises InputError (ConfigError included) on refusal."""
+    params = load_params(work / PARAMS_FILE)
+    check_survey(params.simulate, work)
+    check_store(work, tracking_override)
+    for message in check_section(params.simulate.model_dump()):
+        print(f"validate: warning: {message}", file=sys.stderr)
+    (work / STAMP).parent.mkdir(parents=True, exist_ok=True)
+    write_text(work / STAMP, STAMP_TEXT)
+    return 0
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -28,13 +98,5 @@ def main(argv: list[str] | None = None) -> int:
         print(f"stages/validate.py: error: takes no arguments, got {argv}", file=sys.stderr)
         return 2
     work = Path.cwd()
-    try:
-        params = load_params(work / PARAMS_FILE)
-    except ConfigError as err:
-        print(f"validate: error: {err}", file=sys.stderr)
-        return 2
-    for message in check_section(params.simulate.model_dump()):
-        print(f"validate: warning: {message}", file=sys.stderr)
-    (work / STAMP).parent.mkdir(parents=True, exist_ok=True)
-    write_text(work / STAMP, STAMP_TEXT)
-    return 0
+    override = os.environ.get("MLFLOW_TRACKING_URI")
+    return exit_status("validate", lambda: validate(work, override))
