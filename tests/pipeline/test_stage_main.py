@@ -105,3 +105,53 @@ def test_a_store_locked_during_the_stage_ends_it_in_one_line(
     assert len(err.splitlines()) == 1
     with pytest.raises(ValueError, match="bug"):  # other errors are still bugs
         stage_main("split", lambda *a: (_ for _ in ()).throw(ValueError("bug")), [])
+
+
+def _broken_params(mapping: dict, problem: str) -> tuple[str, str]:
+    """The shrunk params.yaml as text with a YAML syntax error or a key given twice, and the
+    start of the message that names it."""
+    import yaml
+
+    text = yaml.safe_dump(mapping, sort_keys=False)
+    line = "  n_wells: 8\n"  # simulate.n_wells, the first n_wells of the file
+    number = text[: text.index(line)].count("\n") + 1
+    if problem == "syntax":  # an unclosed list: PyYAML reports it where the flow breaks
+        return text.replace(line, "  n_wells: [8\n", 1), "not valid YAML (line "
+    twice = f"not valid YAML (line {number + 1}, column 3): duplicate key 'n_wells'"
+    return text.replace(line, line + "  n_wells: 10\n", 1), twice
+
+
+@pytest.mark.parametrize("problem", ["syntax", "duplicate"])
+@pytest.mark.parametrize("entry", ["stages/validate.py", "stages/split.py", "drillpinn split"])
+def test_broken_params_yaml_is_one_line_through_every_entry_point(
+    tmp_path, monkeypatch, capsys, shrunk_mapping, repo_root, entry, problem
+):
+    """A YAML syntax error or a duplicated key (PyYAML would keep the later value) stops the
+    stage scripts and the CLI with exit 2 and one stderr line naming the file and the place,
+    before any work (#19): no traceback, no data/, no mlflow.db."""
+    import os
+    import subprocess
+    import sys
+
+    from drillpinn import cli
+
+    text, expected = _broken_params(shrunk_mapping, problem)
+    (tmp_path / "params.yaml").write_text(text)
+    monkeypatch.chdir(tmp_path)
+    monkeypatch.setenv("MLFLOW_TRACKING_URI", f"sqlite:///{tmp_path / 'mlflow.db'}")
+    if entry == "drillpinn split":
+        rc, err, prog = cli.main(["split"]), capsys.readouterr().err, "drillpinn"
+    else:
+        done = subprocess.run(
+            [sys.executable, str(repo_root / entry)],
+            capture_output=True,
+            text=True,
+            env=dict(os.environ),
+        )
+        rc, err, prog = done.returncode, done.stderr, entry.split("/")[1].removesuffix(".py")
+    assert rc == 2
+    assert len(err.splitlines()) == 1 and "Traceback" not in err, err
+    assert err.startswith(f"{prog}: error: {tmp_path / 'params.yaml'}: {expected}"), err
+    if problem == "syntax":
+        assert "expected ',' or ']'" in err
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["params.yaml"]
