@@ -9,6 +9,7 @@ import os
 import socket
 import threading
 import time
+from pathlib import Path
 
 import pytest
 
@@ -87,6 +88,57 @@ def test_read_only_sqlite_store_is_refused(tmp_path):
     db.chmod(0o400)
     with pytest.raises(InputError, match="is read-only"):
         check_tracking_uri(f"sqlite:///{db}")
+
+
+def _deny_access(monkeypatch, denied) -> None:
+    """os.access, as tracking_check asks it, answers False for `denied`: a read-only file
+    without relying on file modes, which root ignores."""
+    real_access = os.access
+    monkeypatch.setattr(
+        tracking_check.os,
+        "access",
+        lambda p, mode, *a, **k: Path(p) != denied and real_access(p, mode, *a, **k),
+    )
+
+
+def test_read_only_sqlite_store_is_refused_as_root_too(tmp_path, monkeypatch):
+    db = tmp_path / "mlflow.db"
+    db.write_bytes(b"")
+    _deny_access(monkeypatch, db)
+    with pytest.raises(InputError) as err:
+        check_tracking_uri(f"sqlite:///{db}")
+    assert str(err.value) == (
+        f"tracking store sqlite:///{db} is read-only; make it writable or point "
+        "MLFLOW_TRACKING_URI at another store"
+    )
+    _deny_access(monkeypatch, tmp_path)  # a store yet to be created in a read-only directory
+    with pytest.raises(InputError, match="is not writable"):
+        check_tracking_uri(f"sqlite:///{tmp_path / 'new.db'}")
+
+
+def test_a_stage_with_a_read_only_store_stops_before_work_in_one_line(
+    tmp_path, monkeypatch, shrunk_mapping, shrunk_data, mlflow_uri, capsys
+):
+    """`drillpinn split` in a project with data: a read-only mlflow.db (it gave five tracebacks,
+    #19) is one line, exit 2, and no data/split."""
+    import shutil
+
+    import yaml
+
+    from drillpinn import cli
+
+    data, _ = shrunk_data
+    (tmp_path / "params.yaml").write_text(yaml.safe_dump(shrunk_mapping))
+    shutil.copytree(data, tmp_path / "data" / "sim")
+    monkeypatch.chdir(tmp_path)
+    monkeypatch.setenv("MLFLOW_TRACKING_URI", mlflow_uri)
+    _deny_access(monkeypatch, tmp_path / "mlflow.db")
+    assert cli.main(["split"]) == 2
+    err = capsys.readouterr().err
+    assert err == f"drillpinn: error: tracking store {mlflow_uri} is read-only; make it " + (
+        "writable or point MLFLOW_TRACKING_URI at another store\n"
+    )
+    assert sorted(p.name for p in (tmp_path / "data").iterdir()) == ["sim"]
 
 
 def test_a_stage_with_a_dead_server_stops_at_once_in_one_line(

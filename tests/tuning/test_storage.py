@@ -5,8 +5,10 @@ server, unwritable path)."""
 from __future__ import annotations
 
 import os
+import re
 import socket
 import sys
+from pathlib import Path
 
 import pytest
 
@@ -58,6 +60,31 @@ def test_unwritable_place_is_refused(read_only_dir):
         check_storage(read_only_dir / "study.journal")
     with pytest.raises(InputError, match="is not writable"):
         check_storage(f"sqlite:///{read_only_dir / 'optuna.db'}")
+
+
+def test_unwritable_place_is_refused_as_root_too(tmp_path, monkeypatch):
+    """The same refusals with the directory's (and an existing file's) write permission denied
+    through os.access, which the check asks: root ignores file modes, the check must not."""
+    from drillpinn.tuning import storage
+
+    folder = tmp_path / "ro"
+    folder.mkdir()
+    existing = folder / "old.journal"
+    existing.write_text("")
+    real_access = os.access
+
+    def access(path, mode, *args, **kwargs):
+        if Path(path) in (folder, existing) and mode & os.W_OK:
+            return False
+        return real_access(path, mode, *args, **kwargs)
+
+    monkeypatch.setattr(storage.os, "access", access)
+    with pytest.raises(InputError, match=re.escape(f"directory '{folder}' is not writable")):
+        check_storage(folder / "study.journal")
+    with pytest.raises(InputError, match=re.escape(f"directory '{folder}' is not writable")):
+        check_storage(f"sqlite:///{folder / 'optuna.db'}")
+    with pytest.raises(InputError, match=re.escape(f"storage '{existing}' is not writable")):
+        check_storage(existing)
 
 
 def _closed_port() -> int:
