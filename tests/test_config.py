@@ -64,6 +64,7 @@ def test_real_params_load():
         ("suites", "rpm", [], "suites.rpm"),
         ("train", "state_head", "wavelet", "train.state_head = 'wavelet'"),
         ("evaluate", "references", ["cnn"], "evaluate.references"),
+        ("simulate", "n_wells", 1, "gives 0 validation wells"),  # #19: once refused only by split
         ("simulate", "n_wells", 2, "gives 0 validation wells"),
         ("evaluate", "bootstrap_resamples", 10, "evaluate.bootstrap_resamples = 10"),
     ],
