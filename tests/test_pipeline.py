@@ -2,7 +2,10 @@
 
 from __future__ import annotations
 
+import copy
 import json
+import re
+import shutil
 import subprocess
 import sys
 from pathlib import Path
@@ -22,6 +25,25 @@ from drillpinn.pipeline.stage import tracked_stage
 def _runs(uri: str):
     mlflow.set_tracking_uri(uri)
     return mlflow.search_runs(experiment_names=["drillpinn"], output_format="list")
+
+
+def _ran(out: str) -> set[str]:
+    """The stages a `dvc repro` output says it ran."""
+    return set(re.findall(r"Running stage '(\w+)'", out))
+
+
+def _refused_dvc(proj: Path, env: dict, *args: str) -> str:
+    """`dvc *args` in `proj`, which must fail without a traceback; its output."""
+    out = subprocess.run(
+        [str(Path(sys.executable).parent / "dvc"), *args],
+        cwd=proj,
+        env=env,
+        capture_output=True,
+        text=True,
+    )
+    both = out.stdout + out.stderr
+    assert out.returncode != 0 and "Traceback" not in both, both
+    return both
 
 
 def test_stages_run_and_are_tracked(shrunk_params, tmp_path):
@@ -90,8 +112,11 @@ def test_dvc_repro_on_shrunk_params(shrunk_project, shrunk_mapping, dvc):
     assert read_dataset(proj / "data" / "sim").n_wells == 8
     assert (proj / "data" / "split" / "indices.json").is_file()
 
+    # validate is always_changed (it checks the MLflow store too): it runs, and its
+    # byte-identical stamp reruns nothing below it
     again = dvc(proj, env, "repro", "split")
-    assert "Running stage" not in again
+    assert _ran(again) == {"validate"}, again
+    assert (proj / "data" / "params_ok.json").read_text() == '{"params.yaml": "valid"}\n'
 
     raw = yaml.safe_load((proj / "params.yaml").read_text())
     raw["split"]["seed"] = 123
@@ -117,7 +142,7 @@ def test_dvc_repro_on_shrunk_params(shrunk_project, shrunk_mapping, dvc):
     assert metrics["test"]["dual_pinn"]["n_wells"] == shrunk_mapping["test"]["n_wells"]
     assert (proj / "models" / "dual_pinn.ckpt").is_file()
     assert (proj / "models" / "dual_pinn.estimator").is_file()
-    assert "Running stage" not in dvc(proj, env, "repro", "evaluate")
+    assert _ran(dvc(proj, env, "repro", "evaluate")) == {"validate"}
     shown = dvc(proj, env, "metrics", "show")
     assert "test.dual_pinn.mu_k_rel_err" in shown and "val.cnn.mu_s_rel_err" in shown
     # a training fingerprint includes the split: another split seed retrains, not reuses
@@ -131,36 +156,58 @@ def test_dvc_repro_on_shrunk_params(shrunk_project, shrunk_mapping, dvc):
     assert state["complete"]
 
     # a refused value stops dvc repro at the validate stage, before any output is removed
-    kept = {p: (proj / p).read_bytes() for p in ("reports/metrics.json", "reports/report.md")}
+    kept_paths = (
+        "reports/metrics.json",
+        "reports/report.md",
+        "reports/metrics_full.json",
+        "reports/plots/mu_estimates.csv",
+        "data/sim/manifest.parquet",
+        "models/cnn.ckpt",
+    )
+    kept = {p: (proj / p).read_bytes() for p in kept_paths}
+    valid = copy.deepcopy(raw)
     raw["evaluate"]["latency_repeats"] = 0
     (proj / "params.yaml").write_text(yaml.safe_dump(raw, sort_keys=False))
-    refused = subprocess.run(
-        [str(Path(sys.executable).parent / "dvc"), "repro", "evaluate"],
-        cwd=proj,
-        env=env,
-        capture_output=True,
-        text=True,
-    )
-    assert refused.returncode != 0
-    assert "evaluate.latency_repeats = 0" in refused.stderr + refused.stdout
-    assert "Running stage 'evaluate'" not in refused.stdout
+    refused = _refused_dvc(proj, env, "repro", "evaluate")
+    assert "evaluate.latency_repeats = 0" in refused
+    assert _ran(refused) == {"validate"}
     assert {p: (proj / p).read_bytes() for p in kept} == kept
-    assert (proj / "reports" / "figures").is_dir() and (proj / "models" / "cnn.ckpt").is_file()
+    assert (proj / "reports" / "figures").is_dir()
 
     # a field window range with no whole second used to pass validation and crash simulate
     # after DVC had removed data/sim; it is refused first now, and data/sim stays
     raw["evaluate"]["latency_repeats"] = 1
     raw["simulate"]["field"]["window_start_s"] = [1.5, 1.7]
     (proj / "params.yaml").write_text(yaml.safe_dump(raw, sort_keys=False))
-    sim_kept = (proj / "data" / "sim" / "manifest.parquet").read_bytes()
-    refused = subprocess.run(
-        [str(Path(sys.executable).parent / "dvc"), "repro", "evaluate"],
-        cwd=proj,
-        env=env,
-        capture_output=True,
-        text=True,
-    )
-    assert refused.returncode != 0
-    assert "window_start_s = [1.5, 1.7] holds no whole second" in refused.stderr + refused.stdout
-    assert "Running stage 'simulate'" not in refused.stdout
-    assert (proj / "data" / "sim" / "manifest.parquet").read_bytes() == sim_kept
+    refused = _refused_dvc(proj, env, "repro", "evaluate")
+    assert "window_start_s = [1.5, 1.7] holds no whole second" in refused
+    assert _ran(refused) == {"validate"}
+    assert {p: (proj / p).read_bytes() for p in kept} == kept
+
+    # dvc exp run -S applies the value to params.yaml, then runs the same pipeline: refused at
+    # validate, nothing removed, and params.yaml keeps the bad value (the README says so and
+    # how to get it back)
+    (proj / "params.yaml").write_text(yaml.safe_dump(valid, sort_keys=False))
+    refused = _refused_dvc(proj, env, "exp", "run", "-S", "simulate.n_wells=-5")
+    assert "simulate.n_wells = -5" in refused
+    assert _ran(refused) == {"validate"}
+    assert {p: (proj / p).read_bytes() for p in kept} == kept
+    assert yaml.safe_load((proj / "params.yaml").read_text())["simulate"]["n_wells"] == -5
+    (proj / "params.yaml").write_text(yaml.safe_dump(valid, sort_keys=False))
+
+    # a broken tracking store with params.yaml unchanged: validate runs anyway (always_changed)
+    # and stops the pipeline before any stage removes its outputs
+    dead = {**env, "MLFLOW_TRACKING_URI": f"sqlite:///{proj / 'no' / 'such' / 'mlflow.db'}"}
+    refused = _refused_dvc(proj, dead, "repro", "evaluate")
+    assert f"tracking store {dead['MLFLOW_TRACKING_URI']}: directory" in refused
+    assert _ran(refused) == {"validate"}
+    assert {p: (proj / p).read_bytes() for p in kept} == kept
+
+    # the refusals removed only the stamp: the next repro writes it again, and nothing reruns
+    assert _ran(dvc(proj, env, "repro", "evaluate")) == {"validate"}
+    # what a stage that fails after it started loses (DVC removed its outputs first) comes back
+    # from the cache with the command the README gives
+    split_kept = (proj / "data" / "split" / "indices.json").read_bytes()
+    shutil.rmtree(proj / "data" / "split")
+    dvc(proj, env, "checkout", "data/split")
+    assert (proj / "data" / "split" / "indices.json").read_bytes() == split_kept
