@@ -162,7 +162,12 @@ def test_genuine_record_estimates_with_no_warning(reference, tmp_path, capsys):
     rc, out = _estimate(tmp_path, reference, 3000)
     assert rc == 0, capsys.readouterr().err
     doc = json.loads(out.read_text())
-    assert doc["warnings"] == [] and "warning" not in capsys.readouterr().err
+    # no plausibility warning; the frozen reference model has no μ-interval calibration of its
+    # own (docs/intervals.md), which is the one thing said
+    (only,) = doc["warnings"]
+    assert only.startswith("no μ interval:") and "paper_scenario.intervals.json" in only
+    assert doc["mu_k_interval"] is None
+    assert capsys.readouterr().err.count("warning") == 1
     assert doc["mu_k"] == pytest.approx(0.30, abs=0.02)
 
 
