@@ -37,6 +37,7 @@ from drillpinn.window import window_grid
 
 if TYPE_CHECKING:
     from drillpinn.estimator import Envelope, Estimator
+    from drillpinn.sim.well import WellProfile
 
 MIN_RATE_HZ = 1.0
 MAX_DEPTHS = 10_000
@@ -389,18 +390,20 @@ def _estimator_artifact(model_dir: Path) -> Path:
     return model_dir / path
 
 
-def check_length(length: float, envelope: Envelope) -> list[str]:
+def check_length(length: float, envelope: Envelope, well: WellProfile | None = None) -> list[str]:
     """Warnings for L outside the trained range.
 
     Raises:
-        InputError: L not longer than the BHA, or beyond the survey.
+        InputError: L not longer than the BHA, or beyond the survey (`well`, the user's, or
+            by default the estimator's).
     """
+    survey = envelope.well if well is None else well
     if not (math.isfinite(length) and length > envelope.bha_length):
         raise InputError(f"length L = {length:g} m must exceed the {envelope.bha_length:g}-m BHA")
-    if length > envelope.well.max_depth:
+    if length > survey.max_depth:
         raise InputError(
-            f"length L = {length:g} m is beyond the survey {envelope.well.name!r}, which covers "
-            f"0–{envelope.well.max_depth:g} m"
+            f"length L = {length:g} m is beyond the survey {survey.name!r}, which covers "
+            f"0–{survey.max_depth:g} m"
         )
     lo, hi = envelope.length_range
     if not lo <= length <= hi:
@@ -627,11 +630,14 @@ def summary(
     cost_s: float | None = None,
     filter_info: dict[str, Any] | None = None,
     interval: dict[str, Any] | None = None,
+    survey: dict[str, Any] | None = None,
 ) -> dict[str, Any]:
     """The JSON document of one estimate; the same keys for every method (`method`: network,
     assimilation or hybrid). The network adds its calibrated μ intervals (`mu_interval`; null
     without a calibration); the filter methods (`drillpinn.estimate_filter`) add the ensemble's
-    spread of μ, their cost [s] and their settings; the network leaves those null."""
+    spread of μ, their cost [s] and their settings; the network leaves those null. `survey`:
+    the user's `--well` compared with the trained one (`plausibility.survey_check`), or None
+    (the estimate then assumed `model.well`)."""
     from drillpinn import __version__
 
     return {
@@ -671,6 +677,7 @@ def summary(
             "well": envelope.well.name,
             "well_source": envelope.well_source,
         },
+        "survey": survey,
         "driller": driller_quantities(est),
         "state_out": state_out,
         "warnings": list(warnings),

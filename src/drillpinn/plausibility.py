@@ -31,6 +31,7 @@ from drillpinn.errors import InputError
 from drillpinn.estimate import COLUMNS, RPM_TO_RAD_S, SurfaceRecord, Window
 from drillpinn.estimator import Envelope, Estimator
 from drillpinn.input_stats import SCALE_LEVEL, InputStats, diff_rms, lag1_autocorrelation
+from drillpinn.sim.well import WellProfile
 
 DEFAULT_SET_POINT = 60.0 * RPM_TO_RAD_S  # the simulate default [rad/s]
 UNITS = {"omega_td_rad_per_s": "rad/s", "rpm": "rpm", "tau_m_nm": "N·m", "tau_m_knm": "kN·m"}
@@ -75,23 +76,74 @@ class Expectation:
     speed_range: tuple[float, float] | None = None
 
 
-def unit_torque(length: float, envelope: Envelope) -> float:
-    """T₁: the surface torque per unit μ of the default string sliding as a whole [N m]."""
+def unit_torque(length: float, envelope: Envelope, well: WellProfile | None = None) -> float:
+    """T₁: the surface torque per unit μ of the default string sliding as a whole [N m], in
+    `well` (default: the estimator's survey)."""
     from drillpinn.evaluation.torque_drag import unit_friction_torque
     from drillpinn.physics.profile import StringProfile
     from drillpinn.sim.params import StringParams
 
-    profile = StringProfile.from_params(StringParams(), [float(length)], envelope.well)
+    survey = envelope.well if well is None else well
+    profile = StringProfile.from_params(StringParams(), [float(length)], survey)
     return float(unit_friction_torque(profile)[0])
 
 
-def expectation(estimator: Estimator, length: float) -> Expectation:
-    """The torque range for L and the set point of the training runs."""
+SURVEY_TORQUE_WARN = 0.05  # a survey whose T₁ differs from the trained survey's by this fraction
+SURVEY_INC_WARN_DEG = 5.0  # … or whose inclination exceeds the trained survey's by this much
+
+
+def survey_check(well: WellProfile, envelope: Envelope, length: float) -> tuple[dict, list[str]]:
+    """How the user's survey differs from the one the networks were trained on, at L.
+
+    The networks take no geometry (issue 15): they assume the trained survey. What μ
+    multiplies is the friction-limit profile along the string, whose integral is T₁ (the
+    steady-rotation torque per unit μ); a survey with another T₁ at this L makes the torque the
+    networks read mean another μ, roughly μ_true ≈ μ̂ · T₁(trained) / T₁(yours) in the
+    soft-string picture (not validated: a warning, not a correction).
+
+    Returns:
+        ({name, stations, max_inclination_deg, unit_torque_Nm, trained_survey,
+        trained_unit_torque_Nm, unit_torque_ratio}, warnings).
+    """
+    trained = envelope.well
+    t1, t1_trained = unit_torque(length, envelope, well), unit_torque(length, envelope)
+    ratio = t1 / t1_trained
+    inc, inc_trained = max(well.inclination_deg), max(trained.inclination_deg)
+    info = {
+        "name": well.name,
+        "stations": len(well.md),
+        "max_inclination_deg": float(inc),
+        "unit_torque_Nm": t1,
+        "trained_survey": trained.name,
+        "trained_unit_torque_Nm": t1_trained,
+        "unit_torque_ratio": ratio,
+    }
+    warnings = []
+    if abs(ratio - 1) > SURVEY_TORQUE_WARN:
+        warnings.append(
+            f"survey {well.name!r}: its friction torque per unit μ at L = {length:g} m is "
+            f"{ratio:.2f}× that of {trained.name!r}, the only survey the model was trained on; "
+            "the networks do not take the geometry, so expect μ errors of the order of "
+            f"{100 * abs(1 - 1 / ratio):.0f} % (soft string: μ ≈ μ̂ / {ratio:.2f})"
+        )
+    if inc > inc_trained + SURVEY_INC_WARN_DEG:
+        warnings.append(
+            f"survey {well.name!r}: inclination up to {inc:.0f}° against {inc_trained:.0f}° in "
+            f"{trained.name!r}, the trained survey; the estimate is an extrapolation"
+        )
+    return info, warnings
+
+
+def expectation(
+    estimator: Estimator, length: float, well: WellProfile | None = None
+) -> Expectation:
+    """The torque range for L (in `well`, default the estimator's survey) and the set point of
+    the training runs."""
     norm = estimator.norm
     half = math.sqrt(3)  # μ uniform on [a, b]: mean ± √3·std
     mu_k_min = max(norm.mu_mean[0] - half * norm.mu_std[0], 0.01)
     mu_s_max = norm.mu_mean[1] + half * norm.mu_std[1]
-    t1 = unit_torque(length, estimator.envelope)
+    t1 = unit_torque(length, estimator.envelope, well)
     stats = estimator.envelope.input_stats
     if stats is None:
         speed, source, speed_range = DEFAULT_SET_POINT, "the simulate default", None
@@ -136,16 +188,21 @@ class _Channel:
 
 
 def check_window(
-    record: SurfaceRecord, window: Window, estimator: Estimator, length: float
+    record: SurfaceRecord,
+    window: Window,
+    estimator: Estimator,
+    length: float,
+    well: WellProfile | None = None,
 ) -> list[str]:
     """Refuse a window that cannot be a record in its stated units; warn where it leaves the
-    training envelope.
+    training envelope. `well`: the user's survey for the expected torque (default: the
+    estimator's).
 
     Raises:
         InputError: flatline, noise only, reversed sign, speed or torque scale off by a unit
             factor (the message names the column and the likely fix).
     """
-    exp = expectation(estimator, length)
+    exp = expectation(estimator, length, well)
     stats = estimator.envelope.input_stats
     inside = (record.t >= window.t_start - 1e-9) & (record.t <= window.t_end + 1e-9)
     speed = _Channel("speed", record.columns.get("speed", "speed"), record.omega_td[inside])

@@ -737,3 +737,85 @@ def test_a_doubtful_window_says_its_interval_may_not_hold(trained, tmp_path):
     assert any(
         "μ interval is calibrated on windows like the training" in w for w in doc["warnings"]
     )
+
+
+# ---------------------------------------------------------------------------------------------
+# the user's survey (--well)
+
+
+def _survey(path: Path, md, inc) -> Path:
+    pd.DataFrame({"md_m": md, "inc_deg": inc}).to_csv(path, index=False)
+    return path
+
+
+def test_the_trained_survey_draws_no_warning_and_is_named(trained, tmp_path):
+    from drillpinn.sim.well import wellB
+
+    b = wellB()
+    survey = _survey(tmp_path / "wellB_copy.csv", b.md, b.inclination_deg)
+    csv = write_csv(tmp_path / "surface.csv", si_columns(trained))
+    out = tmp_path / "est.json"
+    argv = ["estimate", "-i", csv, "-L", trained.length, "-m", trained.model, "-o", out]
+    assert run_cli([*argv, "--well", survey]) == 0
+    doc = json.loads(out.read_text())
+    assert doc["survey"]["file"] == str(survey) and doc["survey"]["name"] == "wellB_copy"
+    assert doc["survey"]["unit_torque_ratio"] == pytest.approx(1.0, abs=1e-12)
+    assert not any("survey" in w for w in doc["warnings"])
+    assert run_cli(argv) == 0  # without --well: null, and the model block names the assumption
+    doc = json.loads(out.read_text())
+    assert doc["survey"] is None and doc["model"]["well"] == "wellB"
+
+
+def test_a_survey_unlike_the_trained_one_is_warned_with_its_torque_ratio(trained, tmp_path):
+    """A near-vertical well (10° at most) has a fraction of wellB's friction torque per unit μ
+    at this L; a late build to 85° exceeds wellB's 60°: both are warned, in one line each."""
+    csv = write_csv(tmp_path / "surface.csv", si_columns(trained))
+    out = tmp_path / "est.json"
+    base = ["estimate", "-i", csv, "-L", trained.length, "-m", trained.model, "-o", out]
+    vertical = _survey(tmp_path / "vertical.csv", [0, 1000, 5000], [0, 5, 10])
+    assert run_cli([*base, "--well", vertical]) == 0
+    doc = json.loads(out.read_text())
+    ratio = doc["survey"]["unit_torque_ratio"]
+    assert 0 < ratio < 0.5
+    (line,) = [w for w in doc["warnings"] if w.startswith("survey 'vertical'")]
+    assert f"{ratio:.2f}× that of 'wellB'" in line and "do not take the geometry" in line
+    late = _survey(tmp_path / "late.csv", [0, 1500, 2500, 5000], [0, 0, 85, 85])
+    assert run_cli([*base, "--well", late]) == 0
+    warnings = json.loads(out.read_text())["warnings"]
+    assert any("inclination up to 85° against 60°" in w for w in warnings)
+
+
+@pytest.mark.parametrize(
+    "case, expected",
+    [
+        ("no_columns", "expected a depth column"),
+        ("decreasing", "survey"),
+        ("directory", "is not a file"),
+        ("too_short", "is beyond the survey 'short'"),
+    ],
+)
+def test_a_bad_survey_is_refused_in_one_line(trained, tmp_path, capsys, case, expected):
+    csv = write_csv(tmp_path / "surface.csv", si_columns(trained))
+    folder = tmp_path / "s"
+    folder.mkdir()
+    surveys = {
+        "no_columns": folder / "no_columns.csv",
+        "decreasing": _survey(folder / "decreasing.csv", [0, 2000, 1000], [0, 30, 60]),
+        "directory": folder,
+        "too_short": _survey(folder / "short.csv", [0, 1000], [0, 30]),
+    }
+    surveys["no_columns"].write_text("depth,angle\n0,0\n5000,60\n")
+    out = tmp_path / "est.json"
+    argv = ["estimate", "-i", csv, "-L", trained.length, "-m", trained.model, "-o", out]
+    assert run_cli([*argv, "--well", surveys[case]]) == 2
+    err = capsys.readouterr().err
+    assert expected in err and len(err.strip().splitlines()) == 1 and "Traceback" not in err
+    assert not out.exists()
+
+
+def test_the_filter_simulates_the_given_survey(trained, tmp_path):
+    """--well reaches the model-based methods: the filter's string lies in the user's well."""
+    vertical = _survey(tmp_path / "vertical.csv", [0, 1000, 5000], [0, 5, 10])
+    rc, doc, _ = _estimate(trained, tmp_path, "assimilation", "--well", vertical)
+    assert rc == 0 and doc["filter"]["string"]["well"] == "vertical"
+    assert doc["survey"]["name"] == "vertical"

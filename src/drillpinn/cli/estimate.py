@@ -45,9 +45,9 @@ with the measured signals; 6-13 s per 100-s window with 32 members, measured, a 
 bar on stderr); hybrid the same filter started from the network's μ with a relative 1σ spread
 of --prior-rel-std (default 0.03 0.11: the dual PINN's validation mean relative errors 2.3 %
 and 8.8 % taken as its spread). The filter simulates the simulate defaults (reference variant,
-1000 cells, ω_c 1.5 rad/s) on the estimator's survey. Every method writes the same JSON keys:
-method, and for the filter methods mu_spread (the ensemble std of μ: a spread, not an
-interval), cost_s and filter (seed, settings, string, prior); null for the network.
+1000 cells, ω_c 1.5 rad/s) on --well's survey, else the estimator's. Every method writes the
+same JSON keys: method, and for the filter methods mu_spread (the ensemble std of μ: a spread,
+not an interval), cost_s and filter (seed, settings, string, prior); null for the network.
 """
 
 
@@ -82,6 +82,15 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         help="dual PINN estimator file or MLflow model URI (default: %(default)s, from "
         "`dvc repro`, else the trained default shipped with the package); pickles and "
         "checkpoints are refused",
+    )
+    p.add_argument(
+        "--well",
+        type=Path,
+        metavar="SURVEY.csv",
+        help="the well's inclination survey (columns md_m, inc_deg, as `drillpinn simulate "
+        "--well` reads): checked against the survey the model was trained on, with a warning "
+        "when its friction torque per unit μ at L differs (the networks take no geometry); "
+        "default: the trained survey is assumed, and the JSON says which",
     )
     p.add_argument("--out", "-o", type=Path, metavar="EST.json", help="write the estimate (JSON)")
     p.add_argument(
@@ -142,6 +151,7 @@ def run(args: argparse.Namespace) -> int:
     _check_method_flags(args)
     given = _check_outputs(args)
     record = est.read_surface_csv(args.input)
+    well = _read_well(args.well)
     uri = _model_source(args)
     early = est.model_window(args.model)
     if early is not None:  # a record too short is refused before the model loads (seconds)
@@ -149,12 +159,18 @@ def run(args: argparse.Namespace) -> int:
     model = est.load_model(args.model, tracking_uri=uri)
     estimator = model.estimator
     envelope = estimator.envelope
-    warnings = est.check_length(args.length, envelope)
+    warnings = est.check_length(args.length, envelope, well)
     window = est.select_window(record, estimator.seq_len, estimator.duration)
     warnings += window.warnings
-    from drillpinn.plausibility import check_window  # refuses garbage before any network runs
+    # refuses garbage before any network runs
+    from drillpinn.plausibility import check_window, survey_check
 
-    warnings += check_window(record, window, estimator, args.length)
+    survey = None
+    if well is not None:
+        survey, notes = survey_check(well, envelope, args.length)
+        survey["file"] = str(args.well)
+        warnings += notes
+    warnings += check_window(record, window, estimator, args.length, well)
 
     # --- work -------------------------------------------------------------------------------
     spread = cost_s = info = interval = None
@@ -163,7 +179,7 @@ def run(args: argparse.Namespace) -> int:
         interval, notes = est.mu_interval(model, window, args.length, result, bool(warnings))
         warnings += notes
     else:
-        fe = _run_filter(args, estimator, window)
+        fe = _run_filter(args, estimator, window, well)
         result, spread, cost_s, info = fe.estimate, fe.spread(), fe.cost_s, fe.info
         from drillpinn.estimate_filter import filter_warnings
 
@@ -186,6 +202,7 @@ def run(args: argparse.Namespace) -> int:
         cost_s=cost_s,
         filter_info=info,
         interval=interval,
+        survey=survey,
     )
     if args.plot is not None:
         # Render in memory first: a plotting failure must not leave outputs without the plot.
@@ -214,6 +231,17 @@ def run(args: argparse.Namespace) -> int:
     return 0
 
 
+def _read_well(path: Path | None):
+    """The user's survey (`--well`), or None; a malformed one is refused in one line."""
+    if path is None:
+        return None
+    from drillpinn.sim.well import read_survey
+
+    if not path.is_file():
+        raise InputError(f"--well {str(path)!r} is not a file")
+    return read_survey(path)
+
+
 def _check_method_flags(args: argparse.Namespace) -> None:
     """The filter's options only with a filter method; the hybrid's prior spread in (0, 1]."""
     if args.method not in FILTER_METHODS:
@@ -232,9 +260,10 @@ def _check_method_flags(args: argparse.Namespace) -> None:
                 )
 
 
-def _run_filter(args: argparse.Namespace, estimator, window):
+def _run_filter(args: argparse.Namespace, estimator, window, well=None):
     """The filter methods, with a progress bar on stderr: the filter from its own prior, or
-    (hybrid) from the network's μ."""
+    (hybrid) from the network's μ; the simulated string lies in `well` (`--well`), else in the
+    estimator's survey."""
     from tqdm import tqdm
 
     from drillpinn import estimate as est
@@ -256,7 +285,7 @@ def _run_filter(args: argparse.Namespace, estimator, window):
         fe = ef.assimilate_window(
             window,
             args.length,
-            ef.FilterString(estimator.envelope.well),
+            ef.FilterString(estimator.envelope.well if well is None else well),
             est.field_times(estimator),
             args.n_depths,
             seed=0 if args.seed is None else args.seed,
