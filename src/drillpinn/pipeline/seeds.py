@@ -69,6 +69,7 @@ def evaluate_seeds(
 ) -> dict[str, Any]:
     """Train and evaluate `n_seeds` times; returns and writes the aggregate."""
     from drillpinn.evaluation.evaluate import evaluate
+    from drillpinn.pipeline.calibrate import run_calibrate
     from drillpinn.pipeline.train import export_estimator
     from drillpinn.training.fit import ESTIMATORS, fit, is_trained
 
@@ -105,6 +106,8 @@ def evaluate_seeds(
                 )
             for name in ESTIMATORS:  # the files evaluate reads, as the train stage writes them
                 export_estimator(out / "models", name)
+            # … and the μ-interval calibration, as the calibrate stage writes it
+            run_calibrate(data_dir, split_dir, out / "models" / "dual_pinn.estimator")
             evaluate(p, data_dir, test_dir, split_dir, out / "models", out / "reports")
             # the claims are test-set figures (design.md decision 13)
             full = json.loads((out / "reports" / "metrics_full.json").read_text())
