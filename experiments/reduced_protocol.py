@@ -17,6 +17,10 @@
         (pooled relative L2) of a checkpoint on the first N_WELLS (100) validation wells of the
         split, read from the dataset DATA, with seeded white noise of NOISE (0) × each
         channel's training std on the surface signals (as the noise suites).
+    python experiments/reduced_protocol.py compare CKPT_A CKPT_B DATA [N_WELLS] [NOISE]
+        two checkpoints on the same wells as `score` reads them, paired per well: the mean of
+        a − b (95 % paired bootstrap interval) of the μk, μs relative errors and of the
+        per-well ω, τ relative L2.
     python experiments/reduced_protocol.py lift [N_WELLS]
         how well the local head's boundary lift reproduces the simulated surface node on the
         first N_WELLS (100) wells: τ_m − J_TD·dω_TD/dt (central, backward, forward differences)
@@ -190,6 +194,50 @@ def score(ckpt: str, data: str, n: int, noise: float = 0.0) -> dict:
     return out
 
 
+def _per_well(ckpt: str, data: str, n: int, noise: float) -> dict[str, np.ndarray]:
+    """Per-well μ relative errors and ω, τ relative L2 of a checkpoint (`score`'s wells)."""
+    import torch
+
+    from drillpinn.data.dataset import read_dataset
+    from drillpinn.data.split import read_split
+    from drillpinn.estimator import Estimator
+
+    torch.set_num_threads(1)
+    est = Estimator.from_lightning_checkpoint(ckpt)
+    ds = read_dataset(ROOT / data)
+    split, _ = read_split(ROOT / "data/split")
+    ids = split.val[:n]
+    surface, length = np.asarray(ds.surface[ids]), ds.manifest["length_m"].to_numpy()[ids]
+    if noise:  # as `score`
+        std = np.asarray(ds.surface[split.train], dtype=np.float64).reshape(-1, 2).std(axis=0)
+        rng = np.random.default_rng(0)
+        surface = (surface + noise * std * rng.standard_normal(surface.shape)).astype(np.float32)
+    mu_true = ds.manifest[["mu_k", "mu_s"]].to_numpy()[ids]
+    rel = np.abs(est.mu(surface, length) - mu_true) / mu_true
+    f = est.field(surface, length)
+    out = {"mu_k_rel_err": rel[:, 0], "mu_s_rel_err": rel[:, 1]}
+    for name, pred in (("omega", f.omega), ("tau", f.tau)):
+        true = np.asarray(getattr(ds, name)[ids], dtype=np.float64)
+        err = np.linalg.norm((pred - true).reshape(len(ids), -1), axis=1)
+        out[f"{name}_rel_l2_per_well"] = err / np.linalg.norm(true.reshape(len(ids), -1), axis=1)
+    return out
+
+
+def compare(a: str, b: str, data: str, n: int, noise: float = 0.0) -> dict:
+    from drillpinn.evaluation.uncertainty import paired_difference
+
+    pa, pb = _per_well(a, data, n, noise), _per_well(b, data, n, noise)
+    out: dict = {"n_wells": len(pa["mu_k_rel_err"]), "noise": noise}
+    for key in pa:
+        d = paired_difference(pa[key], pb[key], n_boot=2000, seed=0)
+        out[key] = {
+            "a": round(float(pa[key].mean()), 5),
+            "b": round(float(pb[key].mean()), 5),
+            "a_minus_b": [round(d.estimate, 5), round(d.low, 5), round(d.high, 5)],
+        }
+    return out
+
+
 def main(argv: list[str]) -> None:
     what, rest = argv[0], argv[1:]
     if what == "train":
@@ -204,6 +252,10 @@ def main(argv: list[str]) -> None:
     elif what == "score":
         noise = float(rest[3]) if len(rest) > 3 else 0.0
         result = score(rest[0], rest[1], int(rest[2]) if len(rest) > 2 else 100, noise)
+    elif what == "compare":
+        noise = float(rest[4]) if len(rest) > 4 else 0.0
+        n = int(rest[3]) if len(rest) > 3 else 100
+        result = compare(rest[0], rest[1], rest[2], n, noise)
     elif what == "lift":
         result = lift(int(rest[0]) if rest else 100)
     elif what == "profile":
@@ -212,7 +264,7 @@ def main(argv: list[str]) -> None:
     else:
         raise SystemExit(
             f"unknown experiment {what!r}; allowed: train, lift, profile, paper_data, "
-            "variant_data, score"
+            "variant_data, score, compare"
         )
     print(json.dumps(result, indent=1))
 
