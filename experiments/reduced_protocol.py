@@ -20,7 +20,8 @@
     python experiments/reduced_protocol.py compare CKPT_A CKPT_B DATA [N_WELLS] [NOISE]
         two checkpoints on the same wells as `score` reads them, paired per well: the mean of
         a − b (95 % paired bootstrap interval) of the μk, μs relative errors and of the
-        per-well ω, τ relative L2.
+        per-well ω, τ relative L2. CKPT@adaptive (or @central) reads the measured boundary
+        that way at inference, whatever the checkpoint was trained with.
     python experiments/reduced_protocol.py lift [N_WELLS]
         how well the local head's boundary lift reproduces the simulated surface node on the
         first N_WELLS (100) wells: τ_m − J_TD·dω_TD/dt (central, backward, forward differences)
@@ -203,7 +204,16 @@ def _per_well(ckpt: str, data: str, n: int, noise: float) -> dict[str, np.ndarra
     from drillpinn.estimator import Estimator
 
     torch.set_num_threads(1)
+    ckpt, _, smoothing = ckpt.partition("@")
     est = Estimator.from_lightning_checkpoint(ckpt)
+    if smoothing:  # read the measured boundary another way at inference than in training
+        from dataclasses import replace
+
+        from drillpinn.models.local import SurfaceLift
+
+        for module in est.network.modules():
+            if isinstance(getattr(module, "lift", None), SurfaceLift):
+                module.lift = replace(module.lift, smoothing=smoothing)
     ds = read_dataset(ROOT / data)
     split, _ = read_split(ROOT / "data/split")
     ids = split.val[:n]
