@@ -12,7 +12,6 @@ Test wells are never read.
 
 from __future__ import annotations
 
-import math
 import sys
 from pathlib import Path
 
@@ -25,11 +24,10 @@ sys.path.insert(0, str(ROOT / "experiments"))
 
 
 def _bounds(r: np.ndarray, level: float) -> np.ndarray:
-    """(2, 2) equal-tailed conformal bounds of residuals r (n, 2), ∓inf when too few."""
+    """(2, 2) equal-tailed conformal bounds of residuals r (n, 2) (the stage's ranks,
+    `intervals._ranks`), ∓inf when too few."""
     srt, n = np.sort(r, axis=0), len(r)
-    alpha = 1 - level
-    k_lo = math.floor((n + 1) * alpha / 2 + 1e-9)
-    k_hi = math.ceil((n + 1) * (1 - alpha / 2) - 1e-9)
+    k_lo, k_hi = iv._ranks(n, level)
     lo = srt[k_lo - 1] if k_lo >= 1 else np.full(2, -np.inf)
     hi = srt[k_hi - 1] if k_hi <= n else np.full(2, np.inf)
     return np.stack([lo, hi], axis=1)
