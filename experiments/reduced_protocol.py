@@ -163,7 +163,11 @@ def paper_data(directory: str, overrides: dict | None = None) -> dict:
     return {"written": str(out), "n_wells": cfg.n_wells}
 
 
-def score(ckpt: str, data: str, n: int, noise: float = 0.0) -> dict:
+def _inputs(ckpt: str, data: str, n: int, noise: float):
+    """(estimator, dataset, ids, surface, length, mu_true) of `score`'s wells: the first `n`
+    validation wells of DATA, with seeded white noise of `noise` × each channel's training std
+    (as the noise suites add it). CKPT@adaptive (or @central) reads the measured boundary that
+    way at inference, whatever the checkpoint was trained with."""
     import torch
 
     from drillpinn.data.dataset import read_dataset
@@ -171,18 +175,31 @@ def score(ckpt: str, data: str, n: int, noise: float = 0.0) -> dict:
     from drillpinn.estimator import Estimator
 
     torch.set_num_threads(1)
+    ckpt, _, smoothing = ckpt.partition("@")
     est = Estimator.from_lightning_checkpoint(ckpt)
+    if smoothing:
+        from dataclasses import replace
+
+        from drillpinn.models.local import SurfaceLift
+
+        for module in est.network.modules():
+            if isinstance(getattr(module, "lift", None), SurfaceLift):
+                module.lift = replace(module.lift, smoothing=smoothing)
     ds = read_dataset(ROOT / data)
     split, _ = read_split(ROOT / "data/split")
     ids = split.val[:n]
     surface, length = np.asarray(ds.surface[ids]), ds.manifest["length_m"].to_numpy()[ids]
-    if noise:  # white noise as the noise suites add it: a fraction of each channel's train std
+    if noise:
         std = np.asarray(ds.surface[split.train], dtype=np.float64).reshape(-1, 2).std(axis=0)
         rng = np.random.default_rng(0)
         surface = (surface + noise * std * rng.standard_normal(surface.shape)).astype(np.float32)
-    mu_true = ds.manifest[["mu_k", "mu_s"]].to_numpy()[ids]
+    return est, ds, ids, surface, length, ds.manifest[["mu_k", "mu_s"]].to_numpy()[ids]
+
+
+def score(ckpt: str, data: str, n: int, noise: float = 0.0) -> dict:
     from drillpinn.evaluation.uncertainty import bootstrap_mean
 
+    est, ds, ids, surface, length, mu_true = _inputs(ckpt, data, n, noise)
     rel = np.abs(est.mu(surface, length) - mu_true) / mu_true
     f = est.field(surface, length)
     out: dict = {"n_wells": len(ids)}
@@ -197,32 +214,7 @@ def score(ckpt: str, data: str, n: int, noise: float = 0.0) -> dict:
 
 def _per_well(ckpt: str, data: str, n: int, noise: float) -> dict[str, np.ndarray]:
     """Per-well μ relative errors and ω, τ relative L2 of a checkpoint (`score`'s wells)."""
-    import torch
-
-    from drillpinn.data.dataset import read_dataset
-    from drillpinn.data.split import read_split
-    from drillpinn.estimator import Estimator
-
-    torch.set_num_threads(1)
-    ckpt, _, smoothing = ckpt.partition("@")
-    est = Estimator.from_lightning_checkpoint(ckpt)
-    if smoothing:  # read the measured boundary another way at inference than in training
-        from dataclasses import replace
-
-        from drillpinn.models.local import SurfaceLift
-
-        for module in est.network.modules():
-            if isinstance(getattr(module, "lift", None), SurfaceLift):
-                module.lift = replace(module.lift, smoothing=smoothing)
-    ds = read_dataset(ROOT / data)
-    split, _ = read_split(ROOT / "data/split")
-    ids = split.val[:n]
-    surface, length = np.asarray(ds.surface[ids]), ds.manifest["length_m"].to_numpy()[ids]
-    if noise:  # as `score`
-        std = np.asarray(ds.surface[split.train], dtype=np.float64).reshape(-1, 2).std(axis=0)
-        rng = np.random.default_rng(0)
-        surface = (surface + noise * std * rng.standard_normal(surface.shape)).astype(np.float32)
-    mu_true = ds.manifest[["mu_k", "mu_s"]].to_numpy()[ids]
+    est, ds, ids, surface, length, mu_true = _inputs(ckpt, data, n, noise)
     rel = np.abs(est.mu(surface, length) - mu_true) / mu_true
     f = est.field(surface, length)
     out = {"mu_k_rel_err": rel[:, 0], "mu_s_rel_err": rel[:, 1]}

@@ -149,8 +149,9 @@ def copy_project(root: Path, dest: Path) -> None:
     subprocess.run([*GIT, "commit", "-qm", "copy"], cwd=dest, check=True)
 
 
-def run_dvc(cwd: Path, env: dict, *args: str) -> str:
-    """This environment's `dvc` with `args` in `cwd`; its output (the test fails if it does)."""
+def run_dvc(cwd: Path, env: dict, *args: str, refused: bool = False) -> str:
+    """This environment's `dvc` with `args` in `cwd`; its output. The test fails if it fails,
+    or with `refused`, unless it fails without a traceback."""
     out = subprocess.run(
         [str(Path(sys.executable).parent / "dvc"), *args],
         cwd=cwd,
@@ -158,13 +159,17 @@ def run_dvc(cwd: Path, env: dict, *args: str) -> str:
         capture_output=True,
         text=True,
     )
-    assert out.returncode == 0, out.stdout + out.stderr
-    return out.stdout + out.stderr
+    both = out.stdout + out.stderr
+    if refused:
+        assert out.returncode != 0 and "Traceback" not in both, both
+    else:
+        assert out.returncode == 0, both
+    return both
 
 
 @pytest.fixture
 def dvc() -> Callable[..., str]:
-    """`dvc(cwd, env, *args)`: `run_dvc`."""
+    """`dvc(cwd, env, *args, refused=False)`: `run_dvc`."""
     return run_dvc
 
 

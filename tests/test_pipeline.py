@@ -7,9 +7,6 @@ import hashlib
 import json
 import re
 import shutil
-import subprocess
-import sys
-from pathlib import Path
 
 import mlflow
 import numpy as np
@@ -31,20 +28,6 @@ def _runs(uri: str):
 def _ran(out: str) -> set[str]:
     """The stages a `dvc repro` output says it ran."""
     return set(re.findall(r"Running stage '(\w+)'", out))
-
-
-def _refused_dvc(proj: Path, env: dict, *args: str) -> str:
-    """`dvc *args` in `proj`, which must fail without a traceback; its output."""
-    out = subprocess.run(
-        [str(Path(sys.executable).parent / "dvc"), *args],
-        cwd=proj,
-        env=env,
-        capture_output=True,
-        text=True,
-    )
-    both = out.stdout + out.stderr
-    assert out.returncode != 0 and "Traceback" not in both, both
-    return both
 
 
 def test_stages_run_and_are_tracked(shrunk_params, tmp_path):
@@ -177,7 +160,7 @@ def test_dvc_repro_on_shrunk_params(shrunk_project, shrunk_mapping, dvc):
     valid = copy.deepcopy(raw)
     raw["evaluate"]["latency_repeats"] = 0
     (proj / "params.yaml").write_text(yaml.safe_dump(raw, sort_keys=False))
-    refused = _refused_dvc(proj, env, "repro", "evaluate")
+    refused = dvc(proj, env, "repro", "evaluate", refused=True)
     assert "evaluate.latency_repeats = 0" in refused
     assert _ran(refused) == {"validate"}
     assert {p: (proj / p).read_bytes() for p in kept} == kept
@@ -188,7 +171,7 @@ def test_dvc_repro_on_shrunk_params(shrunk_project, shrunk_mapping, dvc):
     raw["evaluate"]["latency_repeats"] = 1
     raw["simulate"]["field"]["window_start_s"] = [1.5, 1.7]
     (proj / "params.yaml").write_text(yaml.safe_dump(raw, sort_keys=False))
-    refused = _refused_dvc(proj, env, "repro", "evaluate")
+    refused = dvc(proj, env, "repro", "evaluate", refused=True)
     assert "window_start_s = [1.5, 1.7] holds no whole second" in refused
     assert _ran(refused) == {"validate"}
     assert {p: (proj / p).read_bytes() for p in kept} == kept
@@ -197,7 +180,7 @@ def test_dvc_repro_on_shrunk_params(shrunk_project, shrunk_mapping, dvc):
     # validate, nothing removed, and params.yaml keeps the bad value (the README says so and
     # how to get it back)
     (proj / "params.yaml").write_text(yaml.safe_dump(valid, sort_keys=False))
-    refused = _refused_dvc(proj, env, "exp", "run", "-S", "simulate.n_wells=-5")
+    refused = dvc(proj, env, "exp", "run", "-S", "simulate.n_wells=-5", refused=True)
     assert "simulate.n_wells = -5" in refused
     assert _ran(refused) == {"validate"}
     assert {p: (proj / p).read_bytes() for p in kept} == kept
@@ -207,7 +190,7 @@ def test_dvc_repro_on_shrunk_params(shrunk_project, shrunk_mapping, dvc):
     # a broken tracking store with params.yaml unchanged: validate runs anyway (always_changed)
     # and stops the pipeline before any stage removes its outputs
     dead = {**env, "MLFLOW_TRACKING_URI": f"sqlite:///{proj / 'no' / 'such' / 'mlflow.db'}"}
-    refused = _refused_dvc(proj, dead, "repro", "evaluate")
+    refused = dvc(proj, dead, "repro", "evaluate", refused=True)
     assert f"tracking store {dead['MLFLOW_TRACKING_URI']}: directory" in refused
     assert _ran(refused) == {"validate"}
     assert {p: (proj / p).read_bytes() for p in kept} == kept

@@ -13,7 +13,7 @@ from pathlib import Path
 
 import pytest
 
-from drillpinn import tracking_check
+from drillpinn import cli, tracking_check
 from drillpinn.errors import InputError
 from drillpinn.tracking_check import check_model_store, check_tracking_uri
 
@@ -116,21 +116,24 @@ def test_read_only_sqlite_store_is_refused_as_root_too(tmp_path, monkeypatch):
         check_tracking_uri(f"sqlite:///{tmp_path / 'new.db'}")
 
 
-def test_a_stage_with_a_read_only_store_stops_before_work_in_one_line(
-    tmp_path, monkeypatch, shrunk_mapping, shrunk_data, mlflow_uri, capsys
-):
-    """`drillpinn split` in a project with data: a read-only mlflow.db (it gave five tracebacks,
-    #19) is one line, exit 2, and no data/split."""
+def _project_with_data(tmp_path, monkeypatch, shrunk_mapping, shrunk_data) -> None:
+    """Work in tmp_path: the shrunk params.yaml and simulated wells, nothing else."""
     import shutil
 
     import yaml
-
-    from drillpinn import cli
 
     data, _ = shrunk_data
     (tmp_path / "params.yaml").write_text(yaml.safe_dump(shrunk_mapping))
     shutil.copytree(data, tmp_path / "data" / "sim")
     monkeypatch.chdir(tmp_path)
+
+
+def test_a_stage_with_a_read_only_store_stops_before_work_in_one_line(
+    tmp_path, monkeypatch, shrunk_mapping, shrunk_data, mlflow_uri, capsys
+):
+    """`drillpinn split` in a project with data: a read-only mlflow.db (it gave five tracebacks,
+    #19) is one line, exit 2, and no data/split."""
+    _project_with_data(tmp_path, monkeypatch, shrunk_mapping, shrunk_data)
     monkeypatch.setenv("MLFLOW_TRACKING_URI", mlflow_uri)
     _deny_access(monkeypatch, tmp_path / "mlflow.db")
     assert cli.main(["split"]) == 2
@@ -144,16 +147,7 @@ def test_a_stage_with_a_read_only_store_stops_before_work_in_one_line(
 def test_a_stage_with_a_dead_server_stops_at_once_in_one_line(
     tmp_path, monkeypatch, shrunk_mapping, shrunk_data, capsys
 ):
-    import shutil
-
-    import yaml
-
-    from drillpinn import cli
-
-    data, _ = shrunk_data
-    (tmp_path / "params.yaml").write_text(yaml.safe_dump(shrunk_mapping))
-    shutil.copytree(data, tmp_path / "data" / "sim")
-    monkeypatch.chdir(tmp_path)
+    _project_with_data(tmp_path, monkeypatch, shrunk_mapping, shrunk_data)
     uri = f"http://127.0.0.1:{_closed_port()}"
     monkeypatch.setenv("MLFLOW_TRACKING_URI", uri)
     monkeypatch.setattr(tracking_check, "BUDGET_S", 1.5)
@@ -234,16 +228,7 @@ def test_the_lock_check_leaves_the_store_unlocked(tmp_path):
 def test_a_stage_on_a_locked_store_stops_in_one_line(
     tmp_path, monkeypatch, shrunk_mapping, shrunk_data, capsys, locked_store
 ):
-    import shutil
-
-    import yaml
-
-    from drillpinn import cli
-
-    data, _ = shrunk_data
-    (tmp_path / "params.yaml").write_text(yaml.safe_dump(shrunk_mapping))
-    shutil.copytree(data, tmp_path / "data" / "sim")
-    monkeypatch.chdir(tmp_path)
+    _project_with_data(tmp_path, monkeypatch, shrunk_mapping, shrunk_data)
     monkeypatch.setenv("MLFLOW_TRACKING_URI", locked_store)
     monkeypatch.setattr(tracking_check, "LOCK_WAIT_S", 0.5)
     assert cli.main(["split"]) == 2

@@ -578,8 +578,13 @@ def mu_interval(
     except InputError as err:
         return None, [f"no μ interval: {err}"]
     estimator = model.estimator
-    bit = estimator.field(window.surface[None], np.array([float(length)]), None, 2).omega
-    stuck = driller.stuck_fraction(bit, np.asarray(estimator.t_label, float), iv.OMEGA_C)
+    if est.omega is not None and est.t is not None and est.t.size == len(estimator.t_label):
+        # the estimate's own field on the training label times: its last depth is the bit
+        bit, t = est.omega[None], est.t - est.t[0]
+    else:  # μ only, or another time grid: the bit on the label times, as calibrated
+        bit = estimator.field(window.surface[None], np.array([float(length)]), None, 2).omega
+        t = np.asarray(estimator.t_label, float)
+    stuck = driller.stuck_fraction(bit, t, iv.OMEGA_C)
     regime = iv.regime(stuck)
     bounds = cal.interval(np.array([[est.mu_k, est.mu_s]]), regime, iv.LEVEL)[0]
 
