@@ -76,9 +76,11 @@ train:
   n_modes: 32           # fourier head: modes
   n_basis: 16           # local head: depth basis functions per channel (ω, τ)
   knots_per_patch: 5    # local head: B-spline time controls per token (1 s / 5 = 0.2 s)
-  boundary_smoothing: adaptive  # local head: the measured ω_TD, τ_m, dω_TD/dt through a
+  boundary_smoothing: central  # local head, in training: the measured ω_TD, τ_m, dω_TD/dt
+                        # from the raw samples, central differences (models/boundary.py)
+  inference_smoothing: adaptive  # local head, in the exported estimator: through a
                         # Savitzky-Golay filter picked per well by its measured noise
-                        # (models/boundary.py; central: raw samples, central differences)
+                        # (docs/state_head.md: trained central, read adaptive is best)
   cnn_channels: [32, 64, 64, 128]
   cnn_kernel: 7
   accelerator: cpu      # cpu | gpu | auto

@@ -64,7 +64,7 @@ def untrained_estimator(params) -> Estimator:
     norm = Normaliser((6.3, 2e4), (1.0, 5e3), 3250.0, 430.0, (0.25, 0.5), (0.12, 0.17), 4.0, 2e4)
     n_t = round(sim.duration / sim.label_dt) + 1
     t_label = tuple(float(np.float32(t)) for t in np.arange(n_t) * sim.label_dt)
-    lift = surface_lift(norm, sim.string_params(), sim.duration, params.train.boundary_smoothing)
+    lift = surface_lift(norm, sim.string_params(), sim.duration, params.train.inference_smoothing)
     dual, _ = model_configs(params.train, params.seq_len, lift)
     envelope = Envelope((sim.length_min, sim.length_max), resolve_well(sim.well))
     return Estimator(

@@ -71,6 +71,14 @@ def _old_module(path: pathlib.Path):
     else:
         module = CNNModule(*args)
     module.load_state_dict(ckpt["state_dict"])
+    # the export reads the measured boundary as train.inference_smoothing says, not as trained
+    from dataclasses import replace
+
+    from drillpinn.models.local import SurfaceLift
+
+    for m in module.modules():
+        if isinstance(getattr(m, "lift", None), SurfaceLift):
+            m.lift = replace(m.lift, smoothing=hp["train"]["inference_smoothing"])
     return module.eval()
 
 
@@ -136,6 +144,45 @@ def test_same_numbers_as_the_lightning_module_path(shrunk_models, wells):
         mu_cnn = cnn_old.norm.mu_inverse(cnn_old.model(s, lz).double()).numpy()
     cnn = predict_cnn(Estimator.load(models / "cnn.estimator"), ds, ids, repeats=1)
     np.testing.assert_array_equal(cnn.mu, mu_cnn)
+
+
+def _smoothing(estimator: Estimator) -> str:
+    return estimator.network.config.state.lift.smoothing
+
+
+def test_the_export_reads_the_boundary_as_inference_smoothing_says(shrunk_models, wells):
+    """Trained on the raw boundary (train.boundary_smoothing: central), exported reading it
+    through the adaptive filter (train.inference_smoothing: adaptive); the same weights."""
+    models, _ = shrunk_models
+    _, _, surface, length = wells
+    hp = torch.load(models / "dual_pinn.ckpt", weights_only=True)["hyper_parameters"]["train"]
+    assert (hp["boundary_smoothing"], hp["inference_smoothing"]) == ("central", "adaptive")
+    shipped = Estimator.load(models / "dual_pinn.estimator")
+    central = Estimator.from_lightning_checkpoint(models / "dual_pinn.ckpt", "central")
+    assert (_smoothing(shipped), _smoothing(central)) == ("adaptive", "central")
+    a, b = shipped.network.state_dict(), central.network.state_dict()
+    assert a.keys() == b.keys() and all(torch.equal(a[k], b[k]) for k in a)
+    # the reading matters on a noisy window: the measured boundary (x = 0) differs
+    rng = np.random.default_rng(0)
+    noisy = surface[:2] * (1 + 0.05 * rng.standard_normal(surface[:2].shape))
+    fields = [e.field(noisy.astype(np.float32), length[:2], None, 8) for e in (shipped, central)]
+    assert not np.allclose(fields[0].tau[..., 0], fields[1].tau[..., 0])
+
+
+def test_inference_smoothing_is_not_in_the_training_fingerprint(shrunk_params, shrunk_data):
+    from drillpinn.training.fit import run_fingerprint
+
+    data, split = shrunk_data
+    cfg = shrunk_params.train
+    base = run_fingerprint(cfg, data, split)
+    assert (
+        run_fingerprint(cfg.model_copy(update={"inference_smoothing": "central"}), data, split)
+        == base
+    )
+    assert (
+        run_fingerprint(cfg.model_copy(update={"boundary_smoothing": "adaptive"}), data, split)
+        != base
+    )
 
 
 # ---------------------------------------------------------------------------------------------

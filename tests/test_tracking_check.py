@@ -255,3 +255,71 @@ def test_is_locked_sees_the_sqlite_error_behind_mlflows_wrappers():
 
     assert tracking_check.is_locked(wrapped(sqlite3.OperationalError("database is locked")))
     assert not tracking_check.is_locked(wrapped(sqlite3.OperationalError("no such table: runs")))
+
+
+@pytest.fixture
+def dying_server():
+    """A server whose /health answers (the start check passes) and that drops every MLflow API
+    request unanswered: a tracking server that dies after the stage started."""
+
+    class HealthOnly(http.server.BaseHTTPRequestHandler):
+        def do_GET(self):
+            if self.path == "/health":
+                self.send_response(200)
+                self.end_headers()
+            else:
+                self.close_connection = True  # no response at all
+
+        do_POST = do_GET
+
+        def log_message(self, *args):
+            pass
+
+    server = http.server.HTTPServer(("127.0.0.1", 0), HealthOnly)
+    thread = threading.Thread(target=server.serve_forever, daemon=True)
+    thread.start()
+    yield f"http://127.0.0.1:{server.server_address[1]}"
+    server.shutdown()
+    server.server_close()
+
+
+def test_mlflow_requests_to_a_server_are_bounded_unless_the_user_set_them(monkeypatch):
+    from drillpinn import tracking
+
+    for var in ("MLFLOW_HTTP_REQUEST_TIMEOUT", "MLFLOW_HTTP_REQUEST_MAX_RETRIES"):
+        monkeypatch.delenv(var, raising=False)
+    tracking.bound_http_requests("sqlite:///x.db")
+    assert "MLFLOW_HTTP_REQUEST_TIMEOUT" not in os.environ
+    tracking.bound_http_requests("http://127.0.0.1:5000")
+    assert os.environ["MLFLOW_HTTP_REQUEST_TIMEOUT"] == str(tracking.HTTP_TIMEOUT_S)
+    assert os.environ["MLFLOW_HTTP_REQUEST_MAX_RETRIES"] == str(tracking.HTTP_RETRIES)
+    monkeypatch.setenv("MLFLOW_HTTP_REQUEST_TIMEOUT", "3")
+    tracking.bound_http_requests("https://tracking.example")
+    assert os.environ["MLFLOW_HTTP_REQUEST_TIMEOUT"] == "3"
+
+
+def test_a_server_that_dies_after_the_start_check_stops_the_stage_in_one_line(
+    tmp_path, monkeypatch, shrunk_mapping, shrunk_data, capsys, dying_server
+):
+    _project_with_data(tmp_path, monkeypatch, shrunk_mapping, shrunk_data)
+    monkeypatch.setenv("MLFLOW_TRACKING_URI", dying_server)
+    monkeypatch.setenv("MLFLOW_HTTP_REQUEST_TIMEOUT", "2")  # the test's bound, not the default
+    monkeypatch.setenv("MLFLOW_HTTP_REQUEST_MAX_RETRIES", "0")
+    assert cli.main(["split"]) != 0
+    err = capsys.readouterr().err
+    assert err.startswith(f"drillpinn: error: tracking server {dying_server} stopped answering")
+    assert len(err.splitlines()) == 1, err
+    assert "Traceback" not in err
+
+
+def test_is_unreachable_tells_a_dead_server_from_other_mlflow_errors():
+    from mlflow.exceptions import MlflowException
+
+    def wrapped(orig: Exception) -> Exception:
+        try:
+            raise MlflowException(f"API request failed with exception {orig}") from orig
+        except MlflowException as err:
+            return err
+
+    assert tracking_check.is_unreachable(wrapped(ConnectionRefusedError(111, "refused")))
+    assert not tracking_check.is_unreachable(wrapped(ValueError("RESOURCE_DOES_NOT_EXIST")))

@@ -254,8 +254,12 @@ class TrainConfig(Section):
     n_basis: int = Field(ge=1, description="local head: depth basis functions per channel")
     knots_per_patch: int = Field(ge=1, description="local head: time controls per token")
     boundary_smoothing: Literal["central", "adaptive"] = Field(
-        description="local head: the measured boundary from the raw samples (central) or a "
-        "Savitzky-Golay filter picked per well by its measured noise (adaptive)"
+        description="local head, in training: the measured boundary from the raw samples "
+        "(central) or a Savitzky-Golay filter picked per well by its measured noise (adaptive)"
+    )
+    inference_smoothing: Literal["central", "adaptive"] = Field(
+        description="local head, in the exported estimator: how it reads the measured boundary "
+        "(not part of the training fingerprint: changing it only re-exports)"
     )
     cnn_channels: list[Annotated[int, Field(ge=1)]] = Field(min_length=1)
     cnn_kernel: int = Field(ge=1)

@@ -559,7 +559,6 @@ def mu_interval(
         {level, regime, stuck_fraction, mu_k: [lo, hi], mu_s: [lo, hi], calibration, n_wells}
         (hi None when unbounded), or None with a warning saying why there is no interval.
     """
-    from drillpinn import driller
     from drillpinn import intervals as iv
 
     if model.kind != "file":
@@ -584,8 +583,7 @@ def mu_interval(
     else:  # μ only, or another time grid: the bit on the label times, as calibrated
         bit = estimator.field(window.surface[None], np.array([float(length)]), None, 2).omega
         t = np.asarray(estimator.t_label, float)
-    stuck = driller.stuck_fraction(bit, t, iv.OMEGA_C)
-    regime = iv.regime(stuck)
+    regime, stuck = iv.regimes_of(bit, t)
     bounds = cal.interval(np.array([[est.mu_k, est.mu_s]]), regime, iv.LEVEL)[0]
 
     def pair(b: np.ndarray) -> list[float | None]:
@@ -605,6 +603,15 @@ def mu_interval(
         warnings.append(
             f"the {100 * iv.LEVEL:.0f} % μ interval is calibrated on windows like the training "
             "ones; after the warnings above it may not hold the true μ"
+        )
+    open_ended = [
+        c for c, b in zip(iv.COEFFICIENTS, bounds, strict=True) if not math.isfinite(b[1])
+    ]
+    if open_ended:
+        warnings.append(
+            f"the {100 * iv.LEVEL:.0f} % interval of {', '.join(open_ended)} has no upper bound: "
+            f"the calibration has too few validation wells for that level ({doc['n_wells']} "
+            f"in the {regime[0]!s} regime); recalibrate on more wells (dvc repro calibrate)"
         )
     return doc, warnings
 

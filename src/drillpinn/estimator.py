@@ -285,8 +285,15 @@ class Estimator:
         return cls(kind, network, norm, int(meta["seq_len"]), duration, t_label, envelope)
 
     @classmethod
-    def from_lightning_checkpoint(cls, path: str | Path) -> Estimator:
+    def from_lightning_checkpoint(
+        cls, path: str | Path, boundary_smoothing: str | None = None
+    ) -> Estimator:
         """Convert a checkpoint that the train stage exported (`models/<estimator>.ckpt`).
+
+        The local state head reads the measured boundary at inference as `boundary_smoothing`
+        says ("central" | "adaptive"; default: the checkpoint's `train.inference_smoothing`,
+        else what it was trained with): a network trained on the raw boundary is read through
+        the adaptive filter by default (docs/state_head.md).
 
         Read with `torch.load(weights_only=True)`: the exported checkpoint holds tensors and
         plain values only, so even this pipeline-internal file runs no code when read.
@@ -309,7 +316,13 @@ class Estimator:
         norm = Normaliser.from_dict(hp["norm"])
         seq_len = int(hp["seq_len"])
         kind: Kind = hp["kind"]
-        network = _network(kind, hp["network_config"])
+        config = hp["network_config"]
+        smoothing = boundary_smoothing or hp["train"].get("inference_smoothing")
+        lift = config.get("state", {}).get("lift") if kind == "dual_pinn" else None
+        if smoothing and isinstance(lift, dict):
+            state_cfg = {**config["state"], "lift": {**lift, "smoothing": smoothing}}
+            config = {**config, "state": state_cfg}
+        network = _network(kind, config)
         prefix = "model."
         state = {k[len(prefix) :]: v for k, v in ckpt["state_dict"].items() if k.startswith(prefix)}
         network.load_state_dict(state, strict=True)

@@ -62,6 +62,17 @@ def regime(stuck_fraction: np.ndarray) -> np.ndarray:
     return np.where(sticks, REGIMES[0], REGIMES[1])
 
 
+def regimes_of(omega: np.ndarray, t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """((well,) regime names, (well,) stuck fractions) of estimated fields ω (well, time, depth
+    or at least the bit last) on the times t [s from the window start]: the one rule that the
+    calibrate stage, `drillpinn estimate` and the evaluation's coverage all apply (the bit is
+    stuck below `OMEGA_C`, a window sticks from `STUCK_THRESHOLD`)."""
+    from drillpinn import driller
+
+    stuck = np.asarray(driller.stuck_fraction(omega, t, OMEGA_C), dtype=float)
+    return regime(stuck), stuck
+
+
 def _ranks(n: int, level: float) -> tuple[int, int]:
     """1-based ranks (k_lo, k_hi) of the equal-tailed conformal interval of n residuals; a rank
     outside 1 … n means that bound is unbounded (too few residuals for the level)."""

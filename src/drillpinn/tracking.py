@@ -11,6 +11,7 @@ repeat) and ends FINISHED, or FAILED on any exception including Ctrl-C and SIGTE
 from __future__ import annotations
 
 import contextlib
+import os
 import signal
 import subprocess
 from collections.abc import Iterator, Mapping
@@ -40,10 +41,27 @@ def tracking_uri(root: str | Path, override: str | None = None) -> str:
     return f"sqlite:///{Path(root).resolve() / 'mlflow.db'}"
 
 
+# A tracking server that answered the start check (tracking_check) but dies mid-run: each MLflow
+# request gives up after HTTP_TIMEOUT_S per try and HTTP_RETRIES retries (≈ 25 s with MLflow's
+# back-off) instead of its defaults (120 s per try, 7 retries: many minutes of silence). A value
+# the user set in the environment wins.
+HTTP_TIMEOUT_S = 10
+HTTP_RETRIES = 1
+
+
+def bound_http_requests(uri: str) -> None:
+    """For a tracking server (`http(s)://`), MLflow's per-request timeout and retries are
+    HTTP_TIMEOUT_S and HTTP_RETRIES unless the environment already sets them."""
+    if uri.startswith(("http://", "https://")):
+        os.environ.setdefault("MLFLOW_HTTP_REQUEST_TIMEOUT", str(HTTP_TIMEOUT_S))
+        os.environ.setdefault("MLFLOW_HTTP_REQUEST_MAX_RETRIES", str(HTTP_RETRIES))
+
+
 def configure(uri: str, root: str | Path, experiment: str = EXPERIMENT) -> str:
     """Point MLflow at `uri` and make sure `experiment` exists; returns its id."""
     import mlflow
 
+    bound_http_requests(uri)
     mlflow.set_tracking_uri(uri)
     exp = mlflow.get_experiment_by_name(experiment)
     if exp is not None:

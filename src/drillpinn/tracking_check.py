@@ -130,20 +130,46 @@ def _check_unlocked(uri: str, path: Path) -> None:
         raise InputError(f"tracking store {uri} cannot be opened: {err}") from None
 
 
-def is_locked(err: BaseException) -> bool:
-    """Whether `err` or an error behind it (SQLAlchemy and MLflow wrap it) is SQLite's
-    "database is locked"."""
+def _chain(err: BaseException) -> list[BaseException]:
+    """`err` and every error behind it (SQLAlchemy and MLflow wrap the real one)."""
     seen: set[int] = set()
+    out: list[BaseException] = []
     pending: list[BaseException | None] = [err]
     while pending:
         e = pending.pop()
         if e is None or id(e) in seen:
             continue
         seen.add(id(e))
-        if isinstance(e, sqlite3.OperationalError) and "database is locked" in str(e):
-            return True
+        out.append(e)
         pending += [e.__cause__, e.__context__]
-    return False
+    return out
+
+
+def is_locked(err: BaseException) -> bool:
+    """Whether `err` or an error behind it is SQLite's "database is locked"."""
+    return any(
+        isinstance(e, sqlite3.OperationalError) and "database is locked" in str(e)
+        for e in _chain(err)
+    )
+
+
+def is_unreachable(err: BaseException) -> bool:
+    """Whether `err` is MLflow giving up on a tracking server that stopped answering mid-run
+    (its requests time out or are refused after the retries `tracking.configure` bounds)."""
+    return any(
+        isinstance(e, ConnectionError | TimeoutError)
+        or type(e).__name__ in ("MaxRetryError", "ConnectionError", "ReadTimeout")
+        or (type(e).__name__ == "MlflowException" and "Max retries exceeded" in str(e))
+        for e in _chain(err)
+    )
+
+
+def unreachable_message(uri: str, stage: str) -> str:
+    """One line: the server `uri` stopped answering during `stage`, and what to do."""
+    return (
+        f"tracking server {uri} stopped answering during the {stage} stage (its MLflow run "
+        f"could not be written); {HINT}, then rerun the stage"
+    )
 
 
 def locked_message(uri: str) -> str:

@@ -588,7 +588,9 @@ def test_the_network_json_is_the_old_one_plus_the_method_keys(trained, tmp_path)
     result = est.estimate_window(trained.estimator, window, trained.length)
     model = est.load_model(trained.model)
     interval, notes = est.mu_interval(model, window, trained.length, result)
-    assert notes == [] and interval is not None
+    # calibrated on the fixture's 2 validation wells: no upper bound at 90 %, and it says so
+    assert interval is not None and interval["mu_k"][1] is interval["mu_s"][1] is None
+    assert len(notes) == 1 and "interval of mu_k, mu_s has no upper bound" in notes[0]
     old = est.summary(
         result,
         input_file=doc["input"]["file"],
@@ -597,7 +599,7 @@ def test_the_network_json_is_the_old_one_plus_the_method_keys(trained, tmp_path)
         model=model,
         length=trained.length,
         envelope=trained.estimator.envelope,
-        warnings=[],
+        warnings=notes,
         interval=interval,
     )
     new = {"method": "network", "mu_spread": None, "cost_s": None, "filter": None}
@@ -706,6 +708,7 @@ def test_the_network_reports_its_calibrated_interval(trained, tmp_path, capsys):
     half = {"sticks": 0.5, "turns": 1.0}[iv_doc["regime"]] * 0.2  # μs: ± that, uniform
     assert np.log(hi / lo) == pytest.approx(2 * 0.9 * half, rel=0.15)
     assert "μ interval" not in capsys.readouterr().err
+    assert not any("no upper bound" in w for w in doc["warnings"])  # 100 wells: bounded
 
 
 def test_no_interval_is_a_warning_not_a_silent_null(trained, tmp_path, capsys):

@@ -67,3 +67,4 @@ def test_train_or_evaluate_before_split_is_one_line(
         assert len(lines) == 1 and "Traceback" not in err, err
         assert lines[0].startswith("drillpinn: error: split ") and "dvc repro split" in lines[0]
     assert not (tmp_path / "data" / "split").exists()
+    assert not (tmp_path / "models").exists()  # refused before train wrote anything

@@ -29,7 +29,7 @@ def test_stage_main_reports_input_errors_and_raises_bugs(tmp_path, monkeypatch, 
 
 def test_runs_of_a_killed_stage_are_closed_at_its_next_start(tmp_path, mlflow_uri):
     """A SIGKILLed stage cannot end its MLflow run; the next start of that stage ends it (and
-    its nested runs) KILLED, and leaves running the runs of live or foreign processes."""
+    its nested runs) FAILED, and leaves running the runs of live or foreign processes."""
     import os
     import socket
     import subprocess
@@ -65,13 +65,15 @@ def test_runs_of_a_killed_stage_are_closed_at_its_next_start(tmp_path, mlflow_ur
         for r in (killed, child, alive, elsewhere, other_stage, new)
     }
     assert status == {
-        killed: "KILLED",
-        child: "KILLED",
+        killed: "FAILED",
+        child: "FAILED",
         alive: "RUNNING",
         elsewhere: "RUNNING",
         other_stage: "RUNNING",
         new: "FINISHED",
     }
+    assert "gone (split restarted)" in client.get_run(killed).data.tags["end_reason"]
+    assert "end_reason" not in client.get_run(alive).data.tags
     assert client.get_run(new).data.tags["pid"] == str(os.getpid())
 
 

@@ -13,13 +13,7 @@ from typing import Any
 
 import numpy as np
 
-from drillpinn import driller
 from drillpinn import intervals as iv
-
-
-def regimes_of(omega: np.ndarray, t: np.ndarray) -> np.ndarray:
-    """(well,) regime of each estimated field ω (well, time, depth) on the label times t."""
-    return iv.regime(driller.stuck_fraction(omega, t, iv.OMEGA_C))
 
 
 def coverage_block(
@@ -27,7 +21,7 @@ def coverage_block(
 ) -> dict[str, Any]:
     """{"levels": {level: {coef: coverage}}, "by_regime": {regime: {"n": n, coef: coverage}}}
     of the dual PINN's estimates mu_hat (well, 2) and fields ω against mu_true (well, 2)."""
-    regimes = regimes_of(omega, t)
+    regimes, _ = iv.regimes_of(omega, t)
     block: dict[str, Any] = {"levels": {}, "by_regime": {}}
     for level in iv.LEVELS:
         cov = iv.coverage(cal.interval(mu_hat, regimes, level), mu_true, level)

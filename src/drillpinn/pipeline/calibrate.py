@@ -26,7 +26,7 @@ def run_calibrate(
     estimator's, when that file is the same model). Returns the stage's figures."""
     import numpy as np
 
-    from drillpinn import driller, files
+    from drillpinn import files
     from drillpinn import intervals as iv
     from drillpinn.data.dataset import read_dataset
     from drillpinn.data.split import read_split
@@ -48,12 +48,12 @@ def run_calibrate(
     ]
     mu = np.concatenate([p.mu for p in parts])
     omega = np.concatenate([p.omega for p in parts])
-    stuck = driller.stuck_fraction(omega, np.asarray(ds.t_label), iv.OMEGA_C)
+    regimes, _ = iv.regimes_of(omega, np.asarray(ds.t_label))
     sha = iv.sha256_of(model_file)
     cal = iv.Calibration.fit(
         mu,
         ds.manifest[["mu_k", "mu_s"]].to_numpy()[ids],
-        iv.regime(stuck),
+        regimes,
         sha,
         source=f"{len(ids)} validation wells of {data_dir.name}/ (the split's val ids)",
     )

@@ -16,7 +16,13 @@ from drillpinn.config import Params, load_params
 from drillpinn.distributed import is_rank_zero
 from drillpinn.files import directory_hash
 from drillpinn.paths import PARAMS_FILE
-from drillpinn.tracking_check import check_tracking_uri, is_locked, locked_message
+from drillpinn.tracking_check import (
+    check_tracking_uri,
+    is_locked,
+    is_unreachable,
+    locked_message,
+    unreachable_message,
+)
 
 
 @contextlib.contextmanager
@@ -54,7 +60,7 @@ def tracked_stage(
 
 
 def close_stale_runs(stage: str, experiment_id: str) -> list[str]:
-    """End KILLED the RUNNING runs of `stage` whose process, on this host, is gone.
+    """End FAILED the RUNNING runs of `stage` whose process, on this host, is gone.
 
     A stage killed by SIGKILL (or a power cut) cannot end its own run, which would otherwise
     stay RUNNING for ever. Only runs tagged with this host and a process id that no longer
@@ -80,7 +86,10 @@ def close_stale_runs(stage: str, experiment_id: str) -> list[str]:
                 "and attributes.status = 'RUNNING'",
             )
             for dead in (*children, run):  # e.g. train/dual_pinn inside train
-                client.set_terminated(dead.info.run_id, status="KILLED")
+                client.set_tag(
+                    dead.info.run_id, "end_reason", f"process {pid} gone ({stage} restarted)"
+                )
+                client.set_terminated(dead.info.run_id, status="FAILED")
                 closed.append(dead.info.run_id)
     return closed
 
@@ -133,9 +142,11 @@ def run_tracked(
         with tracked_stage(stage, values, root, uri, data_dir) as metrics:
             metrics.update(run(params, work, uri, resume))
     except Exception as err:
-        if not is_locked(err):
-            raise
-        raise CommandFailed(locked_message(uri)) from err  # MLflow gave up after its 20-s wait
+        if is_locked(err):  # MLflow gave up after its 20-s wait
+            raise CommandFailed(locked_message(uri)) from err
+        if is_unreachable(err):  # the server died mid-run: tracking.HTTP_TIMEOUT_S per try
+            raise CommandFailed(unreachable_message(uri, stage)) from err
+        raise
     return metrics
 
 

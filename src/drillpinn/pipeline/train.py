@@ -59,13 +59,13 @@ def run_train(
         cfg = apply_tuned(cfg, tuned_file)
 
     set_threads(cfg.num_threads)
-    models_dir.mkdir(parents=True, exist_ok=True)
     noise = cfg.augment.noise_max if cfg.augment.enabled else 0.0
-    stats = dataset_input_stats(data_dir, split_dir, noise)
+    stats = dataset_input_stats(data_dir, split_dir, noise)  # refuses missing inputs first
+    models_dir.mkdir(parents=True, exist_ok=True)
     if resume and is_trained(cfg, data_dir, split_dir, models_dir, budget):
         results: dict[str, dict[str, float]] = {"reused": {"finished_models": 1.0}}
         for name in ESTIMATORS if is_rank_zero() else ():
-            export_estimator(models_dir, name, stats)
+            export_estimator(models_dir, name, stats, cfg.inference_smoothing)
     else:
         trained = fit(
             cfg,
@@ -79,7 +79,9 @@ def run_train(
             budget=budget,
         )
         if is_rank_zero():  # DDP: rank 0 writes the outputs
-            export_trained(models_dir, trained, stats=stats)
+            export_trained(
+                models_dir, trained, stats=stats, boundary_smoothing=cfg.inference_smoothing
+            )
         results = {name: t.metrics for name, t in trained.items()}
     if shipped_file is not None and is_rank_zero():
         ship(models_dir / "dual_pinn.estimator", shipped_file)
@@ -136,10 +138,16 @@ def export_checkpoint(source: Path, target: Path) -> None:
     write_bytes(target, buf.getvalue())
 
 
-def export_estimator(models_dir: Path, name: str, stats: InputStats | None = None) -> Path:
+def export_estimator(
+    models_dir: Path,
+    name: str,
+    stats: InputStats | None = None,
+    boundary_smoothing: str | None = None,
+) -> Path:
     """models/<name>/latest.ckpt → models/<name>.ckpt (path-free) and models/<name>.estimator
-    (with `stats`, the training windows' statistics, in its envelope); returns the estimator
-    file."""
+    (with `stats`, the training windows' statistics, in its envelope, and the local head reading
+    the measured boundary as `boundary_smoothing` says: `train.inference_smoothing`, default the
+    checkpoint's); returns the estimator file."""
     from drillpinn.estimator import Estimator
     from drillpinn.estimator_file import SUFFIX
     from drillpinn.training.fit import LATEST
@@ -147,7 +155,7 @@ def export_estimator(models_dir: Path, name: str, stats: InputStats | None = Non
     checkpoint = models_dir / f"{name}.ckpt"
     export_checkpoint(models_dir / name / f"{LATEST}.ckpt", checkpoint)
     target = models_dir / f"{name}{SUFFIX}"
-    estimator = Estimator.from_lightning_checkpoint(checkpoint)
+    estimator = Estimator.from_lightning_checkpoint(checkpoint, boundary_smoothing)
     if stats is not None:
         estimator = replace(estimator, envelope=replace(estimator.envelope, input_stats=stats))
     estimator.save(target)
@@ -159,6 +167,7 @@ def export_trained(
     trained: dict[str, Trained],
     registered_name: str | None = None,
     stats: InputStats | None = None,
+    boundary_smoothing: str | None = None,
 ) -> dict[str, Path]:
     """Export what `fit` returned: each estimator's file (with `stats` in its envelope), logged
     as an MLflow model in the estimator's own (nested) run, the dual PINN registered as
@@ -170,7 +179,7 @@ def export_trained(
 
     out: dict[str, Path] = {}
     for name, t in trained.items():
-        path = export_estimator(models_dir, name, stats)
+        path = export_estimator(models_dir, name, stats, boundary_smoothing)
         register = (registered_name or REGISTERED_MODEL) if name == "dual_pinn" else None
         with mlflow.start_run(run_id=t.run_id, nested=mlflow.active_run() is not None):
             log_estimator(path, Estimator.load(path).seq_len, registered_name=register)

@@ -18,6 +18,7 @@ from __future__ import annotations
 import contextlib
 import hashlib
 import json
+import logging
 import shutil
 from collections.abc import Iterator
 from dataclasses import dataclass
@@ -29,6 +30,7 @@ from drillpinn.config import SimulateConfig, TrainConfig
 
 ESTIMATORS = ("dual_pinn", "cnn")
 LATEST = "latest"  # models/<name>/latest.ckpt: the end of the last completed epoch
+EXPORT_ONLY = {"inference_smoothing"}  # train params that change the export, not the training
 
 
 @dataclass(frozen=True)
@@ -95,7 +97,7 @@ def run_fingerprint(
     from drillpinn.files import directory_hash
 
     return fingerprint(
-        cfg.model_dump(),
+        cfg.model_dump(exclude=EXPORT_ONLY),
         directory_hash(data_dir),
         budget or FitBudget(),
         directory_hash(split_dir),
@@ -123,6 +125,34 @@ def is_trained(
         if state.get("fingerprint") != fp or not state.get("complete"):
             return False
     return True
+
+
+# What Lightning logs when a signal stops training ("[rank: 0] Received SIGTERM: 15", "Detected
+# KeyboardInterrupt, attempting graceful shutdown ..."): the command says it in its one line
+# (`argtypes.exit_status`: "train: interrupted (SIGTERM)"), so these are dropped.
+_INTERRUPT_NOTICES = ("Received SIGTERM", "Detected KeyboardInterrupt")
+_NOTICE_LOGGERS = (
+    "lightning.pytorch.trainer.connectors.signal_connector",
+    "lightning.pytorch.utilities.rank_zero",
+)
+
+
+class _DropInterruptNotices(logging.Filter):
+    def filter(self, record: logging.LogRecord) -> bool:
+        return not any(n in record.getMessage() for n in _INTERRUPT_NOTICES)
+
+
+@contextlib.contextmanager
+def _without_interrupt_notices() -> Iterator[None]:
+    drop = _DropInterruptNotices()
+    loggers = [logging.getLogger(name) for name in _NOTICE_LOGGERS]
+    for logger in loggers:
+        logger.addFilter(drop)
+    try:
+        yield
+    finally:
+        for logger in loggers:
+            logger.removeFilter(drop)
 
 
 def _resume_path(ckpt_dir: Path, fp: str, resume: bool, write: bool = True) -> Path | None:
@@ -318,7 +348,8 @@ def fit(
                 enable_progress_bar=progress,
                 enable_model_summary=False,
             )
-            trainer.fit(module, datamodule=dm, ckpt_path=resume_from)
+            with _without_interrupt_notices():
+                trainer.fit(module, datamodule=dm, ckpt_path=resume_from)
             if trainer.interrupted:
                 raise KeyboardInterrupt(f"training of {name} was interrupted")
             metrics = {
