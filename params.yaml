@@ -81,6 +81,8 @@ train:
   inference_smoothing: adaptive  # local head, in the exported estimator: through a
                         # Savitzky-Golay filter picked per well by its measured noise
                         # (docs/state_head.md: trained central, read adaptive is best)
+  physics_inputs: false # both estimators also get τ_m/T₁, (τ_m − J_TD·dω_TD/dt)/T₁ and log T₁,
+                        # T₁ the friction torque per unit μ of the well (models/inputs.py)
   cnn_channels: [32, 64, 64, 128]
   cnn_kernel: 7
   accelerator: cpu      # cpu | gpu | auto

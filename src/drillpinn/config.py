@@ -261,6 +261,10 @@ class TrainConfig(Section):
         description="local head, in the exported estimator: how it reads the measured boundary "
         "(not part of the training fingerprint: changing it only re-exports)"
     )
+    physics_inputs: bool = Field(
+        description="both estimators also get τ_m/T₁, (τ_m − J_TD·dω_TD/dt)/T₁ and log T₁ "
+        "(T₁: friction torque per unit μ of this L and survey; models/inputs.py)"
+    )
     cnn_channels: list[Annotated[int, Field(ge=1)]] = Field(min_length=1)
     cnn_kernel: int = Field(ge=1)
     # hardware / scale-out (design.md decision 11)

@@ -24,6 +24,7 @@ from __future__ import annotations
 
 import json
 import math
+from collections.abc import Sequence
 from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import Any, Literal, NamedTuple
@@ -117,14 +118,24 @@ class Estimator:
     # -----------------------------------------------------------------------------------------
     # inference
 
-    def inputs(self, surface: np.ndarray, length: np.ndarray) -> tuple[torch.Tensor, ...]:
+    @property
+    def physics_inputs(self):
+        """The networks' physics-normalised inputs (`models.inputs.PhysicsInputs`), or None."""
+        config = self.network.config
+        return config.parameter.inputs if self.kind == "dual_pinn" else config.inputs
+
+    def inputs(
+        self, surface: np.ndarray, length: np.ndarray, wells: Sequence[WellProfile] | None = None
+    ) -> tuple[torch.Tensor, ...]:
         """Normalised network inputs (float32) from physical ones.
 
         Args:
             surface: (well, seq_len, 2) ω_TD [rad/s], τ_m [N m]; length: (well,) L [m].
+            wells: each well's survey, for an estimator with physics inputs (default: the
+                envelope's, the survey it was trained on); unused otherwise.
 
         Returns:
-            surface (well, seq_len, 2) and scalars (well, 1).
+            surface (well, seq_len, 2) and scalars (well, 1), or (well, 2) with L̂, log T₁.
         """
         surface = np.asarray(surface, dtype=np.float64)
         length = np.asarray(length, dtype=np.float64)
@@ -135,13 +146,22 @@ class Estimator:
         if length.shape != surface.shape[:1]:
             raise ValueError(f"length must have shape ({surface.shape[0]},), got {length.shape}")
         s = torch.as_tensor(self.norm.surface(surface), dtype=torch.float32)
-        scalars = torch.as_tensor(self.norm.length(length)[:, None], dtype=torch.float32)
-        return s, scalars
+        scalars = self.norm.length(length)[:, None]
+        physics = self.physics_inputs
+        if physics is not None:
+            wells = [self.envelope.well] * len(length) if wells is None else list(wells)
+            if len(wells) != len(length):
+                raise ValueError(f"wells must hold {len(length)} surveys, got {len(wells)}")
+            scalars = np.concatenate([scalars, physics.geometry_scalars(length, wells)], axis=1)
+        return s, torch.as_tensor(scalars, dtype=torch.float32)
 
     @torch.inference_mode()
-    def mu(self, surface: np.ndarray, length: np.ndarray) -> np.ndarray:
-        """(μk, μs) (well, 2) float64 from surface (well, seq_len, 2) and L (well,) [m]."""
-        s, scalars = self.inputs(surface, length)
+    def mu(
+        self, surface: np.ndarray, length: np.ndarray, wells: Sequence[WellProfile] | None = None
+    ) -> np.ndarray:
+        """(μk, μs) (well, 2) float64 from surface (well, seq_len, 2), L (well,) [m] and, for
+        physics inputs, each well's survey (default the trained one)."""
+        s, scalars = self.inputs(surface, length, wells)
         net = self.network.parameter if self.kind == "dual_pinn" else self.network
         return self.norm.mu_inverse(net(s, scalars).double()).numpy()
 
@@ -152,6 +172,7 @@ class Estimator:
         length: np.ndarray,
         t_hat: np.ndarray | torch.Tensor | None = None,
         x_hat: int | np.ndarray | torch.Tensor = 100,
+        wells: Sequence[WellProfile] | None = None,
     ) -> FieldEstimate:
         """μ and the state field on the grid t_hat × x_hat (dual PINN only).
 
@@ -159,10 +180,11 @@ class Estimator:
             surface: (well, seq_len, 2) physical; length: (well,) L [m].
             t_hat: (time,) normalised t/T in [0, 1] (None: the training label times).
             x_hat: (depth,) normalised x/L in [0, 1], or a count of even depths from 0 to 1.
+            wells: each well's survey (physics inputs; default the trained one).
         """
         if not self.has_field:
             raise ValueError("the CNN baseline estimates μ only; it has no state field")
-        s, scalars = self.inputs(surface, length)
+        s, scalars = self.inputs(surface, length, wells)
         t = self.label_times() if t_hat is None else torch.as_tensor(t_hat, dtype=torch.float32)
         if isinstance(x_hat, int):
             x = torch.linspace(0.0, 1.0, x_hat)
@@ -322,6 +344,8 @@ class Estimator:
         if smoothing and isinstance(lift, dict):
             state_cfg = {**config["state"], "lift": {**lift, "smoothing": smoothing}}
             config = {**config, "state": state_cfg}
+        if smoothing:  # the physics inputs read dω_TD/dt as the lift does
+            config = _with_input_smoothing(kind, config, smoothing)
         network = _network(kind, config)
         prefix = "model."
         state = {k[len(prefix) :]: v for k, v in ckpt["state_dict"].items() if k.startswith(prefix)}
@@ -329,6 +353,22 @@ class Estimator:
         duration = float(hp["duration"]) if "duration" in hp else None
         t_label = tuple(float(t) for t in hp.get("t_label", ()))
         return cls(kind, network, norm, seq_len, duration, t_label, _envelope(hp, norm))
+
+
+def _with_input_smoothing(kind: str, config: dict[str, Any], smoothing: str) -> dict[str, Any]:
+    """`config` (as a dict) with its physics inputs, if any, reading dω_TD/dt as `smoothing`."""
+
+    def set_in(section: dict[str, Any]) -> dict[str, Any]:
+        inputs = section.get("inputs")
+        return section if not inputs else {**section, "inputs": {**inputs, "smoothing": smoothing}}
+
+    if kind == "dual_pinn":
+        return {
+            **config,
+            "parameter": set_in(config["parameter"]),
+            "state": set_in(config["state"]),
+        }
+    return set_in(config)
 
 
 def _network(kind: str, config: dict[str, Any]) -> nn.Module:

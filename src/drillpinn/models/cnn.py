@@ -26,7 +26,8 @@ from itertools import pairwise
 import torch
 from torch import Tensor, nn
 
-from drillpinn.models.encoder import N_SURFACE_CHANNELS
+from drillpinn.models.encoder import N_SURFACE_CHANNELS, check_inputs
+from drillpinn.models.inputs import N_EXTRA_CHANNELS, PhysicsInputs
 from drillpinn.models.parameter import N_FRICTION
 from drillpinn.models.validation import require_float, require_int
 
@@ -41,6 +42,7 @@ class CNNBaselineConfig:
         mlp_hidden: hidden width of the head.
         dropout: dropout before the last layer, in [0, 1).
         n_scalars: known physical scalars per well (0: none).
+        inputs: physics-normalised input channels (``inputs.py``), as the dual PINN gets them.
     """
 
     channels: tuple[int, ...] = (32, 64, 64, 128)
@@ -48,6 +50,7 @@ class CNNBaselineConfig:
     mlp_hidden: int = 64
     dropout: float = 0.0
     n_scalars: int = 1
+    inputs: PhysicsInputs | None = None
 
     def __post_init__(self) -> None:
         # YAML gives lists; a frozen config wants the immutable (and hashable) tuple.
@@ -64,6 +67,7 @@ class CNNBaselineConfig:
         require_int(self, "mlp_hidden", self.mlp_hidden, 1)
         require_float(self, "dropout", self.dropout, 0.0, 1.0)
         require_int(self, "n_scalars", self.n_scalars, 0)
+        check_inputs(self)
 
 
 class ConvBlock(nn.Module):
@@ -87,7 +91,8 @@ class CNNBaseline(nn.Module):
     def __init__(self, config: CNNBaselineConfig) -> None:
         super().__init__()
         self.config = config
-        widths = (N_SURFACE_CHANNELS, *config.channels)
+        extra = N_EXTRA_CHANNELS if config.inputs is not None else 0
+        widths = (N_SURFACE_CHANNELS + extra, *config.channels)
         blocks = (ConvBlock(a, b, config.kernel_size) for a, b in pairwise(widths))
         self.blocks = nn.Sequential(*blocks)
         self.head = nn.Sequential(
@@ -110,7 +115,9 @@ class CNNBaseline(nn.Module):
                 f"scalars must be ({surface.shape[0]}, {self.config.n_scalars}), "
                 f"got {tuple(scalars.shape)}"
             )
-        channels_first = surface.transpose(1, 2)  # (batch, time, 2) -> (batch, 2, time)
+        if self.config.inputs is not None:  # + the friction ratios of the raw surface
+            surface = self.config.inputs.channels(surface, scalars)
+        channels_first = surface.transpose(1, 2)  # (batch, time, c) -> (batch, c, time)
         features = self.blocks(channels_first)  # (batch, channels[-1], ceil(time / 2^blocks))
         pooled = features.mean(dim=-1)  # (batch, C)
         return self.head(torch.cat([pooled, scalars], dim=-1))

@@ -13,6 +13,7 @@ from typing import TYPE_CHECKING, Any
 
 from drillpinn.models.cnn import CNNBaselineConfig
 from drillpinn.models.dual import DualPINNConfig
+from drillpinn.models.inputs import N_GEOMETRY_SCALARS, PhysicsInputs
 from drillpinn.models.local import SurfaceLift
 from drillpinn.models.parameter import ParameterTransformerConfig
 from drillpinn.models.state import StateTransformerConfig
@@ -22,7 +23,10 @@ if TYPE_CHECKING:  # an annotation only: loading an estimator needs no params.ya
 
 
 def model_configs(
-    train: TrainConfig, seq_len: int, lift: SurfaceLift | None = None
+    train: TrainConfig,
+    seq_len: int,
+    lift: SurfaceLift | None = None,
+    inputs: PhysicsInputs | None = None,
 ) -> tuple[DualPINNConfig, CNNBaselineConfig]:
     """(dual PINN config, CNN config) for `seq_len` surface samples per window.
 
@@ -31,7 +35,13 @@ def model_configs(
         seq_len: surface samples per window.
         lift: the physical constants of the local state head (required when
             `train.state_head` is "local"; see `models.local.SurfaceLift`).
+        inputs: the physics-normalised inputs' constants (required when
+            `train.physics_inputs`; both estimators get them, `models.inputs`).
     """
+    if train.physics_inputs and inputs is None:
+        raise ValueError("train.physics_inputs needs the inputs' constants (models.inputs)")
+    inputs = inputs if train.physics_inputs else None
+    n_scalars = 1 + (N_GEOMETRY_SCALARS if inputs is not None else 0)
     enc = dict(
         seq_len=seq_len,
         patch_len=train.patch_len,
@@ -39,7 +49,8 @@ def model_configs(
         n_heads=train.n_heads,
         n_layers=train.n_layers,
         dim_ff=train.dim_ff,
-        n_scalars=1,
+        n_scalars=n_scalars,
+        inputs=inputs,
     )
     state = StateTransformerConfig(
         **enc,
@@ -55,7 +66,10 @@ def model_configs(
         detach_mu=not train.physics_to_param_net,
     )
     cnn = CNNBaselineConfig(
-        channels=tuple(train.cnn_channels), kernel_size=train.cnn_kernel, n_scalars=1
+        channels=tuple(train.cnn_channels),
+        kernel_size=train.cnn_kernel,
+        n_scalars=n_scalars,
+        inputs=inputs,
     )
     return dual, cnn
 

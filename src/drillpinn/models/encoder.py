@@ -21,11 +21,13 @@ embeddings (each has its own linear map or parameter), so they need none.
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
 from dataclasses import dataclass
 
 import torch
 from torch import Tensor, nn
 
+from drillpinn.models.inputs import N_EXTRA_CHANNELS, N_GEOMETRY_SCALARS, PhysicsInputs
 from drillpinn.models.validation import require_float, require_int
 
 N_SURFACE_CHANNELS = 2  # top-drive speed ω(t, 0) and motor torque τ_m(t)
@@ -44,6 +46,8 @@ class EncoderConfig:
         dim_ff: hidden width of each layer's feed-forward block.
         dropout: dropout probability in the encoder layers, in [0, 1).
         n_scalars: known physical scalars per well (0: no scalar token).
+        inputs: physics-normalised input channels and the geometry scalar (``inputs.py``;
+            None: the raw surface and L only, as the paper and estimators saved before).
     """
 
     seq_len: int = 2001
@@ -54,6 +58,7 @@ class EncoderConfig:
     dim_ff: int = 128
     dropout: float = 0.0
     n_scalars: int = 1
+    inputs: PhysicsInputs | None = None
 
     def __post_init__(self) -> None:
         require_int(self, "seq_len", self.seq_len, 1)
@@ -69,6 +74,12 @@ class EncoderConfig:
         require_int(self, "dim_ff", self.dim_ff, 1)
         require_float(self, "dropout", self.dropout, 0.0, 1.0)
         require_int(self, "n_scalars", self.n_scalars, 0)
+        check_inputs(self)
+
+    @property
+    def n_channels(self) -> int:
+        """Channels per surface sample the tokens see: ω_TD, τ_m (+ the friction ratios)."""
+        return N_SURFACE_CHANNELS + (N_EXTRA_CHANNELS if self.inputs is not None else 0)
 
     @property
     def n_patches(self) -> int:
@@ -84,14 +95,15 @@ class PatchEmbedding(nn.Module):
         self.seq_len = config.seq_len
         self.patch_len = config.patch_len
         self.n_patches = config.n_patches
-        self.proj = nn.Linear(N_SURFACE_CHANNELS * config.patch_len, config.d_model)
+        self.n_channels = config.n_channels
+        self.proj = nn.Linear(config.n_channels * config.patch_len, config.d_model)
         self.pos = nn.Parameter(torch.empty(config.n_patches, config.d_model))
         nn.init.normal_(self.pos, std=0.02)
 
     def forward(self, surface: Tensor) -> Tensor:
-        if surface.shape[1:] != (self.seq_len, N_SURFACE_CHANNELS):
+        if surface.shape[1:] != (self.seq_len, self.n_channels):
             raise ValueError(
-                f"surface must be (batch, {self.seq_len}, {N_SURFACE_CHANNELS}), "
+                f"surface must be (batch, {self.seq_len}, {self.n_channels}), "
                 f"got {tuple(surface.shape)}"
             )
         batch, time, channels = surface.shape
@@ -117,6 +129,7 @@ class SurfaceEncoder(nn.Module):
         require_int(self, "n_context", n_context, 0)
         self.n_scalars = config.n_scalars
         self.n_context = n_context
+        self.inputs = config.inputs
         self.patches = PatchEmbedding(config)
         self.cls = nn.Parameter(torch.empty(1, 1, config.d_model))
         nn.init.normal_(self.cls, std=0.02)
@@ -156,9 +169,11 @@ class SurfaceEncoder(nn.Module):
         Returns:
             (batch, n_special + n_patches, d_model) encoded tokens; [:, 0] is the CLS latent.
         """
-        patches = self.patches(surface)  # checks the surface shape first
         batch = surface.shape[0]
         _check_vector("scalars", scalars, batch, self.n_scalars)
+        if self.inputs is not None:  # + the friction ratios of the raw surface
+            surface = self.inputs.channels(surface, scalars)
+        patches = self.patches(surface)  # checks the surface shape
         tokens = [self.cls.expand(batch, 1, -1)]
         if self.scalars is not None:
             tokens.append(self.scalars(scalars).unsqueeze(1))  # (batch, 1, d_model)
@@ -176,3 +191,15 @@ class SurfaceEncoder(nn.Module):
 def _check_vector(name: str, value: Tensor, batch: int, width: int) -> None:
     if value.shape != (batch, width):
         raise ValueError(f"{name} must be ({batch}, {width}), got {tuple(value.shape)}")
+
+
+def check_inputs(config) -> None:
+    """Read a saved config's `inputs` mapping back, and check that a config with physics inputs
+    has room for L̂ and the geometry scalar."""
+    if isinstance(config.inputs, Mapping):  # from a saved estimator's JSON
+        object.__setattr__(config, "inputs", PhysicsInputs(**config.inputs))
+    if config.inputs is not None and config.n_scalars < 1 + N_GEOMETRY_SCALARS:
+        raise ValueError(
+            f"{type(config).__name__}.n_scalars {config.n_scalars} must be at least "
+            f"{1 + N_GEOMETRY_SCALARS} (L̂ and log T₁) with physics inputs"
+        )

@@ -192,6 +192,74 @@ def surface_lift(norm, params, duration: float, smoothing: str = "central"):
     )
 
 
+def section_coefficients(params) -> tuple[float, float]:
+    """(w_pipe, w_collar): friction torque per metre per unit μ of a horizontal section of the
+    simulated string `params` [N m/m], g ρ A r_o / κ as the simulator applies it
+    (`physics.profile.StringProfile`, whose κ the torque-and-drag T₁ divides by too)."""
+    import numpy as np
+
+    from drillpinn.physics.profile import StringProfile
+    from drillpinn.sim.well import WellProfile
+
+    length = 4.0 * params.bha.length  # any string with a pipe and a collar section
+    flat = WellProfile("horizontal", (0.0, length), (90.0, 90.0))
+    prof = StringProfile.from_params(params, np.array([length]), flat)
+    nodes, fs, lp = prof.nodes[0].numpy(), prof.fs_unit[0].numpy(), float(prof.lp[0])
+    w_pipe = float(fs[nodes < lp].mean() / float(prof.kappa_pipe[0]))
+    w_collar = float(fs[nodes > lp].mean() / float(prof.kappa_collar[0]))
+    return w_pipe, w_collar
+
+
+def physics_inputs(dm, params, well, smoothing: str = "central"):
+    """The physics-normalised inputs' constants (`models.inputs.PhysicsInputs`), fitted on the
+    data module's training wells: log T₁ and the two friction ratios standardised. `well` is
+    the survey of wells whose dataset records none."""
+    import numpy as np
+    import torch
+
+    from drillpinn.models.inputs import PhysicsInputs, unit_friction_torque
+
+    w_pipe, w_collar = section_coefficients(params)
+    train = dm.train_set
+    wells = train.surveys_or(well)
+    log_t1 = np.log(
+        unit_friction_torque(w_pipe, w_collar, params.bha.length, train.length.numpy(), wells)
+    )
+    norm = dm.norm
+    base = dict(
+        w_pipe=w_pipe,
+        w_collar=w_collar,
+        bha_length=params.bha.length,
+        top_inertia=params.top_drive.inertia,
+        duration=dm.duration,
+        surface_mean=norm.surface_mean,
+        surface_std=norm.surface_std,
+        log_t1_mean=float(log_t1.mean()),
+        log_t1_std=float(log_t1.std()) if log_t1.std() > 1e-9 else 1.0,
+        smoothing=smoothing,
+    )
+    raw = PhysicsInputs(**base, ratio_mean=(0.0, 0.0), ratio_std=(1.0, 1.0))
+    scalars = torch.as_tensor(
+        np.concatenate(
+            [train.scalars[:, :1].numpy(), raw.geometry_scalars(train.length.numpy(), wells)], 1
+        ),
+        dtype=torch.float32,
+    )
+    with torch.no_grad():
+        ratios = (
+            torch.cat(
+                [
+                    raw.channels(train.surface[i : i + 64], scalars[i : i + 64])[..., 2:]
+                    for i in range(0, len(train), 64)
+                ]
+            )
+            .reshape(-1, 2)
+            .double()
+        )
+    mean, std = ratios.mean(0).tolist(), ratios.std(0).tolist()
+    return PhysicsInputs(**base, ratio_mean=tuple(mean), ratio_std=tuple(std))
+
+
 def build_module(name: str, cfg: TrainConfig, dm, sim_cfg: SimulateConfig):
     """The LightningModule of estimator `name`, handed its network, for the data module's data."""
     from drillpinn.models.cnn import CNNBaseline
@@ -204,7 +272,16 @@ def build_module(name: str, cfg: TrainConfig, dm, sim_cfg: SimulateConfig):
     seq_len = int(dm.train_set.surface.shape[1])
     params = sim_cfg.string_params()
     lift = surface_lift(dm.norm, params, dm.duration, cfg.boundary_smoothing)
-    dual_cfg, cnn_cfg = model_configs(cfg, seq_len, lift)
+    inputs = None
+    if cfg.physics_inputs:
+        inputs = physics_inputs(dm, params, resolve_well(sim_cfg.well), cfg.boundary_smoothing)
+        for wells in (dm.train_set, dm.val_set):  # L̂ and log T₁
+            wells.set_geometry(
+                inputs.geometry_scalars(
+                    wells.length.numpy(), wells.surveys_or(resolve_well(sim_cfg.well))
+                )
+            )
+    dual_cfg, cnn_cfg = model_configs(cfg, seq_len, lift, inputs)
     if name == "cnn":
         rate = (seq_len - 1) / dm.duration
         return CNNModule(CNNBaseline(cnn_cfg), cfg, dm.norm, seq_len, surface_rate_hz=rate)

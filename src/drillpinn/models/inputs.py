@@ -1,0 +1,141 @@
+r"""Physics-normalised inputs: the surface torque as the friction it implies (issues 15 and 16).
+
+A soft string turning as a whole carries at the surface τ = μ·T₁, with T₁ the friction torque
+per unit μ (Johancsik, Friesen & Dawson 1984; ``evaluation.torque_drag``):
+
+    T₁(L, survey) = ∫₀^L w(x) sin θ(x) dx,     w = g ρ A r_o / κ of the section at x,
+
+so τ_m / T₁ reads directly as an apparent μ, whatever the length and the well's shape. With
+``train.physics_inputs`` the networks get, besides the raw normalised (ω_TD, τ_m):
+
+    channel 3   τ_m / T₁                       (the apparent friction of the motor torque)
+    channel 4   (τ_m − J_TD·dω_TD/dt) / T₁     (of the torque the string feels at the top;
+                                                dω_TD/dt read as the local head reads it)
+    scalar 2    log T₁, normalised             (the geometry, not a well id)
+
+each standardised by constants of the training wells. T₁ is computed here from the survey with
+the string's per-metre coefficients (stored in the config, so an estimator needs no
+`StringParams`): the same function at training and at inference, for any survey.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+import torch
+from torch import Tensor
+
+from drillpinn.errors import InputError
+from drillpinn.models.boundary import SMOOTHING, boundary_signals
+from drillpinn.models.validation import require_float
+from drillpinn.sim.well import WellProfile
+
+N_EXTRA_CHANNELS = 2  # τ_m/T₁, (τ_m − J_TD·dω_TD/dt)/T₁
+N_GEOMETRY_SCALARS = 1  # log T₁
+_STEPS = 2000  # trapezoid intervals per section for T₁
+
+
+@dataclass(frozen=True)
+class PhysicsInputs:
+    """Constants of the physics-normalised inputs (fitted on the training wells).
+
+    Attributes:
+        w_pipe, w_collar: friction torque per metre per unit μ of a horizontal section,
+            g ρ A r_o / κ [N m/m].
+        bha_length: [m]. top_inertia: J_TD [kg m²]. duration: window T [s].
+        surface_mean, surface_std: (ω_TD, τ_m) of the surface normaliser.
+        log_t1_mean, log_t1_std: of log T₁ [log N m] over the training wells.
+        ratio_mean, ratio_std: of τ_m / T₁ and (τ_m − J_TD·dω_TD/dt) / T₁ (2 each).
+        smoothing: how dω_TD/dt is read (``boundary.py``: central | adaptive).
+    """
+
+    w_pipe: float
+    w_collar: float
+    bha_length: float
+    top_inertia: float
+    duration: float
+    surface_mean: tuple[float, float]
+    surface_std: tuple[float, float]
+    log_t1_mean: float
+    log_t1_std: float
+    ratio_mean: tuple[float, float]
+    ratio_std: tuple[float, float]
+    smoothing: str = "central"
+
+    def __post_init__(self) -> None:
+        if self.smoothing not in SMOOTHING:
+            raise ValueError(
+                f"PhysicsInputs.smoothing must be one of {', '.join(SMOOTHING)}, "
+                f"got {self.smoothing!r}"
+            )
+        for name in ("surface_mean", "surface_std", "ratio_mean", "ratio_std"):
+            value = tuple(float(v) for v in getattr(self, name))
+            if len(value) != 2 or not all(math.isfinite(v) for v in value):
+                raise ValueError(f"PhysicsInputs.{name} must be 2 finite numbers, got {value!r}")
+            object.__setattr__(self, name, value)
+        if min(self.surface_std + self.ratio_std) <= 0:
+            raise ValueError("PhysicsInputs.surface_std and ratio_std must be positive")
+        for name in ("w_pipe", "w_collar", "bha_length", "top_inertia", "duration", "log_t1_std"):
+            require_float(self, name, getattr(self, name), 0.0, math.inf, open_low=True)
+        require_float(self, "log_t1_mean", self.log_t1_mean, -math.inf, math.inf)
+
+    def t1(self, lengths: Sequence[float], wells: Sequence[WellProfile]) -> np.ndarray:
+        """(well,) T₁ [N m] of strings of `lengths` [m] in `wells` (one profile each)."""
+        return unit_friction_torque(self.w_pipe, self.w_collar, self.bha_length, lengths, wells)
+
+    def geometry_scalars(
+        self, lengths: Sequence[float], wells: Sequence[WellProfile]
+    ) -> np.ndarray:
+        """(well, N_GEOMETRY_SCALARS) the normalised log T₁ the networks get after L̂.
+
+        Raises:
+            InputError: for a survey that gives no friction torque (a vertical string: no
+                Coulomb friction in the model, so nothing to estimate μ from).
+        """
+        t1 = self.t1(lengths, wells)
+        if np.any(t1 <= 0):
+            bad = int(np.argmax(t1 <= 0))
+            raise InputError(
+                f"survey {wells[bad].name!r} with L = {float(lengths[bad]):g} m gives no friction "
+                "torque (T₁ = 0: a vertical string); μ cannot be estimated for it"
+            )
+        log_t1 = np.log(t1)
+        return ((log_t1 - self.log_t1_mean) / self.log_t1_std)[:, None]
+
+    def channels(self, surface: Tensor, scalars: Tensor) -> Tensor:
+        """(batch, time, 2 + N_EXTRA_CHANNELS): the normalised surface (batch, time, 2) and its
+        standardised friction ratios; scalars (batch, ≥ 2) with log T₁ normalised at index 1."""
+        mean = surface.new_tensor(self.surface_mean)
+        std = surface.new_tensor(self.surface_std)
+        physical = surface * std + mean
+        dt = self.duration / (surface.shape[1] - 1)
+        _, tau_m, d_omega = boundary_signals(
+            physical[..., 0], physical[..., 1], dt, self.smoothing, self.surface_std[0]
+        )
+        t1 = torch.exp(scalars[:, 1:2] * self.log_t1_std + self.log_t1_mean)  # (batch, 1)
+        ratios = torch.stack([physical[..., 1], tau_m - self.top_inertia * d_omega], dim=-1)
+        ratios = ratios / t1[:, :, None]
+        ratios = (ratios - surface.new_tensor(self.ratio_mean)) / surface.new_tensor(self.ratio_std)
+        return torch.cat([surface, ratios], dim=-1)
+
+
+def unit_friction_torque(
+    w_pipe: float,
+    w_collar: float,
+    bha_length: float,
+    lengths: Sequence[float],
+    wells: Sequence[WellProfile],
+) -> np.ndarray:
+    """(well,) T₁ = ∫₀^L w(x) sin θ(x) dx [N m] by the trapezoid rule on each section."""
+    out = np.empty(len(lengths))
+    for i, (length, well) in enumerate(zip(lengths, wells, strict=True)):
+        lp = float(length) - bha_length
+        total = 0.0
+        for w, a, b in ((w_pipe, 0.0, lp), (w_collar, lp, float(length))):
+            x = np.linspace(a, b, _STEPS + 1)
+            total += w * np.trapezoid(np.sin(well.inclination(x)), x)
+        out[i] = total
+    return out

@@ -1,0 +1,131 @@
+"""Physics-normalised inputs (`models.inputs`): T₁ against the soft-string integral and the
+simulator's own friction, the friction-ratio channels, and both estimators trained with them."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import torch
+
+from drillpinn.errors import InputError
+from drillpinn.models.inputs import PhysicsInputs, unit_friction_torque
+from drillpinn.sim.params import StringParams
+from drillpinn.sim.well import WellProfile, wellB
+from drillpinn.training.fit import section_coefficients
+
+
+def _flat(name: str, inc: float, depth: float = 6000.0) -> WellProfile:
+    return WellProfile(name, (0.0, depth), (inc, inc))
+
+
+def test_t1_of_straight_wells_is_the_soft_string_value():
+    """A straight well at θ: T₁ = sin θ · (w_p (L − L_bha) + w_c L_bha), exactly; vertical: 0."""
+    w_p, w_c, bha = 310.0, 940.0, 230.0
+    lengths = [2500.0, 4000.0, 2500.0, 2500.0]
+    wells = [_flat("h", 90.0), _flat("h", 90.0), _flat("i", 30.0), _flat("v", 0.0)]
+    t1 = unit_friction_torque(w_p, w_c, bha, lengths, wells)
+    expected = [
+        np.sin(np.radians(i)) * (w_p * (L - bha) + w_c * bha)
+        for L, i in zip(lengths, (90, 90, 30, 0), strict=True)
+    ]
+    np.testing.assert_allclose(t1, expected, rtol=1e-12, atol=1e-9)
+
+
+def test_t1_matches_the_simulators_friction_on_its_grid():
+    """T₁ from the per-metre coefficients equals Σ F_s Δx / κ over the simulator's cells (the
+    torque-and-drag T₁) on wellB within the grid's quadrature error."""
+    from drillpinn.evaluation.torque_drag import unit_friction_torque as grid_t1
+    from drillpinn.physics.profile import StringProfile
+
+    params = StringParams()
+    w_p, w_c = section_coefficients(params)
+    lengths = np.array([2500.0, 3200.0, 4000.0])
+    mine = unit_friction_torque(w_p, w_c, params.bha.length, lengths, [wellB()] * 3)
+    grid = grid_t1(StringProfile.from_params(params, lengths, wellB()))
+    np.testing.assert_allclose(mine, grid, rtol=2e-3)
+
+
+def _inputs(**kw) -> PhysicsInputs:
+    base = dict(
+        w_pipe=300.0,
+        w_collar=900.0,
+        bha_length=230.0,
+        top_inertia=2900.0,
+        duration=10.0,
+        surface_mean=(6.0, 20_000.0),
+        surface_std=(1.0, 5_000.0),
+        log_t1_mean=np.log(5e5),
+        log_t1_std=0.3,
+        ratio_mean=(0.0, 0.0),
+        ratio_std=(1.0, 1.0),
+    )
+    return PhysicsInputs(**{**base, **kw})
+
+
+def test_the_ratio_channels_are_the_apparent_friction():
+    """A steady window: both channels read τ_m / T₁; a top drive speeding up at a constant rate
+    shows J_TD·dω/dt less in the second."""
+    inp = _inputs()
+    well, length = _flat("h", 90.0), 3000.0
+    t1 = float(inp.t1([length], [well])[0])
+    scalars = torch.tensor(
+        np.concatenate([[[0.0]], inp.geometry_scalars(np.array([length]), [well])], 1),
+        dtype=torch.float32,
+    )
+    t = np.linspace(0.0, 10.0, 201)
+    omega = 6.0 + 0.5 * t  # dω/dt = 0.5 rad/s²
+    tau = np.full_like(t, 0.3 * t1)
+    surface = np.stack([(omega - 6.0) / 1.0, (tau - 20_000.0) / 5_000.0], -1)[None]
+    out = inp.channels(torch.tensor(surface, dtype=torch.float64), scalars.double())[0].numpy()
+    assert out.shape == (201, 4)
+    np.testing.assert_allclose(out[:, :2], surface[0])
+    np.testing.assert_allclose(out[:, 2], 0.3, rtol=1e-5)
+    np.testing.assert_allclose(out[:, 3], 0.3 - 2900.0 * 0.5 / t1, rtol=1e-4)
+
+
+def test_a_vertical_string_is_refused_in_one_line():
+    with pytest.raises(InputError, match="'v' with L = 3000 m gives no friction torque"):
+        _inputs().geometry_scalars(np.array([3000.0]), [_flat("v", 0.0)])
+
+
+def test_estimators_train_with_physics_inputs_and_read_the_survey(
+    shrunk_params, shrunk_data, tmp_path
+):
+    """Both estimators train with the inputs on; the saved estimator gives the same μ after a
+    round trip, and the survey it is told reaches the networks."""
+    from drillpinn import tracking
+    from drillpinn.data.dataset import read_dataset
+    from drillpinn.estimator import Estimator
+    from drillpinn.pipeline.train import export_trained
+    from drillpinn.training.fit import FitBudget, fit
+
+    data, split = shrunk_data
+    cfg = shrunk_params.train.model_copy(update={"physics_inputs": True})
+    uri = f"sqlite:///{tmp_path / 'mlflow.db'}"
+    tracking.configure(uri, tmp_path)
+    with tracking.tracked_run("train"):
+        trained = fit(
+            cfg,
+            shrunk_params.simulate,
+            data,
+            split,
+            tmp_path / "models",
+            uri,
+            progress=False,
+            budget=FitBudget(max_epochs=1),
+        )
+        files = export_trained(tmp_path / "models", trained)
+    ds = read_dataset(data)
+    surface = np.asarray(ds.surface[:3])
+    length = ds.manifest["length_m"].to_numpy()[:3]
+    for name, path in files.items():
+        est = Estimator.load(path)
+        inp = est.physics_inputs
+        assert inp is not None and inp.ratio_std[0] > 0, name
+        again = Estimator.load(path)
+        np.testing.assert_array_equal(est.mu(surface, length), again.mu(surface, length))
+        # the default survey is the trained one; another survey changes the estimate
+        trained_well = est.mu(surface, length, [wellB()] * 3)
+        np.testing.assert_array_equal(est.mu(surface, length), trained_well)
+        other = est.mu(surface, length, [_flat("h", 90.0)] * 3)
+        assert not np.allclose(other, trained_well), name
