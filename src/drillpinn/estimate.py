@@ -471,12 +471,15 @@ def estimate_window(
     length: float,
     n_depths: int | None = 100,
     n_times: int | None = None,
+    well: WellProfile | None = None,
 ) -> Estimate:
     """(μk, μs), and with `n_depths` the field on (times × n_depths depths from 0 to L).
 
     Args:
         estimator: a dual PINN.
         window: the model's input (`select_window`); length: L [m].
+        well: the well's survey (`--well`), which an estimator with physics inputs reads
+            (default: the survey it was trained on); others ignore it.
         n_depths: depths of the field grid (2 … MAX_DEPTHS), or None for μ only.
         n_times: times of the field grid over the window (default: the training label times,
             every 0.2 s with the default params); evaluation cost is linear in the grid size.
@@ -488,11 +491,12 @@ def estimate_window(
     if n_depths is not None and not 2 <= n_depths <= MAX_DEPTHS:
         raise InputError(f"the field needs 2 … {MAX_DEPTHS} depths, got {n_depths}")
     surface, lengths = window.surface[None], np.array([float(length)])
+    wells = None if well is None else [well]
     if n_depths is None:
-        mu = estimator.mu(surface, lengths)[0]
+        mu = estimator.mu(surface, lengths, wells)[0]
         return Estimate(float(mu[0]), float(mu[1]))
     t_hat = field_times(estimator, n_times)
-    out = estimator.field(surface, lengths, t_hat, n_depths)
+    out = estimator.field(surface, lengths, t_hat, n_depths, wells)
     t = window.t_start + t_hat * (window.t_end - window.t_start)
     x = np.linspace(0.0, float(length), n_depths)
     mu_k, mu_s = (float(v) for v in out.mu[0])

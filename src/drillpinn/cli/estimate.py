@@ -175,7 +175,7 @@ def run(args: argparse.Namespace) -> int:
     # --- work -------------------------------------------------------------------------------
     spread = cost_s = info = interval = None
     if args.method == "network":
-        result = est.estimate_window(estimator, window, args.length, args.n_depths)
+        result = est.estimate_window(estimator, window, args.length, args.n_depths, well=well)
         interval, notes = est.mu_interval(model, window, args.length, result, bool(warnings))
         warnings += notes
     else:
@@ -271,7 +271,7 @@ def _run_filter(args: argparse.Namespace, estimator, window, well=None):
 
     prior = None
     if args.method == "hybrid":
-        net = est.estimate_window(estimator, window, args.length, n_depths=None)
+        net = est.estimate_window(estimator, window, args.length, n_depths=None, well=well)
         rel = ef.PRIOR_REL_STD if args.prior_rel_std is None else tuple(args.prior_rel_std)
         prior = ef.hybrid_prior(net.mu_k, net.mu_s, rel)
     duration = window.t_end - window.t_start

@@ -51,6 +51,13 @@ def _inputs(ds: Dataset, ids: list[int]) -> tuple[np.ndarray, np.ndarray]:
     return np.asarray(ds.surface[ids]), ds.manifest["length_m"].to_numpy()[ids]
 
 
+def _surveys(ds: Dataset, ids: list[int]) -> list | None:
+    """Each well's survey where the dataset records one (drawn surveys), else None (the
+    estimator's own, the survey every well of such a dataset was simulated on)."""
+    per_well = getattr(ds, "wells", None)
+    return None if per_well is None else list(per_well(list(ids)))
+
+
 def _median_ms(fn, repeats: int) -> float:
     fn()  # warm-up
     times = []
@@ -66,24 +73,33 @@ def predict_dual(
 ) -> Prediction:
     """μ and the field of every well `ids` from the dual PINN (on the label grid)."""
     surface, length = _inputs(ds, ids)
+    wells = _surveys(ds, ids)
     n_x = ds.omega.shape[2]
     # in chunks of wells: bounded memory, and the batch shapes of the original evaluation
     parts = [
-        estimator.field(surface[i : i + chunk], length[i : i + chunk], None, n_x)
+        estimator.field(
+            surface[i : i + chunk],
+            length[i : i + chunk],
+            None,
+            n_x,
+            None if wells is None else wells[i : i + chunk],
+        )
         for i in range(0, len(ids), chunk)
     ]
     mu, omega, tau = (np.concatenate([getattr(p, k) for p in parts]) for k in FieldEstimate._fields)
-    one_s, one_l = surface[:1], length[:1]
-    lat_mu = _median_ms(lambda: estimator.mu(one_s, one_l), repeats)
-    lat_field = _median_ms(lambda: estimator.field(one_s, one_l, None, n_x), repeats)
+    one_s, one_l, one_w = surface[:1], length[:1], None if wells is None else wells[:1]
+    lat_mu = _median_ms(lambda: estimator.mu(one_s, one_l, one_w), repeats)
+    lat_field = _median_ms(lambda: estimator.field(one_s, one_l, None, n_x, one_w), repeats)
     return Prediction(mu, omega, tau, lat_mu, lat_field)
 
 
 def predict_cnn(estimator: Estimator, ds: Dataset, ids: list[int], repeats: int = 5) -> Prediction:
     """μ of every well `ids` from the CNN baseline."""
     surface, length = _inputs(ds, ids)
-    mu = estimator.mu(surface, length)
-    lat = _median_ms(lambda: estimator.mu(surface[:1], length[:1]), repeats)
+    wells = _surveys(ds, ids)
+    mu = estimator.mu(surface, length, wells)
+    one_w = None if wells is None else wells[:1]
+    lat = _median_ms(lambda: estimator.mu(surface[:1], length[:1], one_w), repeats)
     return Prediction(mu, None, None, lat)
 
 
