@@ -27,6 +27,16 @@ simulate:
   duration: 100.0       # [s]
   surface_rate_hz: 20   # surface signals decimated from the simulator's 100 Hz
   well: wellB           # or a survey CSV (md_m, inc_deg)
+  survey:               # docs/surveys.md
+    mode: well          # well: `well` for every well | drawn: one survey per well (field only)
+    drawn:              # mode drawn: vertical, kick-off, build, tangent, maybe a second segment
+      kickoff_m: [200.0, 1200.0]      # kick-off depth ~ U [m]
+      build_deg_per_30m: [1.0, 4.0]   # build (and drop) rate ~ U [deg/30 m]
+      final_inc_deg: [0.0, 75.0]      # inclination after the build ~ U [deg]
+      second_p: 0.3                   # wells with a second segment ...
+      drop_p: 0.5                     # ... of which this fraction drops (S-shape), others build
+      tangent_m: [200.0, 1000.0]      # tangent before the second segment ~ U [m]
+      second_change_deg: [10.0, 30.0] # its inclination change ~ U [deg], kept within 0-90 deg
   variant: reference    # reference | corrected (README: simulator variants)
   n_cells: 1000
   label_dt: 0.2         # state labels every label_dt seconds ...
@@ -42,6 +52,16 @@ suites:                 # out-of-distribution test suites (data/suites/<suite>/,
   noise: [0.02, 0.1]    # noise_0.02, noise_0.1: white noise, fraction of each channel's std
   logger_hz: 1.0        # logger: a 1-Hz record, resampled as `drillpinn estimate` does
   omega_c: 3.0          # omega_c: a stick/slip threshold outside the training value (1.5)
+  unseen_shapes:        # unseen_shapes: drawn surveys, ranges partly outside simulate.survey.drawn
+    length: [1500.0, 6000.0]          # L ~ U [m] (training: simulate.length_min/max)
+    survey:
+      kickoff_m: [50.0, 2500.0]       # down to near-vertical wells (kick-off below L)
+      build_deg_per_30m: [0.5, 8.0]
+      final_inc_deg: [0.0, 90.0]      # up to horizontal
+      second_p: 0.7
+      drop_p: 0.6
+      tangent_m: [100.0, 1500.0]
+      second_change_deg: [10.0, 60.0]
 split:
   seed: 7
   val_fraction: 0.2

@@ -91,6 +91,31 @@ class FieldScenario(Section):
         return self
 
 
+class SurveyRanges(Section):
+    """Ranges a drawn survey is sampled from (docs/surveys.md, `sim.surveys.draw_surveys`):
+    vertical to the kick-off, a build at a drawn rate to a drawn inclination, a tangent; with
+    probability `second_p` a second segment after a drawn tangent length that drops (S-shape,
+    probability `drop_p` among second segments) or builds further by a drawn change."""
+
+    kickoff_m: _range(0.0) = Field(description="kick-off depth ~ U [m]")
+    build_deg_per_30m: _range(0.01, 30.0) = Field(description="build/drop rate ~ U [deg/30 m]")
+    final_inc_deg: _range(0.0, 90.0) = Field(description="inclination after the build ~ U [deg]")
+    second_p: float = Field(ge=0, le=1, description="wells with a second segment")
+    drop_p: float = Field(ge=0, le=1, description="second segments that drop (the rest build)")
+    tangent_m: _range(0.0) = Field(description="tangent before the second segment ~ U [m]")
+    second_change_deg: _range(0.0, 90.0) = Field(
+        description="inclination change of the second segment ~ U [deg], within 0-90 deg"
+    )
+
+
+class SurveyConfig(Section):
+    """Which survey each well is simulated on: `well` (the one `simulate.well` for every well)
+    or `drawn` (one survey per well from `drawn`'s ranges, stored in the dataset)."""
+
+    mode: Literal["well", "drawn"]
+    drawn: SurveyRanges
+
+
 class SimulateConfig(Section):
     """Dataset generation: the field-ready scenario by default, the paper's dataset
     (design.md decision 4) with `scenario: paper`."""
@@ -113,6 +138,7 @@ class SimulateConfig(Section):
     duration: PositiveFloat
     surface_rate_hz: int = Field(ge=1, le=100)
     well: str = Field(min_length=1, description="wellB or a survey CSV path")
+    survey: SurveyConfig
     variant: Literal["reference", "corrected"]
     n_cells: int = Field(ge=10)
     label_dt: PositiveFloat
@@ -181,6 +207,13 @@ class TestConfig(Section):
     n_wells: int = Field(ge=1)
 
 
+class UnseenShapes(Section):
+    """The unseen_shapes suite: drawn surveys and lengths, ranges partly outside training's."""
+
+    length: _range(230.01) = Field(description="L ~ U[low, high] [m]")
+    survey: SurveyRanges
+
+
 class SuitesConfig(Section):
     """Out-of-distribution test suites (issue 14): each its own seeded set of wells, the
     paper protocol (`simulate` with `scenario: paper`) with one condition changed, simulated
@@ -200,6 +233,7 @@ class SuitesConfig(Section):
     )
     logger_hz: PositiveFloat
     omega_c: PositiveFloat = Field(description="stick/slip threshold [rad/s] of the omega_c suite")
+    unseen_shapes: UnseenShapes
 
 
 class AugmentConfig(Section):
@@ -446,6 +480,11 @@ class Params(BaseModel):
                     f"{name} = {seed} equals simulate.seed: those wells would repeat the "
                     "training and validation wells; choose another seed"
                 )
+        if self.simulate.scenario == "paper" and self.simulate.survey.mode == "drawn":
+            raise ValueError(
+                "simulate.survey.mode = 'drawn' needs simulate.scenario = 'field'; the paper "
+                "scenario keeps the one survey simulate.well (allowed there: mode 'well')"
+            )
         if self.suites.seed == self.test.seed:
             raise ValueError(
                 f"suites.seed = {self.suites.seed} equals test.seed: the suites would repeat "

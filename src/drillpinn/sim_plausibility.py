@@ -25,6 +25,7 @@ warning, because it is more likely a typo (μs = 1e6, RPM in rad/s·1000) than a
 from __future__ import annotations
 
 from collections.abc import Mapping
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -160,20 +161,39 @@ def check_well(length: float, mu_s: float, mu_k: float, rpm: float, well=None) -
     return out + _torque_warning(f"--mu-s {mu_s:g} and --length {length:g}", length, mu_s, well)
 
 
+@dataclass(frozen=True)
+class _Ranges:
+    """`simulate.survey.drawn` as `sim.surveys` reads it (from the section's mapping)."""
+
+    kickoff_m: list
+    build_deg_per_30m: list
+    final_inc_deg: list
+    second_p: float
+    drop_p: float
+    tangent_m: list
+    second_change_deg: list
+
+
 def check_section(section: Mapping) -> list[str]:
     """Warnings for params.yaml's `simulate` section (its keys, as a mapping): the ends of the
     drawn L and μs ranges, the smallest and largest μk they give (μk = r·μs), the RPM, and in
     the field scenario the ends of its set-point range. A warned L or μs states the span of
     the drawn wells' break-away torques, a warned μk that of their steady rotation torques, a
     warned RPM that it gives none; a plausible range whose largest break-away torque is
-    beyond a top drive gets a line of its own."""
+    beyond a top drive gets a line of its own. With drawn surveys the torques are those of
+    the steepest drawn shape (`sim.surveys.steepest_survey`), an upper bound."""
+    from drillpinn.sim.surveys import steepest_survey
     from drillpinn.sim.well import resolve_well
 
     lengths = (section["length_min"], section["length_max"])
     mu_s = (section["mu_s_min"], section["mu_s_max"])
     mu_k = (section["ratio_min"] * mu_s[0], section["ratio_max"] * mu_s[1])
+    survey = section.get("survey") or {"mode": "well"}
     try:
-        well = resolve_well(section["well"])
+        if survey["mode"] == "drawn":  # every drawn well's torque is at most the steepest's
+            well = steepest_survey(_Ranges(**survey["drawn"]), lengths[1])
+        else:
+            well = resolve_well(section["well"])
     except InputError:  # a bad survey is refused by the validate stage and the simulate stages
         well, why = None, f"simulate.well {section['well']!r} cannot be read"
         breakaway = steady = (None, None)

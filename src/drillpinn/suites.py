@@ -13,6 +13,13 @@ layout of data/sim (`drillpinn.data.dataset`), and read by the evaluate stage on
     logger         the surface record sampled at `logger_hz`, brought back onto the model's grid
                    by linear interpolation as `drillpinn.estimate.select_window` does
     omega_c        the stick/slip threshold `suites.omega_c` (outside the training range)
+    unseen_shapes  one drawn survey per well (`sim.surveys`) from `suites.unseen_shapes`, whose
+                   ranges lie partly outside `simulate.survey.drawn` (up to horizontal, S-shapes,
+                   near-vertical wells) and lengths `unseen_shapes.length`; surveys.json holds them
+
+Every suite but unseen_shapes lies on the one survey `simulate.well` (`survey.mode: well`),
+whatever survey mode training draws from; when training draws surveys its L may pass the end of
+`simulate.well`, and these suites' L range then stops at its last station.
 
 Every suite is built on the paper protocol whatever `simulate.scenario` trains on, so the suites
 of a field-trained and a paper-trained model are the same wells, and each suite differs from the
@@ -34,14 +41,23 @@ from pathlib import Path
 
 import numpy as np
 
-from drillpinn.config import Params, SimulateConfig
+from drillpinn.config import Params, SimulateConfig, SurveyConfig
 from drillpinn.data.dataset import Dataset, bit_stuck_fraction, generate, write_dataset
 from drillpinn.errors import InputError
 from drillpinn.files import atomic_dir
+from drillpinn.sim.well import resolve_well
 from drillpinn.window import window_grid
 
 # suite kind -> its entry in the seed: fixed, so a new suite never moves another's wells
-KINDS = {"paper": 0, "mid_operation": 1, "rpm": 2, "noise": 3, "logger": 4, "omega_c": 5}
+KINDS = {
+    "paper": 0,
+    "mid_operation": 1,
+    "rpm": 2,
+    "noise": 3,
+    "logger": 4,
+    "omega_c": 5,
+    "unseen_shapes": 6,
+}
 # the wells of a suite are its SeedSequence's first child, the noise its second
 _SCENARIO, _NOISE = 0, 1
 
@@ -95,7 +111,27 @@ def suite_specs(params: Params) -> list[SuiteSpec]:
         *((f"noise_{v:g}", "noise", i, {}, {"noise": v}) for i, v in enumerate(s.noise)),
         ("logger", "logger", 0, {}, {"logger_hz": s.logger_hz}),
         ("omega_c", "omega_c", 0, {"omega_c": s.omega_c}, {"omega_c": s.omega_c}),
+        (
+            "unseen_shapes",
+            "unseen_shapes",
+            0,
+            {
+                "survey": SurveyConfig(mode="drawn", drawn=s.unseen_shapes.survey),
+                "length_min": s.unseen_shapes.length[0],
+                "length_max": s.unseen_shapes.length[1],
+            },
+            {"survey": s.unseen_shapes.model_dump()},
+        ),
     ]
+    one_survey = {"survey": sim.survey.model_copy(update={"mode": "well"})}
+    if sim.survey.mode == "drawn":  # drawn training wells may be longer than simulate.well
+        reach = resolve_well(sim.well).max_depth
+        if sim.length_min > reach:
+            raise InputError(
+                f"simulate.length_min = {sim.length_min:g} is beyond the survey {sim.well!r} "
+                f"(0–{reach:g} m) the suites lie on; allowed: up to {reach:g} m"
+            )
+        one_survey["length_max"] = min(sim.length_max, reach)
     names = [e[0] for e in entries]
     if len(set(names)) != len(names):
         raise InputError(f"suites: two suites share a name in {names}; list each value once")
@@ -107,6 +143,7 @@ def suite_specs(params: Params) -> list[SuiteSpec]:
                 "scenario": "paper",
                 "seed": _scenario_seed(seed),
                 "n_wells": s.n_wells,
+                **one_survey,
                 **update,
             }
         )

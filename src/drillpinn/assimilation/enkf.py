@@ -28,7 +28,7 @@ from __future__ import annotations
 
 import itertools
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, fields, replace
 
 import numpy as np
@@ -37,7 +37,7 @@ from drillpinn.assimilation.stepper import EnsembleStepper
 from drillpinn.config import SimulateConfig
 from drillpinn.errors import InputError
 from drillpinn.sim.simulate import StringState
-from drillpinn.sim.well import resolve_well
+from drillpinn.sim.well import WellProfile, resolve_well
 
 # bounds of the transformed parameters after an update: μs ∈ [0.01, 3], μk/μs ∈ [0.0025, 0.9975]
 _LOG_MU_S = (np.log(0.01), np.log(3.0))
@@ -305,6 +305,7 @@ def assimilate(
     x_label: np.ndarray | None = None,
     prior: MuPrior | None = None,
     omega_c: float | np.ndarray | None = None,
+    wells: WellProfile | Sequence[WellProfile] | None = None,
     on_progress: Callable[[float], None] | None = None,
 ) -> AssimilationResult:
     """Estimate (μk, μs) and the fields of each well from its surface record by the EnKF.
@@ -323,6 +324,7 @@ def assimilate(
         prior: per-well friction prior (a network's estimate for the hybrid); default the
             settings' prior.
         omega_c: each well's stick/slip threshold [rad/s] if known; default `sim_cfg.omega_c`.
+        wells: each well's survey (or one for all); default `sim_cfg.well`.
         on_progress: called after every analysis with the fraction of the window done (a
             progress bar's hook).
     """
@@ -354,7 +356,7 @@ def assimilate(
         raise InputError("omega_c must be > 0")
     stepper = EnsembleStepper(
         params,
-        resolve_well(sim_cfg.well),
+        resolve_well(sim_cfg.well) if wells is None else wells,
         lengths,
         settings.n_members,
         wc,

@@ -15,6 +15,7 @@ state at t_m.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -24,7 +25,7 @@ from drillpinn.sim import kernel
 from drillpinn.sim.grid import build_grid, interpolation_weights
 from drillpinn.sim.params import StringParams
 from drillpinn.sim.simulate import SimulationDiverged, StringState, _well_scalars
-from drillpinn.sim.well import WellProfile
+from drillpinn.sim.well import WellProfile, per_well_profiles
 
 
 @dataclass(frozen=True)
@@ -54,7 +55,7 @@ class EnsembleStepper:
 
     Args:
         params: the string and numerics (one cell count for every well).
-        well: the inclination profile.
+        well: the inclination profile of every well, or one per well.
         lengths: L of each well (well,) [m].
         n_members: members per well.
         omega_c: each well's stick/slip threshold (well,) [rad/s].
@@ -64,7 +65,7 @@ class EnsembleStepper:
     def __init__(
         self,
         params: StringParams,
-        well: WellProfile,
+        well: WellProfile | Sequence[WellProfile],
         lengths: np.ndarray,
         n_members: int,
         omega_c: np.ndarray,
@@ -76,7 +77,8 @@ class EnsembleStepper:
             raise InputError(f"n_members is {n_members}; need at least 1")
         self.params = params
         self.n_members = n_members
-        self.grids = [build_grid(params, float(L), well) for L in lengths]
+        wells = per_well_profiles(well, lengths.size)
+        self.grids = [build_grid(params, float(L), w) for L, w in zip(lengths, wells, strict=True)]
         self.n_cells = self.grids[0].n_cells
         rep = n_members
         td = params.top_drive

@@ -34,12 +34,14 @@ from drillpinn.errors import InputError
 from drillpinn.files import directory_hash  # noqa: F401 (the dataset's identity, re-exported)
 from drillpinn.sim.params import StringParams
 from drillpinn.sim.simulate import SimulationResult, simulate, steps_for
-from drillpinn.sim.well import resolve_well
+from drillpinn.sim.surveys import draw_surveys
+from drillpinn.sim.well import WellProfile, resolve_well
 from drillpinn.startup import STARTUP_S  # bit speed below ω_c after it counts as stuck
 
 ARRAY_FILES = ("surface", "t_surface", "tau_m_full", "t_label", "x_label", "omega", "tau")
 # independent streams of the field scenario's draws (the paper draws come first, from the seed)
-_FIELD_STREAM, _SCHEDULE_STREAM = 1, 2
+_FIELD_STREAM, _SCHEDULE_STREAM, _SURVEY_STREAM = 1, 2, 3
+SURVEYS_FILE = "surveys.json"
 FIELD_CHUNK = 64  # wells simulated per call in the field scenario (memory: their full records)
 
 
@@ -150,10 +152,23 @@ class Dataset:
     omega: np.ndarray
     tau: np.ndarray
     meta: dict
+    surveys: tuple[WellProfile, ...] = ()
 
     @property
     def n_wells(self) -> int:
         return len(self.manifest)
+
+    def wells(self, ids: np.ndarray | list[int] | None = None) -> list[WellProfile]:
+        """The inclination profile of each well in `ids` (row positions; default all).
+
+        A dataset written before surveys were stored has every well on the configured
+        `simulate.well` of its `meta["config"]` (a survey CSV is read relative to the working
+        directory)."""
+        ids = np.arange(self.n_wells) if ids is None else np.asarray(ids, dtype=np.int64)
+        if not self.surveys or "survey" not in self.manifest.columns:
+            return [resolve_well(self.meta["config"]["well"])] * len(ids)
+        index = self.manifest["survey"].to_numpy(np.int64)[ids]
+        return [self.surveys[i] for i in index]
 
 
 @dataclass(frozen=True)
@@ -213,7 +228,7 @@ def _simulate_field(
         rpm = np.stack([schedule_targets(k, n_rec, dt) for k in sc.schedules[sl]])
         res = simulate(
             params,
-            well,
+            well[sl],
             sc.length[sl],
             sc.mu_s[sl],
             sc.mu_k[sl],
@@ -245,12 +260,8 @@ def generate(
     rng = np.random.default_rng(cfg.seed)
     sc = sample_scenarios(cfg, rng)
     params = cfg.string_params()
-    well = resolve_well(cfg.well)
-    if cfg.length_max > well.max_depth:
-        raise InputError(
-            f"simulate.length_max = {cfg.length_max} m is beyond the survey {well.name!r} "
-            f"(0–{well.max_depth:g} m)"
-        )
+    surveys, survey_index = well_surveys(cfg, sc.length)
+    well = [surveys[i] for i in survey_index]
     t_label = np.arange(round(cfg.duration / cfg.label_dt) + 1) * cfg.label_dt
     depths = np.linspace(0.0, 1.0, cfg.label_depths)[None, :] * sc.length[:, None]
     run = _simulate_paper if cfg.scenario == "paper" else _simulate_field
@@ -275,6 +286,7 @@ def generate(
             "ki": sc.ki,
             "n_sub": res.n_sub.astype(np.int64),
             "bit_stuck_fraction": bit_stuck_fraction(_Labels(t_label, res.omega), cfg.omega_c),
+            "survey": survey_index,
         }
     )
     meta = {
@@ -295,7 +307,45 @@ def generate(
         res.omega,
         res.tau,
         meta,
+        tuple(surveys),
     )
+
+
+def well_surveys(cfg: SimulateConfig, lengths: np.ndarray) -> tuple[list[WellProfile], np.ndarray]:
+    """The distinct surveys and each well's index into them: `simulate.well` for all wells
+    (mode well), or one drawn per well from stream (seed, 3) (mode drawn), so drawing surveys
+    leaves every well's L, μ and schedule as they were."""
+    n = lengths.size
+    if cfg.survey.mode == "drawn":
+        rng = np.random.default_rng([cfg.seed, _SURVEY_STREAM])
+        return draw_surveys(rng, n, cfg.survey.drawn, lengths), np.arange(n, dtype=np.int64)
+    well = resolve_well(cfg.well)
+    if float(np.max(lengths)) > well.max_depth:
+        raise InputError(
+            f"simulate.length_max = {cfg.length_max} m is beyond the survey {well.name!r} "
+            f"(0–{well.max_depth:g} m)"
+        )
+    return [well], np.zeros(n, dtype=np.int64)
+
+
+def surveys_to_json(surveys: tuple[WellProfile, ...] | list[WellProfile]) -> str:
+    """The surveys as JSON text: a list of {name, md, inclination_deg}."""
+    rows = [
+        {"name": w.name, "md": list(w.md), "inclination_deg": list(w.inclination_deg)}
+        for w in surveys
+    ]
+    return json.dumps(rows, indent=1) + "\n"
+
+
+def surveys_from_json(text: str, source: str = SURVEYS_FILE) -> tuple[WellProfile, ...]:
+    """Inverse of `surveys_to_json`; a malformed entry is one InputError naming it."""
+    try:
+        rows = json.loads(text)
+        return tuple(
+            WellProfile(r["name"], tuple(r["md"]), tuple(r["inclination_deg"])) for r in rows
+        )
+    except (ValueError, KeyError, TypeError) as err:
+        raise InputError(f"{source} is not a list of {{name, md, inclination_deg}}: {err}") from err
 
 
 @dataclass(frozen=True)
@@ -321,6 +371,8 @@ def write_dataset(ds: Dataset, directory: Path) -> None:
     for name in ARRAY_FILES:
         np.save(directory / f"{name}.npy", getattr(ds, name), allow_pickle=False)
     (directory / "meta.json").write_text(json.dumps(ds.meta, indent=2, sort_keys=True) + "\n")
+    if ds.surveys:
+        (directory / SURVEYS_FILE).write_text(surveys_to_json(ds.surveys))
 
 
 def read_dataset(directory: str | Path, mmap: bool = True) -> Dataset:
@@ -339,9 +391,16 @@ def read_dataset(directory: str | Path, mmap: bool = True) -> Dataset:
     arrays = {
         n: np.load(directory / f"{n}.npy", mmap_mode="r" if mmap else None) for n in ARRAY_FILES
     }
+    surveys_path = directory / SURVEYS_FILE
+    surveys = (
+        surveys_from_json(surveys_path.read_text(), str(surveys_path))
+        if surveys_path.is_file()
+        else ()
+    )
     return Dataset(
         manifest=pd.read_parquet(directory / "manifest.parquet"),
         meta=json.loads((directory / "meta.json").read_text()),
+        surveys=surveys,
         **arrays,
     )
 

@@ -233,13 +233,12 @@ def _point_metrics(wells: Wells, est: Prediction, with_mu: bool, residual=None) 
 def _residual_fn(params: Params, wells: Wells, norm):
     from drillpinn.physics.profile import StringProfile
     from drillpinn.physics.scaling import Scales
-    from drillpinn.sim.well import resolve_well
 
     man = wells.manifest
     profile = StringProfile.from_params(
         params.simulate.string_params(),
         man["length_m"].to_numpy(),
-        resolve_well(params.simulate.well),
+        wells.ds.wells(wells.ids),
         omega_c=man["omega_c"].to_numpy(),
     )
     scales = Scales.for_profile(

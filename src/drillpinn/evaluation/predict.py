@@ -24,7 +24,6 @@ from drillpinn.config import AssimilationConfig, SimulateConfig
 from drillpinn.data.dataset import Dataset
 from drillpinn.estimator import Estimator, FieldEstimate
 from drillpinn.sim.simulate import simulate
-from drillpinn.sim.well import resolve_well
 
 MU_FLOOR = 1e-3  # smallest μ handed to the simulator
 
@@ -99,13 +98,13 @@ def predict_replay(cfg: SimulateConfig, ds: Dataset, ids: list[int], mu: np.ndar
     loop) and their own ω_c (a window that does not start from rest is replayed from rest)."""
     mu = feasible_mu(mu)
     man = ds.manifest.iloc[ids]
-    params, well = cfg.string_params(), resolve_well(cfg.well)
+    params, well = cfg.string_params(), ds.wells(ids)
     t_label = np.asarray(ds.t_label)
 
     def run(sel: slice):
         return simulate(
             params,
-            well,
+            well[sel],
             man["length_m"].to_numpy()[sel],
             mu[sel, 1],
             mu[sel, 0],
@@ -176,6 +175,7 @@ def predict_assimilation(
             t_label=np.asarray(ds.t_label),
             x_label=np.asarray(ds.x_label[ids]),
             prior=prior,
+            wells=ds.wells(ids),
             on_progress=advance,
         )
     return Prediction(res.mu, res.omega, res.tau, float("nan"), 1e3 * res.cost_s / len(ids))

@@ -30,7 +30,6 @@ import numpy as np
 
 from drillpinn.metrics import MU_NAMES
 from drillpinn.physics.profile import StringProfile
-from drillpinn.sim.well import resolve_well
 from drillpinn.startup import STARTUP_S
 
 if TYPE_CHECKING:  # annotations only: `drillpinn estimate`'s checks import this module
@@ -116,9 +115,8 @@ def dataset_raw_estimates(ds: Dataset, ids: Sequence[int], sim_cfg: SimulateConf
     """`raw_estimates` of the wells `ids` of `ds`, which was simulated with `sim_cfg`."""
     ids = np.asarray(ids, dtype=np.int64)
     lengths = ds.manifest["length_m"].to_numpy()[ids]
-    profile = StringProfile.from_params(
-        sim_cfg.string_params(), lengths, resolve_well(sim_cfg.well)
-    )
+    # each well's own survey (surveys.json; the configured well for older datasets)
+    profile = StringProfile.from_params(sim_cfg.string_params(), lengths, ds.wells(ids))
     surface = np.asarray(ds.surface[ids], dtype=np.float64)
     t = np.asarray(ds.t_surface)
     # a record shorter than twice the start-up (a shrunk test config) keeps its second half

@@ -27,7 +27,7 @@ from torch import Tensor
 
 from drillpinn.sim.grid import WellGrid, build_grid
 from drillpinn.sim.params import StringParams
-from drillpinn.sim.well import WellProfile
+from drillpinn.sim.well import WellProfile, per_well_profiles
 
 # Depths this far outside [0, L] (relative to L) are rounding, not a caller error.
 _DEPTH_SLACK = 1e-6
@@ -139,15 +139,16 @@ class StringProfile:
         cls,
         params: StringParams,
         lengths: float | Sequence[float] | np.ndarray,
-        well: WellProfile,
+        well: WellProfile | Sequence[WellProfile],
         dtype: torch.dtype = torch.float64,
         device: torch.device | str | None = None,
         omega_c: Sequence[float] | np.ndarray | None = None,
     ) -> StringProfile:
-        """Profiles of wells of measured depths `lengths` [m] on one inclination profile (each
-        with its own stick/slip threshold `omega_c` when given)."""
+        """Profiles of wells of measured depths `lengths` [m] on one inclination profile or one
+        per well (each with its own stick/slip threshold `omega_c` when given)."""
         lengths = np.atleast_1d(np.asarray(lengths, dtype=float))
-        grids = [build_grid(params, float(length), well) for length in lengths]
+        wells = per_well_profiles(well, lengths.size)
+        grids = [build_grid(params, float(L), w) for L, w in zip(lengths, wells, strict=True)]
         return cls.from_grids(params, grids, dtype=dtype, device=device, omega_c=omega_c)
 
     def __len__(self) -> int:

@@ -10,7 +10,8 @@ not a refusal.
 
 Besides the typed params (drillpinn.config), two things a later stage would refuse only after
 DVC removed its outputs are checked here: the survey `simulate.well` (it must be readable, and
-reach `simulate.length_max`, on a grid of `simulate.n_cells` cells), and the MLflow tracking
+reach `simulate.length_max` when every well lies on it), the length ranges on a grid of
+`simulate.n_cells` cells, and the MLflow tracking
 store every stage writes to (drillpinn.tracking_check: a dead server or a read-only or locked
 store). The store can die while params.yaml stays the same, so dvc.yaml marks this stage
 `always_changed`: it runs on every `dvc repro`, and its constant stamp keeps the stages below
@@ -30,7 +31,7 @@ from drillpinn.errors import InputError
 from drillpinn.files import write_text
 from drillpinn.paths import PARAMS_FILE
 from drillpinn.sim.grid import build_grid
-from drillpinn.sim.well import resolve_well
+from drillpinn.sim.well import WellProfile, resolve_well
 from drillpinn.sim_plausibility import check_section
 from drillpinn.tracking_check import check_tracking_uri
 
@@ -40,9 +41,11 @@ STAMP_TEXT = '{"params.yaml": "valid"}\n'
 
 def check_survey(cfg: SimulateConfig, work: Path) -> None:
     """Refuse a `simulate.well` that cannot be read (a survey CSV is relative to `work`), a
-    `simulate.length_max` beyond its last station, and a length range whose ends leave a
-    section fewer than two of `simulate.n_cells` cells: the simulate stages refuse each of
-    them only after DVC removed their outputs.
+    `simulate.length_max` beyond its last station (`survey.mode: well`; drawn surveys reach
+    every L, and the suites on `simulate.well` then stop at its last station, so only
+    `length_min` must lie on it), and a length range whose ends leave a section fewer than two
+    of `simulate.n_cells` cells: the simulate stages refuse each of them only after DVC
+    removed their outputs.
 
     Raises:
         ConfigError: one line naming the key, its value and what is allowed.
@@ -52,21 +55,28 @@ def check_survey(cfg: SimulateConfig, work: Path) -> None:
         well = resolve_well(where)
     except InputError as err:
         raise ConfigError(f"simulate.well = {cfg.well!r}: {err}") from None
-    if cfg.length_max > well.max_depth:
+    key = "length_max" if cfg.survey.mode == "well" else "length_min"
+    if getattr(cfg, key) > well.max_depth:
         raise ConfigError(
-            f"simulate.length_max = {cfg.length_max:g} is beyond the survey {well.name!r}, which "
+            f"simulate.{key} = {getattr(cfg, key):g} is beyond the survey {well.name!r}, which "
             f"covers 0–{well.max_depth:g} m; allowed: up to {well.max_depth:g} m"
+            + ("" if key == "length_max" else " (the suites but unseen_shapes lie on it)")
         )
-    params = cfg.string_params()
-    # the pipe's share of the cells grows with L, the BHA's shrinks: the two ends bound both
     for key in ("length_min", "length_max"):
-        try:
-            build_grid(params, getattr(cfg, key), well)
-        except InputError as err:
-            raise ConfigError(
-                f"simulate.n_cells = {cfg.n_cells} with simulate.{key} = {getattr(cfg, key):g}: "
-                f"{err}"
-            ) from None
+        check_cells(cfg, f"simulate.{key}", getattr(cfg, key))
+
+
+def check_cells(cfg: SimulateConfig, key: str, length: float) -> None:
+    """Refuse a length whose grid of `simulate.n_cells` leaves a section fewer than two
+    cells (the cell split depends on L only, so a vertical survey reaching L stands in for
+    any; the pipe's share grows with L, the BHA's shrinks: the two ends bound both)."""
+    reach = WellProfile("vertical", (0.0, max(float(length), 1.0)), (0.0, 0.0))
+    try:
+        build_grid(cfg.string_params(), float(length), reach)
+    except InputError as err:
+        raise ConfigError(
+            f"simulate.n_cells = {cfg.n_cells} with {key} = {length:g}: {err}"
+        ) from None
 
 
 def check_store(work: Path, override: str | None) -> None:
@@ -85,6 +95,8 @@ def validate(work: Path, tracking_override: str | None) -> int:
     `simulate` values; write the stamp. Raises InputError (ConfigError included) on refusal."""
     params = load_params(work / PARAMS_FILE)
     check_survey(params.simulate, work)
+    for i, length in enumerate(params.suites.unseen_shapes.length):
+        check_cells(params.simulate, f"suites.unseen_shapes.length[{i}]", length)
     check_store(work, tracking_override)
     for message in check_section(params.simulate.model_dump()):
         print(f"validate: warning: {message}", file=sys.stderr)

@@ -4,7 +4,7 @@ durations, start states) in one call."""
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -13,7 +13,7 @@ from drillpinn.errors import InputError
 from drillpinn.sim import kernel
 from drillpinn.sim.grid import WellGrid, build_grid, interpolation_weights
 from drillpinn.sim.params import StringParams
-from drillpinn.sim.well import WellProfile
+from drillpinn.sim.well import WellProfile, per_well_profiles
 
 
 class SimulationDiverged(RuntimeError):
@@ -142,7 +142,7 @@ def validate_wells(lengths, mu_s, mu_k, rpm, duration) -> None:
 
 def simulate(
     params: StringParams,
-    well: WellProfile,
+    well: WellProfile | Sequence[WellProfile],
     lengths: float | np.ndarray,
     mu_s: float | np.ndarray,
     mu_k: float | np.ndarray,
@@ -162,6 +162,7 @@ def simulate(
     """Simulate a batch of wells with the fast kernel, from rest unless `initial` is given.
 
     Args:
+        well: the inclination profile of every well, or one per well.
         lengths, mu_s, mu_k, duration: per well (scalars broadcast). L [m], duration [s]
             (a multiple of Δt_out).
         rpm: RPM target per well (scalar or (well,)), or a set-point schedule (well, time) of
@@ -207,7 +208,8 @@ def simulate(
     dt_out = params.numerics.dt_out
     n_steps = np.array([steps_for(d, dt_out) for d in duration])
     n_max = int(n_steps.max())
-    grids = [build_grid(params, float(L), well) for L in lengths]
+    wells = per_well_profiles(well, n)
+    grids = [build_grid(params, float(L), w) for L, w in zip(lengths, wells, strict=True)]
     t = np.arange(n_max) * dt_out
     if t_field is None:
         t_field = np.arange(0, n_max, round(0.1 / dt_out)) * dt_out

@@ -8,6 +8,7 @@ Matlab's `interp1`; a depth beyond the survey is an error rather than the refere
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -119,3 +120,13 @@ def resolve_well(well: str | WellProfile) -> WellProfile:
     raise InputError(
         f"unknown well {well!r}; allowed: {', '.join(NAMED_WELLS)} or a path to a survey .csv"
     )
+
+
+def per_well_profiles(well: WellProfile | Sequence[WellProfile], n: int) -> list[WellProfile]:
+    """One profile per well: `well` repeated, or the sequence checked to hold `n` profiles."""
+    if isinstance(well, WellProfile):
+        return [well] * n
+    wells = list(well)
+    if len(wells) != n or not all(isinstance(w, WellProfile) for w in wells):
+        raise InputError(f"need one WellProfile or {n} of them (one per well), got {len(wells)}")
+    return wells

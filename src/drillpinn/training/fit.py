@@ -220,10 +220,14 @@ def build_module(name: str, cfg: TrainConfig, dm, sim_cfg: SimulateConfig):
         well={"name": well.name, "md": [*well.md], "inclination_deg": [*well.inclination_deg]},
     )
     man = dm.dataset.manifest
-    # each well's own ω_c (the field scenario draws it per well) in the friction residual
+    # each well's own ω_c (the field scenario draws it per well) and its own survey (drawn
+    # surveys, docs/surveys.md) in the friction residual
     module.attach_physics(
         StringProfile.from_params(
-            params, man["length_m"].to_numpy(), well, omega_c=man["omega_c"].to_numpy()
+            params,
+            man["length_m"].to_numpy(),
+            dm.dataset.wells(),
+            omega_c=man["omega_c"].to_numpy(),
         )
     )
     return module
