@@ -19,6 +19,7 @@ stages:
       - src/drillpinn/sim/__init__.py
       - src/drillpinn/sim/grid.py
       - src/drillpinn/sim/params.py
+      - src/drillpinn/sim/surveys.py
       - src/drillpinn/sim/well.py
       - src/drillpinn/sim_plausibility.py
       - src/drillpinn/tracking.py
@@ -55,6 +56,7 @@ stages:
       - src/drillpinn/sim/kernel.py
       - src/drillpinn/sim/params.py
       - src/drillpinn/sim/simulate.py
+      - src/drillpinn/sim/surveys.py
       - src/drillpinn/sim/well.py
       - src/drillpinn/startup.py
       - src/drillpinn/tracking.py
@@ -76,6 +78,7 @@ stages:
       - simulate.duration
       - simulate.surface_rate_hz
       - simulate.well
+      - simulate.survey
       - simulate.variant
       - simulate.n_cells
       - simulate.label_dt
@@ -105,6 +108,7 @@ stages:
       - src/drillpinn/sim/kernel.py
       - src/drillpinn/sim/params.py
       - src/drillpinn/sim/simulate.py
+      - src/drillpinn/sim/surveys.py
       - src/drillpinn/sim/well.py
       - src/drillpinn/startup.py
       - src/drillpinn/tracking.py
@@ -124,6 +128,7 @@ stages:
       - simulate.duration
       - simulate.surface_rate_hz
       - simulate.well
+      - simulate.survey
       - simulate.variant
       - simulate.n_cells
       - simulate.label_dt
@@ -155,6 +160,7 @@ stages:
       - src/drillpinn/sim/kernel.py
       - src/drillpinn/sim/params.py
       - src/drillpinn/sim/simulate.py
+      - src/drillpinn/sim/surveys.py
       - src/drillpinn/sim/well.py
       - src/drillpinn/startup.py
       - src/drillpinn/tracking.py
@@ -192,6 +198,7 @@ stages:
       - src/drillpinn/sim/kernel.py
       - src/drillpinn/sim/params.py
       - src/drillpinn/sim/simulate.py
+      - src/drillpinn/sim/surveys.py
       - src/drillpinn/sim/well.py
       - src/drillpinn/startup.py
       - src/drillpinn/suites.py
@@ -238,6 +245,7 @@ stages:
       - src/drillpinn/sim/kernel.py
       - src/drillpinn/sim/params.py
       - src/drillpinn/sim/simulate.py
+      - src/drillpinn/sim/surveys.py
       - src/drillpinn/sim/well.py
       - src/drillpinn/startup.py
       - src/drillpinn/tracking.py
@@ -291,6 +299,7 @@ stages:
       - src/drillpinn/sim/kernel.py
       - src/drillpinn/sim/params.py
       - src/drillpinn/sim/simulate.py
+      - src/drillpinn/sim/surveys.py
       - src/drillpinn/sim/well.py
       - src/drillpinn/startup.py
       - src/drillpinn/tracking.py
@@ -351,6 +360,7 @@ stages:
       - src/drillpinn/sim/kernel.py
       - src/drillpinn/sim/params.py
       - src/drillpinn/sim/simulate.py
+      - src/drillpinn/sim/surveys.py
       - src/drillpinn/sim/well.py
       - src/drillpinn/startup.py
       - src/drillpinn/tracking.py
@@ -408,6 +418,7 @@ stages:
       - src/drillpinn/sim/kernel.py
       - src/drillpinn/sim/params.py
       - src/drillpinn/sim/simulate.py
+      - src/drillpinn/sim/surveys.py
       - src/drillpinn/sim/well.py
       - src/drillpinn/startup.py
       - src/drillpinn/suites.py

@@ -79,7 +79,9 @@ def draw_survey(rng: np.random.Generator, ranges: Ranges, length: float, name: s
         target = max(final - change, 0.0) if drops else min(final + change, MAX_INC_DEG)
         segment(tangent, final)
         segment(abs(target - final) / rate2, target)
-    segment(max(float(length) - md[-1], 0.0), inc[-1])
+    if md[-1] < length:  # the tangent to L itself (md[-1] + (L - md[-1]) may round below L)
+        md.append(float(length))
+        inc.append(inc[-1])
     return WellProfile(name, tuple(float(v) for v in md), tuple(float(v) for v in inc))
 
 
