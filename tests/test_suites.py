@@ -12,6 +12,7 @@ import pytest
 
 import drillpinn.suites as suites_mod
 from drillpinn.config import parse_params
+from drillpinn.errors import InputError
 from drillpinn.data.dataset import generate, read_dataset, sample_scenarios
 from drillpinn.estimate import SurfaceRecord, select_window
 from drillpinn.files import directory_hash
@@ -43,6 +44,7 @@ def test_names_follow_params(shrunk_params):
         "noise_0.1",
         "logger",
         "omega_c",
+        "unseen_shapes",
     ]
 
 
@@ -147,6 +149,45 @@ def test_omega_c_suite_says_its_threshold(suites_dir, shrunk_params):
     assert meta["suite"]["changed"] == {"omega_c": 3.0}
     paper = json.loads((suites_dir / "paper" / "meta.json").read_text())
     assert paper["config"]["omega_c"] == shrunk_params.simulate.omega_c
+
+
+def test_unseen_shapes_lie_on_their_own_drawn_surveys(suites_dir, shrunk_params):
+    spec = _spec(shrunk_params, "unseen_shapes")
+    u = shrunk_params.suites.unseen_shapes
+    assert spec.seed[1] == suites_mod.KINDS["unseen_shapes"] == 6
+    assert spec.cfg.survey.mode == "drawn" and spec.cfg.survey.drawn == u.survey
+    assert shrunk_params.simulate.survey.mode == "well"  # whatever training draws from
+    # partly outside the training ranges: steeper, longer
+    train = shrunk_params.simulate.survey.drawn
+    assert u.survey.final_inc_deg[1] > train.final_inc_deg[1] and u.length[1] > 4000.0
+    ds = read_dataset(suites_dir / "unseen_shapes")
+    m = ds.manifest
+    assert len(ds.surveys) == shrunk_params.suites.n_wells
+    assert m["length_m"].between(*u.length).all()
+    assert all(w.max_depth >= L for w, L in zip(ds.wells(), m["length_m"], strict=True))
+    # each well simulated on its own survey, the paper protocol otherwise
+    row = m.iloc[1]
+    cfg = spec.cfg
+    res = simulate(
+        cfg.string_params(), ds.wells([1])[0], row.length_m, row.mu_s, row.mu_k, cfg.rpm, cfg.duration
+    )
+    np.testing.assert_array_equal(ds.surface[1, :, 1], res.tau_m[0, ::5])
+    # every other suite lies on simulate.well
+    paper = read_dataset(suites_dir / "paper")
+    assert paper.wells() == [resolve_well(shrunk_params.simulate.well)] * len(paper.manifest)
+
+
+def test_suites_but_unseen_shapes_stop_at_the_end_of_the_well_when_training_draws(
+    shrunk_mapping,
+):
+    shrunk_mapping["simulate"]["survey"]["mode"] = "drawn"
+    shrunk_mapping["simulate"]["length_max"] = 6000.0
+    specs = {s.name: s for s in suite_specs(parse_params(shrunk_mapping))}
+    assert specs["paper"].cfg.survey.mode == "well" and specs["paper"].cfg.length_max == 4000.0
+    assert specs["unseen_shapes"].cfg.length_max == 6000.0
+    shrunk_mapping["simulate"]["length_min"] = 4500.0
+    with pytest.raises(InputError, match=r"simulate.length_min = 4500 is beyond the survey"):
+        suite_specs(parse_params(shrunk_mapping))
 
 
 def test_suites_are_deterministic_and_differ(suites_dir, shrunk_params, shrunk_data, tmp_path):

@@ -177,3 +177,73 @@ def test_normaliser_uses_train_wells_only(dataset):
     z = norm.mu(mu[split.train])
     np.testing.assert_allclose(z.mean(axis=0), 0, atol=1e-12)
     assert Normaliser.from_json(norm.to_json()) == norm
+
+
+def _drawn(cfg, **ranges):
+    survey = cfg.survey.model_copy(
+        update={"mode": "drawn", "drawn": cfg.survey.drawn.model_copy(update=ranges)}
+    )
+    return cfg.model_copy(update={"survey": survey, "length_max": 5500.0})
+
+
+def test_drawn_surveys_are_stored_per_well_and_read_back(shrunk_params, dataset, tmp_path):
+    cfg = _drawn(shrunk_params.simulate)
+    drawn = generate(cfg)
+    m = drawn.manifest
+    assert len(drawn.surveys) == cfg.n_wells and list(m["survey"]) == list(range(cfg.n_wells))
+    # the survey draws are a stream of their own: L and μ are those of mode well (seed alike)
+    from drillpinn.data.dataset import sample_scenarios
+
+    well_mode = cfg.model_copy(update={"survey": shrunk_params.simulate.survey})
+    same = sample_scenarios(well_mode, np.random.default_rng(cfg.seed))
+    np.testing.assert_array_equal(m["length_m"], same.length)
+    np.testing.assert_array_equal(m["mu_s"], same.mu_s)
+    assert m["length_m"].max() > 4000.0  # beyond wellB: only drawn surveys reach it
+    for w, length in zip(drawn.wells(), m["length_m"], strict=True):
+        assert w.max_depth >= length
+    write_dataset(drawn, tmp_path)
+    back = read_dataset(tmp_path)
+    assert back.surveys == drawn.surveys
+    assert back.wells([3, 1]) == [drawn.surveys[3], drawn.surveys[1]]
+    np.testing.assert_array_equal(back.manifest["survey"], m["survey"])
+    # the file is part of the dataset's identity
+    before = directory_hash(tmp_path)
+    text = (tmp_path / "surveys.json").read_text()
+    (tmp_path / "surveys.json").write_text(text.replace('"drawn_0"', '"drawn_x"'))
+    assert directory_hash(tmp_path) != before
+
+
+def test_mode_well_stores_the_one_survey_and_old_datasets_read_as_it(dataset, tmp_path):
+    from drillpinn.sim.well import wellB
+
+    assert dataset.surveys == (wellB(),) and (dataset.manifest["survey"] == 0).all()
+    assert dataset.wells([0, 2]) == [wellB(), wellB()]
+    write_dataset(dataset, tmp_path)
+    (tmp_path / "surveys.json").unlink()  # a dataset written before surveys were stored
+    old = read_dataset(tmp_path)
+    assert old.surveys == () and old.wells() == [wellB()] * dataset.n_wells
+
+
+def test_a_drawn_well_is_its_own_survey_simulated(shrunk_params):
+    from drillpinn.sim.simulate import simulate
+
+    cfg = _drawn(shrunk_params.simulate.model_copy(update={"scenario": "paper"}))
+    ds = generate(cfg)
+    row = ds.manifest.iloc[2]
+    res = simulate(
+        cfg.string_params(),
+        ds.wells([2])[0],
+        row.length_m,
+        row.mu_s,
+        row.mu_k,
+        cfg.rpm,
+        cfg.duration,
+    )
+    np.testing.assert_array_equal(ds.surface[2, :, 1], res.tau_m[0, ::5])
+
+
+def test_a_malformed_surveys_file_is_one_line(dataset, tmp_path):
+    write_dataset(dataset, tmp_path)
+    (tmp_path / "surveys.json").write_text('[{"name": "x", "md": [0, 10]}]')
+    with pytest.raises(InputError, match=r"surveys.json is not a list of \{name, md, incl"):
+        read_dataset(tmp_path)
