@@ -12,8 +12,8 @@ import pytest
 
 import drillpinn.suites as suites_mod
 from drillpinn.config import parse_params
-from drillpinn.errors import InputError
 from drillpinn.data.dataset import generate, read_dataset, sample_scenarios
+from drillpinn.errors import InputError
 from drillpinn.estimate import SurfaceRecord, select_window
 from drillpinn.files import directory_hash
 from drillpinn.pipeline.simulate import held_out_scenario
@@ -169,7 +169,13 @@ def test_unseen_shapes_lie_on_their_own_drawn_surveys(suites_dir, shrunk_params)
     row = m.iloc[1]
     cfg = spec.cfg
     res = simulate(
-        cfg.string_params(), ds.wells([1])[0], row.length_m, row.mu_s, row.mu_k, cfg.rpm, cfg.duration
+        cfg.string_params(),
+        ds.wells([1])[0],
+        row.length_m,
+        row.mu_s,
+        row.mu_k,
+        cfg.rpm,
+        cfg.duration,
     )
     np.testing.assert_array_equal(ds.surface[1, :, 1], res.tau_m[0, ::5])
     # every other suite lies on simulate.well
