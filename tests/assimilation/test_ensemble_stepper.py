@@ -51,6 +51,23 @@ def test_open_loop_intervals_equal_one_simulate_call():
     np.testing.assert_allclose(field, ref.omega[:, 0], rtol=1e-6, atol=1e-6)
 
 
+def test_one_survey_per_well_equals_simulate_on_those_surveys():
+    from drillpinn.sim.well import WellProfile
+
+    wells = [WellProfile("flat", (0.0, 3000.0), (80.0, 80.0)), wellB()]
+    torque = np.full((2, 201), 4e4)
+    ref = simulate(PARAMS, wells, LENGTHS, MU_S, MU_K, 60.0, 2.0, motor_torque=torque)
+    stepper = EnsembleStepper(PARAMS, wells, LENGTHS, 1, PARAMS.omega_c, DEPTHS)
+    stepper.set_friction(MU_S, MU_K)
+    speed, final, _ = _chained(
+        stepper, lambda k0, m, local: stepper.advance(torque[:, k0 : k0 + m], local)
+    )
+    np.testing.assert_allclose(speed, ref.omega_td, rtol=1e-13, atol=1e-12)
+    np.testing.assert_allclose(final.alpha, ref.final.alpha, rtol=1e-13, atol=1e-12)
+    on_b = simulate(PARAMS, wellB(), LENGTHS, MU_S, MU_K, 60.0, 2.0, motor_torque=torque)
+    assert not np.allclose(speed[0], on_b.omega_td[0], rtol=1e-6)
+
+
 def test_tracking_equals_simulate_with_an_immediate_set_point():
     """`track` is the kernel's PI controller with no set-point lag: simulate() with a set-point
     time constant of one step and the same gains, started from the same twisted state."""

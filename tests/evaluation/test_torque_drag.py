@@ -150,3 +150,25 @@ def test_calibrated_estimates_on_simulated_wells(shrunk_params):
     # μk's calibration removes the damping/stick-slip offset; μs's mostly cannot (see above).
     assert rel[0] < 0.05 and rel[1] < 0.15, rel
     assert rel[0] < 0.5 * rel_raw[0], (rel, rel_raw)
+
+
+def test_each_well_is_read_on_its_own_survey(shrunk_params):
+    # drawn surveys: T₁ of each well from its own survey, not from simulate.well
+    from drillpinn.evaluation.torque_drag import STARTUP_S, dataset_raw_estimates
+
+    sim = shrunk_params.simulate
+    cfg = sim.model_copy(update={"survey": sim.survey.model_copy(update={"mode": "drawn"})})
+    ds = generate(cfg)
+    ids = [0, 3, 5]
+    lengths = ds.manifest["length_m"].to_numpy()[ids]
+    params = cfg.string_params()
+    surface, t = np.asarray(ds.surface[ids]), np.asarray(ds.t_surface)
+    startup = min(STARTUP_S, 0.5 * float(t[-1]))
+
+    def raw(wells):
+        unit = unit_friction_torque(StringProfile.from_params(params, lengths, wells))
+        return raw_estimates(surface, t, unit, startup_s=startup, omega_c=cfg.omega_c)
+
+    got = dataset_raw_estimates(ds, ids, cfg)
+    np.testing.assert_allclose(got, raw([ds.surveys[i] for i in ids]), rtol=1e-12)
+    assert not np.allclose(got, raw(wellB()), rtol=1e-3)

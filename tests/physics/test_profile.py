@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 import torch
 
+from drillpinn.errors import InputError
 from drillpinn.physics import StringProfile
 from drillpinn.sim.grid import build_grid
 from drillpinn.sim.params import StringParams
@@ -88,3 +89,20 @@ def test_grids_of_different_size_raise():
     grids = [build_grid(StringParams(), 3000.0, wellB()), build_grid(small, 3000.0, wellB())]
     with pytest.raises(ValueError, match="same number of nodes"):
         StringProfile.from_grids(StringParams(), grids)
+
+
+def test_one_profile_per_well_is_each_well_on_its_own():
+    from drillpinn.sim.params import StringParams
+    from drillpinn.sim.well import WellProfile, wellB
+
+    params = StringParams.for_variant("reference")
+    flat = WellProfile("flat", (0.0, 5000.0), (30.0, 30.0))
+    both = StringProfile.from_params(params, [3000.0, 4000.0], [flat, wellB()])
+    for i, (length, well) in enumerate(((3000.0, flat), (4000.0, wellB()))):
+        alone = StringProfile.from_params(params, [length], well)
+        torch.testing.assert_close(both.fs_unit[i], alone.fs_unit[0], rtol=0, atol=0)
+    assert not torch.equal(
+        both.fs_unit[0], StringProfile.from_params(params, [3000.0], wellB()).fs_unit[0]
+    )
+    with pytest.raises(InputError, match="need one WellProfile or 2 of them"):
+        StringProfile.from_params(params, [3000.0, 4000.0], [flat])
