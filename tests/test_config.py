@@ -164,3 +164,37 @@ def test_yaml_syntax_error_is_one_line(tmp_path):
         load_params(path)
     msg = str(err.value)
     assert msg.startswith(f"{path}: not valid YAML (line") and "\n" not in msg
+
+
+@pytest.mark.parametrize(
+    ("where", "key", "value", "expected"),
+    [
+        ("simulate", "final_inc_deg", [0.0, 100.0], "simulate.survey.drawn.final_inc_deg.1"),
+        ("simulate", "kickoff_m", [900.0, 100.0], "low = 900.0 exceeds high = 100.0"),
+        ("simulate", "second_p", 1.5, "simulate.survey.drawn.second_p = 1.5"),
+        ("suites", "build_deg_per_30m", [0.0, 2.0], "suites.unseen_shapes.survey.build_deg"),
+    ],
+)
+def test_bad_survey_ranges_name_the_key(raw, where, key, value, expected):
+    bad = copy.deepcopy(raw)
+    ranges = (
+        bad["simulate"]["survey"]["drawn"]
+        if where == "simulate"
+        else bad["suites"]["unseen_shapes"]["survey"]
+    )
+    ranges[key] = value
+    with pytest.raises(ConfigError) as err:
+        parse_params(bad)
+    assert expected in str(err.value)
+
+
+def test_drawn_surveys_need_the_field_scenario(raw):
+    bad = copy.deepcopy(raw)
+    bad["simulate"]["survey"]["mode"] = "drawn"
+    assert parse_params(bad).simulate.survey.mode == "drawn"  # field: allowed
+    bad["simulate"]["scenario"] = "paper"
+    with pytest.raises(ConfigError, match=r"survey\.mode = 'drawn' needs simulate\.scenario"):
+        parse_params(bad)
+    bad["simulate"]["survey"]["mode"] = "straight"
+    with pytest.raises(ConfigError, match=r"simulate\.survey\.mode"):
+        parse_params(bad)

@@ -175,3 +175,28 @@ def test_the_project_store_is_checked_read_only_without_root(
         f"validate: error: tracking store sqlite:///{db} is read-only; make it writable or "
         "point MLFLOW_TRACKING_URI at another store"
     )
+
+
+def test_drawn_surveys_allow_lengths_beyond_the_well(tmp_path, monkeypatch, shrunk_mapping, capsys):
+    monkeypatch.chdir(tmp_path)
+    shrunk_mapping["simulate"]["survey"]["mode"] = "drawn"
+    shrunk_mapping["simulate"]["length_max"] = 6000.0  # drawn surveys reach every L
+    (tmp_path / "params.yaml").write_text(yaml.safe_dump(shrunk_mapping))
+    assert main([]) == 0 and (tmp_path / STAMP).read_text() == STAMP_TEXT
+    (tmp_path / STAMP).unlink()
+    shrunk_mapping["simulate"]["length_min"] = 4500.0  # the other suites lie on wellB
+    line = _refused(tmp_path, shrunk_mapping, capsys)
+    assert line.startswith("validate: error: simulate.length_min = 4500 is beyond the survey")
+    assert line.endswith("(the suites but unseen_shapes lie on it)")
+
+
+def test_too_few_cells_for_the_unseen_shapes_lengths_is_refused(
+    tmp_path, monkeypatch, shrunk_mapping, capsys
+):
+    monkeypatch.chdir(tmp_path)
+    shrunk_mapping["simulate"]["n_cells"] = 40  # enough for 2500-4000 m, not for 9000 m
+    shrunk_mapping["suites"]["unseen_shapes"]["length"] = [1500.0, 9000.0]
+    line = _refused(tmp_path, shrunk_mapping, capsys)
+    assert line.startswith(
+        "validate: error: simulate.n_cells = 40 with suites.unseen_shapes.length[1] = 9000"
+    )
