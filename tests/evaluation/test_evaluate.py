@@ -295,7 +295,7 @@ def test_evaluate_writes_every_key_and_figure(
                 assert full["suites"][name][est]["within_factor"][key] == (ratio[key] <= FACTOR)
     assert full["suites"]["paper"]["dual_pinn"]["ratio_to_paper"]["mu_k_rel_err"] == 1.0
     criterion = full["suites_criterion"]
-    assert criterion["factor"] == FACTOR and criterion["exempt"] == ["omega_c"]
+    assert criterion["factor"] == FACTOR and criterion["exempt"] == ["omega_c", "unseen_shapes"]
     assert set(criterion["estimators"]) == {"dual_pinn", "cnn", "torque_drag"}
     assert all("omega_c/" not in f for e in criterion["estimators"].values() for f in e["failing"])
     robustness = (reports / "robustness.md").read_text()

@@ -2,7 +2,8 @@
 table (reports/robustness.md) and plot (reports/figures/robustness.png).
 
 Issue 14's criterion: on every suite but `omega_c` (a threshold outside the training range is
-expected to cost accuracy), the μk and μs errors are at most `FACTOR` × the paper suite's.
+expected to cost accuracy) and issue 15's `unseen_shapes` (well shapes outside the training
+ranges, by design), the μk and μs errors are at most `FACTOR` × the paper suite's.
 Inputs are metrics_full.json's `suites` block, {suite: {estimator: block}}, where a block holds
 point values and `intervals` ({key: {estimate, low, high, n}}) as for the splits.
 """
@@ -15,7 +16,9 @@ from drillpinn.evaluation.report import fmt_interval
 
 PAPER_SUITE = "paper"
 FACTOR = 1.5
-EXEMPT = ("omega_c",)  # suites outside the criterion (the issue's "except ω_c")
+# suites outside the criterion: issue 14's "except ω_c", and unseen_shapes, whose geometry lies
+# outside the training ranges on purpose (a measurement of extrapolation, not a pass/fail)
+EXEMPT = ("omega_c", "unseen_shapes")
 MU_KEYS = ("mu_k_rel_err", "mu_s_rel_err")
 # (key, label, kind) of the table and the plot's panels
 COLUMNS = (
