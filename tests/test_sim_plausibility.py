@@ -139,3 +139,21 @@ def test_section_warnings_give_the_drawn_wells_torque_span(shrunk_mapping):
     assert unread.endswith(
         "; break-away torques of the drawn wells: none, simulate.well 'missing.csv' cannot be read"
     )
+
+
+def test_drawn_surveys_warn_with_their_steepest_shape(shrunk_mapping):
+    """mode drawn: the torques are the steepest drawn shape's (an upper bound on every drawn
+    well's), and a length beyond wellB still gets its figure."""
+    from drillpinn.config import SurveyRanges
+    from drillpinn.sim.surveys import steepest_survey
+    from drillpinn.sim_plausibility import breakaway_torque, check_section
+
+    section = shrunk_mapping["simulate"]
+    section["survey"]["mode"] = "drawn"
+    section["length_max"] = 6000.0
+    section["rpm"] = 1e6
+    (rpm,) = check_section(section)
+    steep = steepest_survey(SurveyRanges(**section["survey"]["drawn"]), 6000.0)
+    high = breakaway_torque(6000.0, section["mu_s_max"], steep)
+    assert high > breakaway_torque(4000.0, section["mu_s_max"])  # longer and steeper than wellB
+    assert f"… {high:.3g} N m to break away" in rpm
