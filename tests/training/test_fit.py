@@ -190,3 +190,31 @@ def test_cosine_schedule_decays_the_learning_rate(shrunk_params, shrunk_data, tm
     assert lrs[0] == pytest.approx(cfg.lr) and len(lrs) >= 3
     assert all(b < a for a, b in itertools.pairwise(lrs))
     assert lrs[-1] >= cfg.lr / 100
+
+
+def test_the_friction_residual_sees_each_well_own_survey(shrunk_params, tmp_path):
+    """Drawn surveys: the profile attached to the dual PINN's physics loss is each well's."""
+    from drillpinn.data.datamodule import WellDataModule
+    from drillpinn.physics.profile import StringProfile
+    from drillpinn.pipeline.simulate import run_simulate
+    from drillpinn.pipeline.split import run_split
+    from drillpinn.training.fit import build_module
+
+    sim = shrunk_params.simulate
+    cfg = sim.model_copy(
+        update={"survey": sim.survey.model_copy(update={"mode": "drawn"}), "length_max": 5000.0}
+    )
+    data, split = tmp_path / "sim", tmp_path / "split"
+    run_simulate(cfg, data, progress=False)
+    run_split(shrunk_params.split, data, split)
+    dm = WellDataModule(data, split, batch_size=2, seed=0)
+    dm.setup()
+    module = build_module("dual_pinn", shrunk_params.train, dm, cfg)
+    ds, params = dm.dataset, cfg.string_params()
+    assert len(set(ds.wells())) == ds.n_wells
+    for i in range(ds.n_wells):
+        length = ds.manifest["length_m"].iloc[i]
+        alone = StringProfile.from_params(params, [length], ds.wells([i])[0])
+        torch.testing.assert_close(
+            module.profile.fs_unit[i], alone.fs_unit[0].to(torch.float32), rtol=0, atol=0
+        )
