@@ -156,6 +156,7 @@ def test_unseen_shapes_lie_on_their_own_drawn_surveys(suites_dir, shrunk_params)
     u = shrunk_params.suites.unseen_shapes
     assert spec.seed[1] == suites_mod.KINDS["unseen_shapes"] == 6
     assert spec.cfg.survey.mode == "drawn" and spec.cfg.survey.drawn == u.survey
+    assert spec.changed == {"length": u.length, "survey": u.survey.model_dump()}
     assert shrunk_params.simulate.survey.mode == "well"  # whatever training draws from
     # partly outside the training ranges: steeper, longer
     train = shrunk_params.simulate.survey.drawn

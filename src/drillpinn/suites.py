@@ -120,7 +120,7 @@ def suite_specs(params: Params) -> list[SuiteSpec]:
                 "length_min": s.unseen_shapes.length[0],
                 "length_max": s.unseen_shapes.length[1],
             },
-            {"survey": s.unseen_shapes.model_dump()},
+            {"length": s.unseen_shapes.length, "survey": s.unseen_shapes.survey.model_dump()},
         ),
     ]
     one_survey = {"survey": sim.survey.model_copy(update={"mode": "well"})}
