@@ -291,7 +291,7 @@ def robustness_lines(full: dict[str, Any]) -> list[str]:
         "",
         f"Suites: {', '.join(full['suites'])} (data/suites/, their own seeded wells). μ errors "
         f"at most {factor:g}× the {paper} suite's on every suite except "
-        f"{', '.join(verdict['exempt'])} (issue 14):",
+        f"{', '.join(verdict['exempt'])}, outside the training ranges by design (issue 14):",
         "",
     ]
     for name, entry in verdict["estimators"].items():

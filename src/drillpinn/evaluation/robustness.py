@@ -87,7 +87,8 @@ def robustness_markdown(
         "Cells: mean relative error (μ), pooled relative L2 (fields) or mean absolute error "
         "(driller's quantities) with the 95 % bootstrap interval over wells. "
         f"`μ / paper`: the suite's μk and μs errors over the `{PAPER_SUITE}` suite's; issue 14 "
-        f"asks for at most {FACTOR:g}× on every suite except {', '.join(EXEMPT)}.",
+        f"asks for at most {FACTOR:g}× on every suite except {', '.join(EXEMPT)} (conditions "
+        "outside the training ranges by design).",
         "",
     ]
     for name in names:
