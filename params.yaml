@@ -32,7 +32,8 @@ simulate:
     drawn:              # mode drawn: vertical, kick-off, build, tangent, maybe a second segment
       kickoff_m: [200.0, 1200.0]      # kick-off depth ~ U [m]
       build_deg_per_30m: [1.0, 4.0]   # build (and drop) rate ~ U [deg/30 m]
-      final_inc_deg: [0.0, 75.0]      # inclination after the build ~ U [deg]
+      final_inc_deg: [10.0, 75.0]     # inclination after the build ~ U [deg]; ≥ 10°: a
+                                      # vertical string has no friction to learn μ from
       second_p: 0.3                   # wells with a second segment ...
       drop_p: 0.5                     # ... of which this fraction drops (S-shape), others build
       tangent_m: [200.0, 1000.0]      # tangent before the second segment ~ U [m]

@@ -7,7 +7,6 @@ import numpy as np
 import pytest
 import torch
 
-from drillpinn.errors import InputError
 from drillpinn.models.inputs import PhysicsInputs, unit_friction_torque
 from drillpinn.sim.params import StringParams
 from drillpinn.sim.well import WellProfile, wellB
@@ -83,9 +82,18 @@ def test_the_ratio_channels_are_the_apparent_friction():
     np.testing.assert_allclose(out[:, 3], 0.3 - 2900.0 * 0.5 / t1, rtol=1e-4)
 
 
-def test_a_vertical_string_is_refused_in_one_line():
-    with pytest.raises(InputError, match="'v' with L = 3000 m gives no friction torque"):
-        _inputs().geometry_scalars(np.array([3000.0]), [_flat("v", 0.0)])
+def test_a_vertical_string_gets_the_floored_finite_geometry():
+    """T₁ = 0 (no Coulomb friction) is held at T1_FLOOR of a horizontal string's T₁."""
+    from drillpinn.models.inputs import T1_FLOOR
+
+    inp = _inputs()
+    lengths = np.array([3000.0, 3000.0])
+    g = inp.geometry_scalars(lengths, [_flat("v", 0.0), _flat("h", 90.0)])[:, 0]
+    assert np.all(np.isfinite(g))
+    horizontal = inp.t1(lengths[:1], [_flat("h", 90.0)])[0]
+    floor = np.log(T1_FLOOR * inp.w_pipe * 3000.0)
+    assert g[0] == pytest.approx((floor - inp.log_t1_mean) / inp.log_t1_std)
+    assert g[1] == pytest.approx((np.log(horizontal) - inp.log_t1_mean) / inp.log_t1_std)
 
 
 def test_estimators_train_with_physics_inputs_and_read_the_survey(

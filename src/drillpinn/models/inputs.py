@@ -28,7 +28,6 @@ import numpy as np
 import torch
 from torch import Tensor
 
-from drillpinn.errors import InputError
 from drillpinn.models.boundary import SMOOTHING, boundary_signals
 from drillpinn.models.validation import require_float
 from drillpinn.sim.well import WellProfile
@@ -36,6 +35,7 @@ from drillpinn.sim.well import WellProfile
 N_EXTRA_CHANNELS = 2  # τ_m/T₁, (τ_m − J_TD·dω_TD/dt)/T₁
 N_GEOMETRY_SCALARS = 1  # log T₁
 _STEPS = 2000  # trapezoid intervals per section for T₁
+T1_FLOOR = 0.01  # fraction of a horizontal string's T₁ below which log T₁ is held
 
 
 @dataclass(frozen=True)
@@ -91,17 +91,12 @@ class PhysicsInputs:
     ) -> np.ndarray:
         """(well, N_GEOMETRY_SCALARS) the normalised log T₁ the networks get after L̂.
 
-        Raises:
-            InputError: for a survey that gives no friction torque (a vertical string: no
-                Coulomb friction in the model, so nothing to estimate μ from).
+        T₁ is floored at T1_FLOOR of a horizontal string of the same L: a (near-)vertical
+        string has no Coulomb friction to estimate μ from (`drillpinn estimate` warns about its
+        survey); the floor only keeps its input finite.
         """
-        t1 = self.t1(lengths, wells)
-        if np.any(t1 <= 0):
-            bad = int(np.argmax(t1 <= 0))
-            raise InputError(
-                f"survey {wells[bad].name!r} with L = {float(lengths[bad]):g} m gives no friction "
-                "torque (T₁ = 0: a vertical string); μ cannot be estimated for it"
-            )
+        lengths = np.asarray(lengths, dtype=float)
+        t1 = np.maximum(self.t1(lengths, wells), T1_FLOOR * self.w_pipe * lengths)
         log_t1 = np.log(t1)
         return ((log_t1 - self.log_t1_mean) / self.log_t1_std)[:, None]
 
