@@ -92,8 +92,14 @@ SURVEY_TORQUE_WARN = 0.05  # a survey whose T₁ differs from the trained survey
 SURVEY_INC_WARN_DEG = 5.0  # … or whose inclination exceeds the trained survey's by this much
 
 
-def survey_check(well: WellProfile, envelope: Envelope, length: float) -> tuple[dict, list[str]]:
+def survey_check(
+    well: WellProfile, envelope: Envelope, length: float, physics=None
+) -> tuple[dict, list[str]]:
     """How the user's survey differs from the one the networks were trained on, at L.
+
+    With `physics` (the estimator's `models.inputs.PhysicsInputs`) the networks take the
+    geometry as log T₁: the survey is compared with the training wells' range of T₁ instead,
+    and the JSON says the survey was given to the networks (`physics_survey_check`).
 
     The networks take no geometry (issue 15): they assume the trained survey. What μ
     multiplies is the friction-limit profile along the string, whose integral is T₁ (the
@@ -105,6 +111,8 @@ def survey_check(well: WellProfile, envelope: Envelope, length: float) -> tuple[
         ({name, stations, max_inclination_deg, unit_torque_Nm, trained_survey,
         trained_unit_torque_Nm, unit_torque_ratio}, warnings).
     """
+    if physics is not None:
+        return physics_survey_check(well, length, physics)
     trained = envelope.well
     t1, t1_trained = unit_torque(length, envelope, well), unit_torque(length, envelope)
     ratio = t1 / t1_trained
@@ -130,6 +138,30 @@ def survey_check(well: WellProfile, envelope: Envelope, length: float) -> tuple[
         warnings.append(
             f"survey {well.name!r}: inclination up to {inc:.0f}° against {inc_trained:.0f}° in "
             f"{trained.name!r}, the trained survey; the estimate is an extrapolation"
+        )
+    return info, warnings
+
+
+def physics_survey_check(well: WellProfile, length: float, physics) -> tuple[dict, list[str]]:
+    """`survey_check` for networks that take the geometry (`train.physics_inputs`): T₁ of this
+    survey at L against the training wells' range; a warning outside it."""
+    t1 = float(physics.t1([float(length)], [well])[0])
+    low, high = (math.exp(v) for v in physics.log_t1_range)
+    info = {
+        "name": well.name,
+        "stations": len(well.md),
+        "max_inclination_deg": float(max(well.inclination_deg)),
+        "unit_torque_Nm": t1,
+        "given_to_networks": True,
+        "trained_unit_torque_range_Nm": [low, high],
+    }
+    warnings = []
+    if not low <= t1 <= high:
+        warnings.append(
+            f"survey {well.name!r}: its friction torque per unit μ at L = {length:g} m, "
+            f"{t1:.4g} N m, is outside the training wells' {low:.4g}–{high:.4g} N m; the "
+            "estimate is an extrapolation"
+            + (" (a near-vertical string shows little friction to read μ from)" if t1 < low else "")
         )
     return info, warnings
 

@@ -137,3 +137,20 @@ def test_estimators_train_with_physics_inputs_and_read_the_survey(
         np.testing.assert_array_equal(est.mu(surface, length), trained_well)
         other = est.mu(surface, length, [_flat("h", 90.0)] * 3)
         assert not np.allclose(other, trained_well), name
+
+
+def test_the_survey_check_of_geometry_networks_uses_the_trained_t1_range():
+    """With physics inputs `estimate --well` compares T₁ with the training wells' range (not
+    with one trained survey): inside it no warning, a horizontal or vertical string outside."""
+    from drillpinn.plausibility import survey_check
+
+    base = _inputs()
+    t1_b = float(base.t1([3000.0], [wellB()])[0])
+    inp = _inputs(log_t1_range=(np.log(0.8 * t1_b), np.log(1.2 * t1_b)))
+    info, notes = survey_check(wellB(), None, 3000.0, inp)
+    assert notes == [] and info["given_to_networks"] is True
+    assert info["unit_torque_Nm"] == pytest.approx(t1_b)
+    _, notes = survey_check(_flat("h", 90.0), None, 3000.0, inp)
+    assert len(notes) == 1 and "outside the training wells'" in notes[0]
+    _, notes = survey_check(_flat("v", 2.0), None, 3000.0, inp)
+    assert len(notes) == 1 and "near-vertical" in notes[0]

@@ -167,7 +167,7 @@ def run(args: argparse.Namespace) -> int:
 
     survey = None
     if well is not None:
-        survey, notes = survey_check(well, envelope, args.length)
+        survey, notes = survey_check(well, envelope, args.length, estimator.physics_inputs)
         survey["file"] = str(args.well)
         warnings += notes
     warnings += check_window(record, window, estimator, args.length, well)

@@ -50,6 +50,8 @@ class PhysicsInputs:
         log_t1_mean, log_t1_std: of log T₁ [log N m] over the training wells.
         ratio_mean, ratio_std: of τ_m / T₁ and (τ_m − J_TD·dω_TD/dt) / T₁ (2 each).
         smoothing: how dω_TD/dt is read (``boundary.py``: central | adaptive).
+        log_t1_range: (min, max) log T₁ of the training wells: the geometry envelope
+            (`plausibility.survey_check` warns outside it).
     """
 
     w_pipe: float
@@ -64,8 +66,13 @@ class PhysicsInputs:
     ratio_mean: tuple[float, float]
     ratio_std: tuple[float, float]
     smoothing: str = "central"
+    log_t1_range: tuple[float, float] = (-math.inf, math.inf)
 
     def __post_init__(self) -> None:
+        low, high = (float(v) for v in self.log_t1_range)
+        if not low <= high:
+            raise ValueError(f"PhysicsInputs.log_t1_range must be (low, high), got {(low, high)}")
+        object.__setattr__(self, "log_t1_range", (low, high))
         if self.smoothing not in SMOOTHING:
             raise ValueError(
                 f"PhysicsInputs.smoothing must be one of {', '.join(SMOOTHING)}, "

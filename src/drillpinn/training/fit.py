@@ -237,6 +237,7 @@ def physics_inputs(dm, params, well, smoothing: str = "central"):
         log_t1_mean=float(log_t1.mean()),
         log_t1_std=float(log_t1.std()) if log_t1.std() > 1e-9 else 1.0,
         smoothing=smoothing,
+        log_t1_range=(float(log_t1.min()), float(log_t1.max())),
     )
     raw = PhysicsInputs(**base, ratio_mean=(0.0, 0.0), ratio_std=(1.0, 1.0))
     scalars = torch.as_tensor(
