@@ -56,9 +56,9 @@ suites:                 # out-of-distribution test suites (data/suites/<suite>/,
   unseen_shapes:        # unseen_shapes: drawn surveys, ranges partly outside simulate.survey.drawn
     length: [1500.0, 6000.0]          # L ~ U [m] (training: simulate.length_min/max)
     survey:
-      kickoff_m: [50.0, 2500.0]       # down to near-vertical wells (kick-off below L)
-      build_deg_per_30m: [0.5, 8.0]
-      final_inc_deg: [0.0, 90.0]      # up to horizontal
+      kickoff_m: [50.0, 1400.0]       # down to near-vertical wells (late kick-off, slow
+      build_deg_per_30m: [0.5, 8.0]   # build) but never a fully vertical one: no friction,
+      final_inc_deg: [5.0, 90.0]      # no μ to estimate; up to horizontal
       second_p: 0.7
       drop_p: 0.6
       tangent_m: [100.0, 1500.0]

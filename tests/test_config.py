@@ -198,3 +198,20 @@ def test_drawn_surveys_need_the_field_scenario(raw):
     bad["simulate"]["survey"]["mode"] = "straight"
     with pytest.raises(ConfigError, match=r"simulate\.survey\.mode"):
         parse_params(bad)
+
+
+def test_drawn_surveys_must_kick_off_above_the_shortest_string(shrunk_mapping):
+    """A string ending above its kick-off is vertical: no friction, no μ (issue 15)."""
+    import copy
+
+    from drillpinn.config import ConfigError, parse_params
+
+    raw = copy.deepcopy(shrunk_mapping)
+    raw["simulate"]["survey"]["mode"] = "drawn"
+    raw["simulate"]["survey"]["drawn"]["kickoff_m"] = [200.0, raw["simulate"]["length_min"]]
+    with pytest.raises(ConfigError, match=r"kickoff_m reaches .* not above length_min"):
+        parse_params(raw)
+    raw = copy.deepcopy(shrunk_mapping)
+    raw["suites"]["unseen_shapes"]["survey"]["kickoff_m"] = [50.0, 1600.0]
+    with pytest.raises(ConfigError, match="not above the shortest L = 1500 m"):
+        parse_params(raw)

@@ -161,6 +161,13 @@ class SimulateConfig(Section):
                     f"{low} = {getattr(self, low)} exceeds {high} = {getattr(self, high)}; "
                     f"need {low} <= {high}"
                 )
+        kickoff = self.survey.drawn.kickoff_m[1]
+        if self.survey.mode == "drawn" and kickoff >= self.length_min:
+            raise ValueError(
+                f"survey.drawn.kickoff_m reaches {kickoff:g} m, not above length_min = "
+                f"{self.length_min:g} m: a string ending above its kick-off is vertical, with no "
+                "friction to learn μ from; need kickoff_m's high < length_min"
+            )
         if 100 % self.surface_rate_hz:
             raise ValueError(
                 f"surface_rate_hz = {self.surface_rate_hz} must divide the simulator's 100 Hz "
@@ -212,6 +219,16 @@ class UnseenShapes(Section):
 
     length: _range(230.01) = Field(description="L ~ U[low, high] [m]")
     survey: SurveyRanges
+
+    @model_validator(mode="after")
+    def _inclined(self) -> UnseenShapes:
+        if self.survey.kickoff_m[1] >= self.length[0]:
+            raise ValueError(
+                f"survey.kickoff_m reaches {self.survey.kickoff_m[1]:g} m, not above the "
+                f"shortest L = {self.length[0]:g} m: a vertical string has no friction to "
+                "estimate μ from; need kickoff_m's high < length's low"
+            )
+        return self
 
 
 class SuitesConfig(Section):

@@ -549,7 +549,12 @@ def driller_quantities(
 
 
 def mu_interval(
-    model: LoadedModel, window: Window, length: float, est: Estimate, flagged: bool = False
+    model: LoadedModel,
+    window: Window,
+    length: float,
+    est: Estimate,
+    flagged: bool = False,
+    well: WellProfile | None = None,
 ) -> tuple[dict[str, Any] | None, list[str]]:
     """The calibrated interval of the network's (μk, μs) (`drillpinn.intervals`), and warnings.
 
@@ -585,7 +590,8 @@ def mu_interval(
         # the estimate's own field on the training label times: its last depth is the bit
         bit, t = est.omega[None], est.t - est.t[0]
     else:  # μ only, or another time grid: the bit on the label times, as calibrated
-        bit = estimator.field(window.surface[None], np.array([float(length)]), None, 2).omega
+        wells = None if well is None else [well]
+        bit = estimator.field(window.surface[None], np.array([float(length)]), None, 2, wells).omega
         t = np.asarray(estimator.t_label, float)
     regime, stuck = iv.regimes_of(bit, t)
     bounds = cal.interval(np.array([[est.mu_k, est.mu_s]]), regime, iv.LEVEL)[0]

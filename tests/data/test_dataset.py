@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import numpy as np
+import pandas as pd
 import pytest
 
 from drillpinn.data.dataset import directory_hash, generate, read_dataset, write_dataset
@@ -219,7 +220,10 @@ def test_mode_well_stores_the_one_survey_and_old_datasets_read_as_it(dataset, tm
     assert dataset.surveys == (wellB(),) and (dataset.manifest["survey"] == 0).all()
     assert dataset.wells([0, 2]) == [wellB(), wellB()]
     write_dataset(dataset, tmp_path)
-    (tmp_path / "surveys.json").unlink()  # a dataset written before surveys were stored
+    # a dataset written before surveys were stored: no surveys.json, no manifest column
+    (tmp_path / "surveys.json").unlink()
+    manifest = pd.read_parquet(tmp_path / "manifest.parquet").drop(columns="survey")
+    manifest.to_parquet(tmp_path / "manifest.parquet")
     old = read_dataset(tmp_path)
     assert old.surveys == () and old.wells() == [wellB()] * dataset.n_wells
 
@@ -247,3 +251,16 @@ def test_a_malformed_surveys_file_is_one_line(dataset, tmp_path):
     (tmp_path / "surveys.json").write_text('[{"name": "x", "md": [0, 10]}]')
     with pytest.raises(InputError, match=r"surveys.json is not a list of \{name, md, incl"):
         read_dataset(tmp_path)
+
+
+def test_a_well_whose_survey_is_not_stored_is_one_line(dataset):
+    """A manifest that names surveys the dataset does not hold (surveys.json lost) is refused,
+    not read as simulate.well."""
+    import dataclasses
+
+    from drillpinn.errors import InputError
+
+    assert "survey" in dataset.manifest.columns and dataset.surveys
+    lost = dataclasses.replace(dataset, surveys=())
+    with pytest.raises(InputError, match="refers to survey 0, but 0 surveys are stored"):
+        lost.wells([0])

@@ -154,3 +154,40 @@ def test_the_survey_check_of_geometry_networks_uses_the_trained_t1_range():
     assert len(notes) == 1 and "outside the training wells'" in notes[0]
     _, notes = survey_check(_flat("v", 2.0), None, 3000.0, inp)
     assert len(notes) == 1 and "near-vertical" in notes[0]
+
+
+def test_drawn_wells_get_their_own_survey_s_geometry_in_training(shrunk_params, tmp_path):
+    """On a dataset of drawn surveys the training scalars are (L̂, log T₁ of each well's own
+    survey), in row order, and the normalisation is fitted on those; the wells differ."""
+    from drillpinn.data.datamodule import WellDataModule
+    from drillpinn.pipeline.simulate import run_simulate
+    from drillpinn.pipeline.split import run_split
+    from drillpinn.training.fit import build_module
+
+    sim = shrunk_params.simulate
+    survey = sim.survey.model_copy(update={"mode": "drawn"})
+    sim = sim.model_copy(update={"survey": survey, "length_max": 5500.0})
+    data, split = tmp_path / "sim", tmp_path / "split"
+    run_simulate(sim, data, progress=False)
+    run_split(shrunk_params.split, data, split)
+    cfg = shrunk_params.train.model_copy(update={"physics_inputs": True})
+    dm = WellDataModule(data, split, cfg.batch_size, cfg.seed)
+    dm.setup()
+    module = build_module("dual_pinn", cfg, dm, sim)
+    inputs = module.model.config.parameter.inputs
+    for wells, ids in ((dm.train_set, dm.split.train), (dm.val_set, dm.split.val)):
+        own = dm.dataset.wells(ids)
+        assert len({w.name for w in own}) == len(ids)  # one survey per well
+        length = dm.dataset.manifest["length_m"].to_numpy()[ids]
+        expected = inputs.geometry_scalars(length, own)[:, 0]
+        np.testing.assert_allclose(wells.scalars[:, 1].numpy(), expected, rtol=1e-6, atol=1e-6)
+        one_shape = inputs.geometry_scalars(length, [_flat("h", 90.0)] * len(ids))[:, 0]
+        assert not np.allclose(expected, one_shape, atol=1e-3)  # the survey matters
+    train_log_t1 = np.log(
+        inputs.t1(
+            dm.dataset.manifest["length_m"].to_numpy()[dm.split.train],
+            dm.dataset.wells(dm.split.train),
+        )
+    )
+    assert inputs.log_t1_mean == pytest.approx(train_log_t1.mean())
+    assert inputs.log_t1_range == pytest.approx((train_log_t1.min(), train_log_t1.max()))

@@ -176,7 +176,9 @@ def run(args: argparse.Namespace) -> int:
     spread = cost_s = info = interval = None
     if args.method == "network":
         result = est.estimate_window(estimator, window, args.length, args.n_depths, well=well)
-        interval, notes = est.mu_interval(model, window, args.length, result, bool(warnings))
+        interval, notes = est.mu_interval(
+            model, window, args.length, result, bool(warnings), well=well
+        )
         warnings += notes
     else:
         fe = _run_filter(args, estimator, window, well)

@@ -47,14 +47,9 @@ class WellDataset(Dataset):
         self.state = torch.as_tensor(norm.state(state.astype(np.float64)), dtype=torch.float32)
         self.tau_m = torch.as_tensor(surface[..., 1], dtype=torch.float32)
         self.length = torch.as_tensor(length, dtype=torch.float32)
-        # each well's survey where the dataset records one (drawn surveys), else None
-        per_well = getattr(ds, "wells", None)
-        self.surveys = None if per_well is None else list(per_well(idx.tolist()))
+        self.surveys = ds.wells(idx)  # each well's own survey (WellProfile)
+        self.length_m = np.asarray(length, dtype=np.float64)  # L [m] exactly (surveys end at L)
         self._length_scalars = self.scalars
-
-    def surveys_or(self, default) -> list:
-        """Each well's survey (`WellProfile`): the recorded one, else `default`."""
-        return self.surveys if self.surveys is not None else [default] * len(self)
 
     def set_geometry(self, extra: np.ndarray) -> None:
         """scalars = (L̂, *extra) per well (extra: (well, k) normalised geometry scalars)."""

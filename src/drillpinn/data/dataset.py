@@ -165,9 +165,15 @@ class Dataset:
         `simulate.well` of its `meta["config"]` (a survey CSV is read relative to the working
         directory)."""
         ids = np.arange(self.n_wells) if ids is None else np.asarray(ids, dtype=np.int64)
-        if not self.surveys or "survey" not in self.manifest.columns:
+        if "survey" not in self.manifest.columns:
             return [resolve_well(self.meta["config"]["well"])] * len(ids)
         index = self.manifest["survey"].to_numpy(np.int64)[ids]
+        if index.size and (index.min() < 0 or index.max() >= len(self.surveys)):
+            bad = int(index[(index < 0) | (index >= len(self.surveys))][0])
+            raise InputError(
+                f"dataset: a well refers to survey {bad}, but {len(self.surveys)} surveys are "
+                "stored (surveys.json missing or damaged); re-run the simulate stage"
+            )
         return [self.surveys[i] for i in index]
 
 

@@ -50,13 +50,6 @@ def _inputs(ds: Dataset, ids: list[int]) -> tuple[np.ndarray, np.ndarray]:
     return np.asarray(ds.surface[ids]), ds.manifest["length_m"].to_numpy()[ids]
 
 
-def _surveys(ds: Dataset, ids: list[int]) -> list | None:
-    """Each well's survey where the dataset records one (drawn surveys), else None (the
-    estimator's own, the survey every well of such a dataset was simulated on)."""
-    per_well = getattr(ds, "wells", None)
-    return None if per_well is None else list(per_well(list(ids)))
-
-
 def _median_ms(fn, repeats: int) -> float:
     fn()  # warm-up
     times = []
@@ -72,7 +65,7 @@ def predict_dual(
 ) -> Prediction:
     """μ and the field of every well `ids` from the dual PINN (on the label grid)."""
     surface, length = _inputs(ds, ids)
-    wells = _surveys(ds, ids)
+    wells = ds.wells(ids)
     n_x = ds.omega.shape[2]
     # in chunks of wells: bounded memory, and the batch shapes of the original evaluation
     parts = [
@@ -81,12 +74,12 @@ def predict_dual(
             length[i : i + chunk],
             None,
             n_x,
-            None if wells is None else wells[i : i + chunk],
+            wells[i : i + chunk],
         )
         for i in range(0, len(ids), chunk)
     ]
     mu, omega, tau = (np.concatenate([getattr(p, k) for p in parts]) for k in FieldEstimate._fields)
-    one_s, one_l, one_w = surface[:1], length[:1], None if wells is None else wells[:1]
+    one_s, one_l, one_w = surface[:1], length[:1], wells[:1]
     lat_mu = _median_ms(lambda: estimator.mu(one_s, one_l, one_w), repeats)
     lat_field = _median_ms(lambda: estimator.field(one_s, one_l, None, n_x, one_w), repeats)
     return Prediction(mu, omega, tau, lat_mu, lat_field)
@@ -95,9 +88,9 @@ def predict_dual(
 def predict_cnn(estimator: Estimator, ds: Dataset, ids: list[int], repeats: int = 5) -> Prediction:
     """μ of every well `ids` from the CNN baseline."""
     surface, length = _inputs(ds, ids)
-    wells = _surveys(ds, ids)
+    wells = ds.wells(ids)
     mu = estimator.mu(surface, length, wells)
-    one_w = None if wells is None else wells[:1]
+    one_w = wells[:1]
     lat = _median_ms(lambda: estimator.mu(surface[:1], length[:1], one_w), repeats)
     return Prediction(mu, None, None, lat)
 

@@ -102,9 +102,7 @@ class PhysicsInputs:
         string has no Coulomb friction to estimate μ from (`drillpinn estimate` warns about its
         survey); the floor only keeps its input finite.
         """
-        lengths = np.asarray(lengths, dtype=float)
-        t1 = np.maximum(self.t1(lengths, wells), T1_FLOOR * self.w_pipe * lengths)
-        log_t1 = np.log(t1)
+        log_t1 = floored_log_t1(self.w_pipe, self.w_collar, self.bha_length, lengths, wells)
         return ((log_t1 - self.log_t1_mean) / self.log_t1_std)[:, None]
 
     def channels(self, surface: Tensor, scalars: Tensor) -> Tensor:
@@ -122,6 +120,20 @@ class PhysicsInputs:
         ratios = ratios / t1[:, :, None]
         ratios = (ratios - surface.new_tensor(self.ratio_mean)) / surface.new_tensor(self.ratio_std)
         return torch.cat([surface, ratios], dim=-1)
+
+
+def floored_log_t1(
+    w_pipe: float,
+    w_collar: float,
+    bha_length: float,
+    lengths: Sequence[float],
+    wells: Sequence[WellProfile],
+) -> np.ndarray:
+    """(well,) log T₁ with T₁ held at T1_FLOOR of a horizontal pipe string's (w_pipe · L): what
+    the networks get, and what their normalisation is fitted on."""
+    lengths = np.asarray(lengths, dtype=float)
+    t1 = unit_friction_torque(w_pipe, w_collar, bha_length, lengths, wells)
+    return np.log(np.maximum(t1, T1_FLOOR * w_pipe * lengths))
 
 
 def unit_friction_torque(

@@ -42,15 +42,14 @@ def run_calibrate(
     ids = list(split.val)
     surface, length = np.asarray(ds.surface[ids]), ds.manifest["length_m"].to_numpy()[ids]
     # μ, and ω at the top drive and the bit on the label times, 16 wells at a time
-    per_well = getattr(ds, "wells", None)  # each well's survey where the dataset records one
-    wells = None if per_well is None else list(per_well(ids))
+    wells = ds.wells(ids)  # each well's own survey
     parts = [
         estimator.field(
             surface[i : i + 16],
             length[i : i + 16],
             None,
             2,
-            None if wells is None else wells[i : i + 16],
+            wells[i : i + 16],
         )
         for i in range(0, len(ids), 16)
     ]

@@ -210,21 +210,20 @@ def section_coefficients(params) -> tuple[float, float]:
     return w_pipe, w_collar
 
 
-def physics_inputs(dm, params, well, smoothing: str = "central"):
+def physics_inputs(dm, params, smoothing: str = "central"):
     """The physics-normalised inputs' constants (`models.inputs.PhysicsInputs`), fitted on the
-    data module's training wells: log T₁ and the two friction ratios standardised. `well` is
-    the survey of wells whose dataset records none."""
+    data module's training wells (each on its own survey): log T₁ (floored as the networks get
+    it) and the two friction ratios standardised."""
     import numpy as np
     import torch
 
-    from drillpinn.models.inputs import PhysicsInputs, unit_friction_torque
+    from drillpinn.models.inputs import PhysicsInputs, floored_log_t1
 
     w_pipe, w_collar = section_coefficients(params)
     train = dm.train_set
-    wells = train.surveys_or(well)
-    log_t1 = np.log(
-        unit_friction_torque(w_pipe, w_collar, params.bha.length, train.length.numpy(), wells)
-    )
+    wells = train.surveys
+    lengths = train.length_m
+    log_t1 = floored_log_t1(w_pipe, w_collar, params.bha.length, lengths, wells)
     norm = dm.norm
     base = dict(
         w_pipe=w_pipe,
@@ -241,9 +240,7 @@ def physics_inputs(dm, params, well, smoothing: str = "central"):
     )
     raw = PhysicsInputs(**base, ratio_mean=(0.0, 0.0), ratio_std=(1.0, 1.0))
     scalars = torch.as_tensor(
-        np.concatenate(
-            [train.scalars[:, :1].numpy(), raw.geometry_scalars(train.length.numpy(), wells)], 1
-        ),
+        np.concatenate([train.scalars[:, :1].numpy(), raw.geometry_scalars(lengths, wells)], 1),
         dtype=torch.float32,
     )
     with torch.no_grad():
@@ -272,21 +269,23 @@ def build_module(name: str, cfg: TrainConfig, dm, sim_cfg: SimulateConfig):
 
     seq_len = int(dm.train_set.surface.shape[1])
     params = sim_cfg.string_params()
+    well = resolve_well(sim_cfg.well)  # the envelope's survey; each well's own is in dm
     lift = surface_lift(dm.norm, params, dm.duration, cfg.boundary_smoothing)
     inputs = None
     if cfg.physics_inputs:
-        inputs = physics_inputs(dm, params, resolve_well(sim_cfg.well), cfg.boundary_smoothing)
+        inputs = physics_inputs(dm, params, cfg.boundary_smoothing)
         for wells in (dm.train_set, dm.val_set):  # L̂ and log T₁
-            wells.set_geometry(
-                inputs.geometry_scalars(
-                    wells.length.numpy(), wells.surveys_or(resolve_well(sim_cfg.well))
-                )
-            )
+            wells.set_geometry(inputs.geometry_scalars(wells.length_m, wells.surveys))
     dual_cfg, cnn_cfg = model_configs(cfg, seq_len, lift, inputs)
+    envelope = {
+        "length_range": [sim_cfg.length_min, sim_cfg.length_max],
+        "well": {"name": well.name, "md": [*well.md], "inclination_deg": [*well.inclination_deg]},
+    }
     if name == "cnn":
         rate = (seq_len - 1) / dm.duration
-        return CNNModule(CNNBaseline(cnn_cfg), cfg, dm.norm, seq_len, surface_rate_hz=rate)
-    well = resolve_well(sim_cfg.well)
+        return CNNModule(
+            CNNBaseline(cnn_cfg), cfg, dm.norm, seq_len, record=envelope, surface_rate_hz=rate
+        )
     module = DualPINNModule(
         DualPINN(dual_cfg),
         cfg,
@@ -294,8 +293,7 @@ def build_module(name: str, cfg: TrainConfig, dm, sim_cfg: SimulateConfig):
         seq_len,
         dm.duration,
         dm.t_label.tolist(),
-        length_range=[sim_cfg.length_min, sim_cfg.length_max],
-        well={"name": well.name, "md": [*well.md], "inclination_deg": [*well.inclination_deg]},
+        **envelope,
     )
     man = dm.dataset.manifest
     # each well's own ω_c (the field scenario draws it per well) and its own survey (drawn
