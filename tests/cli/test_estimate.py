@@ -104,7 +104,10 @@ def test_round_trip_in_each_unit_set(trained, tmp_path, units, capsys):
     assert doc["window"]["resample_rate_hz"] == pytest.approx(20.0)
     assert doc["window"]["resampling"].startswith("linear interpolation from 20 Hz")
     assert doc["model"]["trained_length_range_m"] == [2500.0, 4000.0]
-    assert doc["model"]["well"] == "wellB" and doc["warnings"] == []
+    assert doc["model"]["well"] == "wellB"
+    # no plausibility warning in any unit set; the one note is the fixture's calibration on 2
+    # validation wells, too few for a bounded 90 % interval
+    assert len(doc["warnings"]) == 1 and "has no upper bound" in doc["warnings"][0]
 
 
 def test_outputs_state_and_plot(trained, tmp_path):
