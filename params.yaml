@@ -48,6 +48,8 @@ test:                   # held-out test wells (data/test/): the simulate scenari
 suites:                 # out-of-distribution test suites (data/suites/<suite>/, evaluate only;
   seed: 31415           # config.SuitesConfig): the simulate scenario with one condition changed
   n_wells: 100          # wells per suite
+  length: [2500.0, 4000.0]  # L ~ U [m] of every suite but unseen_shapes, on simulate.well:
+                        # the paper's range, kept whatever simulate.length_* draws
   mid_operation_s: 300.0  # mid_operation: the last simulate.duration s of a 300-s record
   rpm: [40.0, 120.0]    # rpm_40, rpm_120: other set points
   noise: [0.02, 0.1]    # noise_0.02, noise_0.1: white noise, fraction of each channel's std

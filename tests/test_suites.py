@@ -184,16 +184,26 @@ def test_unseen_shapes_lie_on_their_own_drawn_surveys(suites_dir, shrunk_params)
     assert paper.wells() == [resolve_well(shrunk_params.simulate.well)] * len(paper.manifest)
 
 
-def test_suites_but_unseen_shapes_stop_at_the_end_of_the_well_when_training_draws(
-    shrunk_mapping,
-):
+def test_suites_but_unseen_shapes_keep_their_wells_whatever_training_draws(shrunk_mapping):
+    """Every suite but unseen_shapes lies on simulate.well with suites.length: training on
+    drawn surveys over 1500-6000 m leaves them the wells they were (issue 15)."""
+    base = {s.name: s for s in suite_specs(parse_params(shrunk_mapping))}
     shrunk_mapping["simulate"]["survey"]["mode"] = "drawn"
+    shrunk_mapping["simulate"]["length_min"] = 1500.0
     shrunk_mapping["simulate"]["length_max"] = 6000.0
-    specs = {s.name: s for s in suite_specs(parse_params(shrunk_mapping))}
-    assert specs["paper"].cfg.survey.mode == "well" and specs["paper"].cfg.length_max == 4000.0
-    assert specs["unseen_shapes"].cfg.length_max == 6000.0
-    shrunk_mapping["simulate"]["length_min"] = 4500.0
-    with pytest.raises(InputError, match=r"simulate.length_min = 4500 is beyond the survey"):
+    drawn = {s.name: s for s in suite_specs(parse_params(shrunk_mapping))}
+    for name in base:
+        if name == "unseen_shapes":
+            continue
+        assert drawn[name].cfg.survey.mode == "well", name
+        assert (drawn[name].cfg.length_min, drawn[name].cfg.length_max) == (2500.0, 4000.0)
+        same = ("length_min", "length_max", "seed", "rpm", "omega_c", "duration")
+        assert {k: getattr(drawn[name].cfg, k) for k in same} == {
+            k: getattr(base[name].cfg, k) for k in same
+        }, name
+    assert drawn["unseen_shapes"].cfg.length_max == 6000.0
+    shrunk_mapping["suites"]["length"] = [2500.0, 4500.0]
+    with pytest.raises(InputError, match=r"suites.length reaches 4500 m, beyond the survey"):
         suite_specs(parse_params(shrunk_mapping))
 
 

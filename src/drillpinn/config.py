@@ -242,6 +242,10 @@ class SuitesConfig(Section):
 
     seed: int = Field(ge=0)
     n_wells: int = Field(ge=1)
+    length: _range(230.01) = Field(
+        description="L ~ U[low, high] [m] of every suite but unseen_shapes (the paper's range: "
+        "the suites keep their wells whatever range training draws)"
+    )
     mid_operation_s: PositiveFloat = Field(description="record length of the mid-operation suite")
     rpm: list[PositiveFloat] = Field(min_length=1, description="set points [rpm], one suite each")
     noise: list[PositiveFloat] = Field(

@@ -396,6 +396,11 @@ def _envelope(hp: dict[str, Any], norm: Normaliser) -> Envelope:
     if survey:
         well = WellProfile(survey["name"], tuple(survey["md"]), tuple(survey["inclination_deg"]))
         well_source = "checkpoint"
+        if hp.get("surveys") == "drawn":
+            well_source = (
+                "checkpoint: trained on drawn surveys, this is only the default survey; pass "
+                "the well's own (--well)"
+            )
     else:
         well, well_source = wellB(), "default (wellB; not stored in the checkpoint)"
     return Envelope(length_range, well, length_source, well_source)

@@ -123,15 +123,19 @@ def suite_specs(params: Params) -> list[SuiteSpec]:
             {"length": s.unseen_shapes.length, "survey": s.unseen_shapes.survey.model_dump()},
         ),
     ]
-    one_survey = {"survey": sim.survey.model_copy(update={"mode": "well"})}
-    if sim.survey.mode == "drawn":  # drawn training wells may be longer than simulate.well
-        reach = resolve_well(sim.well).max_depth
-        if sim.length_min > reach:
-            raise InputError(
-                f"simulate.length_min = {sim.length_min:g} is beyond the survey {sim.well!r} "
-                f"(0–{reach:g} m) the suites lie on; allowed: up to {reach:g} m"
-            )
-        one_survey["length_max"] = min(sim.length_max, reach)
+    # every suite but unseen_shapes: simulate.well, and the suites' own L range (the paper's),
+    # so the suites keep their wells whatever range and surveys training draws
+    reach = resolve_well(sim.well).max_depth
+    if s.length[1] > reach:
+        raise InputError(
+            f"suites.length reaches {s.length[1]:g} m, beyond the survey {sim.well!r} "
+            f"(0–{reach:g} m) the suites lie on; allowed: up to {reach:g} m"
+        )
+    one_survey = {
+        "survey": sim.survey.model_copy(update={"mode": "well"}),
+        "length_min": s.length[0],
+        "length_max": s.length[1],
+    }
     names = [e[0] for e in entries]
     if len(set(names)) != len(names):
         raise InputError(f"suites: two suites share a name in {names}; list each value once")

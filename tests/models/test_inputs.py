@@ -175,6 +175,11 @@ def test_drawn_wells_get_their_own_survey_s_geometry_in_training(shrunk_params, 
     dm.setup()
     module = build_module("dual_pinn", cfg, dm, sim)
     inputs = module.model.config.parameter.inputs
+    # the estimator's envelope will say its survey is only the default one
+    from drillpinn.estimator import _envelope
+
+    assert module.hparams["surveys"] == "drawn"
+    assert "trained on drawn surveys" in _envelope(dict(module.hparams), dm.norm).well_source
     for wells, ids in ((dm.train_set, dm.split.train), (dm.val_set, dm.split.val)):
         own = dm.dataset.wells(ids)
         assert len({w.name for w in own}) == len(ids)  # one survey per well

@@ -184,9 +184,13 @@ def test_drawn_surveys_allow_lengths_beyond_the_well(tmp_path, monkeypatch, shru
     (tmp_path / "params.yaml").write_text(yaml.safe_dump(shrunk_mapping))
     assert main([]) == 0 and (tmp_path / STAMP).read_text() == STAMP_TEXT
     (tmp_path / STAMP).unlink()
-    shrunk_mapping["simulate"]["length_min"] = 4500.0  # the other suites lie on wellB
+    shrunk_mapping["simulate"]["length_min"] = 4500.0  # training may draw beyond wellB ...
+    (tmp_path / "params.yaml").write_text(yaml.safe_dump(shrunk_mapping))
+    assert main([]) == 0
+    (tmp_path / STAMP).unlink()
+    shrunk_mapping["suites"]["length"] = [2500.0, 4500.0]  # ... the other suites may not
     line = _refused(tmp_path, shrunk_mapping, capsys)
-    assert line.startswith("validate: error: simulate.length_min = 4500 is beyond the survey")
+    assert line.startswith("validate: error: suites.length (its high) = 4500 is beyond the survey")
     assert line.endswith("(the suites but unseen_shapes lie on it)")
 
 

@@ -280,6 +280,7 @@ def build_module(name: str, cfg: TrainConfig, dm, sim_cfg: SimulateConfig):
     envelope = {
         "length_range": [sim_cfg.length_min, sim_cfg.length_max],
         "well": {"name": well.name, "md": [*well.md], "inclination_deg": [*well.inclination_deg]},
+        "surveys": sim_cfg.survey.mode,  # drawn: `well` is only the default survey
     }
     if name == "cnn":
         rate = (seq_len - 1) / dm.duration

@@ -235,6 +235,7 @@ class DualPINNModule(_EstimatorModule):
         t_label: list[float],
         length_range: list[float] | None = None,
         well: dict[str, Any] | None = None,
+        surveys: str | None = None,
     ):
         surface_rate_hz = (seq_len - 1) / duration
         record = {
@@ -242,6 +243,7 @@ class DualPINNModule(_EstimatorModule):
             "t_label": list(t_label),
             "length_range": length_range,
             "well": well,
+            "surveys": surveys,
         }
         super().__init__(network, train, norm, seq_len, record, surface_rate_hz)
         self.duration = duration
