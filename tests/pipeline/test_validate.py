@@ -115,6 +115,9 @@ def test_a_survey_csv_is_read_in_the_project_and_bounds_the_length(
     assert line.startswith("validate: error: simulate.length_max = 4000 is beyond the survey")
     assert line.endswith("'short', which covers 0–3000 m; allowed: up to 3000 m")
     shrunk_mapping["simulate"]["length_max"] = 3000.0
+    line = _refused(tmp_path, shrunk_mapping, capsys)  # the suites lie on it too
+    assert line.startswith("validate: error: suites.length (its high) = 4000 is beyond the survey")
+    shrunk_mapping["suites"]["length"] = [2500.0, 3000.0]
     (tmp_path / "params.yaml").write_text(yaml.safe_dump(shrunk_mapping))
     assert main([]) == 0 and (tmp_path / STAMP).read_text() == STAMP_TEXT
 

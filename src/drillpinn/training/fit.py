@@ -155,6 +155,57 @@ def _without_interrupt_notices() -> Iterator[None]:
             logger.removeFilter(drop)
 
 
+class _StopAtBatchEnd:
+    """Ctrl-C and SIGTERM during training stop it at the next batch boundary, not in the middle
+    of whatever Python was doing: an interrupt raised inside an MLflow or checkpoint write left
+    the store's connection mid-transaction, and closing the run then waited on its own lock and
+    printed a traceback. `_signals_recorded` only records the signal; this callback raises it
+    as the KeyboardInterrupt every `with` block unwinds from (runs FAILED, one line)."""
+
+    def __init__(self) -> None:
+        self.caught: list[int] = []
+
+    def check(self) -> None:
+        if self.caught:
+            raise KeyboardInterrupt(f"signal {self.caught[0]}")
+
+    def callback(self):
+        import lightning.pytorch as pl
+
+        outer = self
+
+        class StopAtBatchEnd(pl.Callback):
+            def on_train_batch_start(self, *args, **kwargs):
+                outer.check()
+
+            def on_train_batch_end(self, *args, **kwargs):
+                outer.check()
+
+            def on_validation_batch_end(self, *args, **kwargs):
+                outer.check()
+
+        return StopAtBatchEnd()
+
+
+@contextlib.contextmanager
+def _signals_recorded(caught: list[int]) -> Iterator[None]:
+    """SIGINT and SIGTERM append to `caught` instead of raising (main thread only)."""
+    import signal
+    import threading
+
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    previous = {
+        s: signal.signal(s, lambda n, f: caught.append(n)) for s in (signal.SIGINT, signal.SIGTERM)
+    }
+    try:
+        yield
+    finally:
+        for s, handler in previous.items():
+            signal.signal(s, handler)
+
+
 def _resume_path(ckpt_dir: Path, fp: str, resume: bool, write: bool = True) -> Path | None:
     """latest.ckpt of an unfinished run with the same fingerprint, else None (dir cleared,
     unless `write` is False: a DDP rank other than 0 reads what rank 0 left)."""
@@ -402,6 +453,7 @@ def fit(
                 save_top_k=1,
                 enable_version_counter=False,
             )
+            stop = _StopAtBatchEnd()
             trainer = pl.Trainer(
                 max_epochs=budget.max_epochs or cfg.epochs,
                 limit_train_batches=budget.limit_train_batches,
@@ -418,6 +470,7 @@ def fit(
                 deterministic=True,
                 logger=logger,
                 callbacks=[
+                    stop.callback(),
                     latest,
                     ckpt,
                     LearningRateMonitor(),
@@ -429,8 +482,9 @@ def fit(
                 enable_progress_bar=progress,
                 enable_model_summary=False,
             )
-            with _without_interrupt_notices():
+            with _without_interrupt_notices(), _signals_recorded(stop.caught):
                 trainer.fit(module, datamodule=dm, ckpt_path=resume_from)
+            stop.check()  # a signal after the last batch
             if trainer.interrupted:
                 raise KeyboardInterrupt(f"training of {name} was interrupted")
             metrics = {
