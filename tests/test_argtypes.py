@@ -124,3 +124,79 @@ def test_a_signal_stops_a_command_in_one_line_and_leaves_nothing(
     client = mlflow.MlflowClient(mlflow_uri)
     experiment = client.get_experiment_by_name(tracking.EXPERIMENT).experiment_id
     assert [r.info.status for r in client.search_runs([experiment])] == ["FAILED"]
+
+
+# Real training stopped by a signal: it stops at the next batch boundary (never inside an MLflow
+# write, `training.fit._StopAtBatchEnd`), Lightning's own notices ("Received SIGTERM", "Detected
+# KeyboardInterrupt ...") are not printed, and the command's one line is the last on stderr.
+TRAINING = """
+import signal
+import sys
+from pathlib import Path
+
+signal.signal(signal.SIGINT, signal.default_int_handler)
+
+import lightning.pytorch as pl
+
+from drillpinn import tracking
+from drillpinn.argtypes import exit_status
+from drillpinn.config import load_params
+from drillpinn.training.fit import FitBudget, fit
+
+params_file, data, split, models, uri = sys.argv[1:6]
+params = load_params(Path(params_file))
+tracking.configure(uri, Path(models).parent)
+
+
+class Ready(pl.Callback):
+    def on_train_epoch_start(self, trainer, module):
+        if trainer.current_epoch == 1:
+            (Path(models).parent / "ready").touch()
+
+
+def work() -> int:
+    with tracking.tracked_run("train"):
+        fit(params.train, params.simulate, Path(data), Path(split), Path(models), uri,
+            progress=False, budget=FitBudget(max_epochs=10_000), estimators=("dual_pinn",),
+            extra_callbacks=[Ready()])
+    return 0
+
+
+sys.exit(exit_status("train", work))
+"""
+
+
+@pytest.mark.slow
+def test_a_signal_during_training_is_one_line_without_lightnings_notices(
+    tmp_path, shrunk_mapping, shrunk_data, mlflow_uri
+):
+    """SIGTERM (a scheduler, dvc) gives both of Lightning's notices; Ctrl-C the second."""
+    import yaml
+
+    signum, status = signal.SIGTERM, 143
+
+    params = tmp_path / "params.yaml"
+    params.write_text(yaml.safe_dump(shrunk_mapping))
+    data, split = shrunk_data
+    args = [str(params), str(data), str(split), str(tmp_path / "models"), mlflow_uri]
+    proc = subprocess.Popen(
+        [sys.executable, "-c", textwrap.dedent(TRAINING), *args],
+        stderr=subprocess.PIPE,
+        stdout=subprocess.DEVNULL,
+        text=True,
+    )
+    deadline = time.monotonic() + 120
+    while not (tmp_path / "ready").exists():
+        assert proc.poll() is None and time.monotonic() < deadline, proc.stderr.read()
+        time.sleep(0.05)
+    proc.send_signal(signum)
+    _, err = proc.communicate(timeout=90)
+    assert proc.returncode == status, err
+    assert "Received SIG" not in err and "Detected KeyboardInterrupt" not in err, err
+    assert "Traceback" not in err, err
+    assert err.endswith(f"train: interrupted ({signal.Signals(signum).name})\n"), err
+    client = mlflow.MlflowClient(mlflow_uri)
+    experiment = client.get_experiment_by_name(tracking.EXPERIMENT).experiment_id
+    statuses = {r.info.run_name: r.info.status for r in client.search_runs([experiment])}
+    assert statuses == {"train": "FAILED", "train/dual_pinn": "FAILED"}, statuses
+    assert not (tmp_path / "models" / "dual_pinn.ckpt").exists()  # final weights only when done
