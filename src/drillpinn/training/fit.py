@@ -483,8 +483,14 @@ def fit(
                 enable_model_summary=False,
             )
             with _without_interrupt_notices(), _signals_recorded(stop.caught):
-                trainer.fit(module, datamodule=dm, ckpt_path=resume_from)
-            stop.check()  # a signal after the last batch
+                try:
+                    trainer.fit(module, datamodule=dm, ckpt_path=resume_from)
+                except SystemExit:
+                    # Lightning stopped on the signal itself (its SIGTERMException at a batch
+                    # end, or sys.exit(1) after our KeyboardInterrupt): raise it as the signal
+                    if not stop.caught:
+                        raise
+            stop.check()  # the signal, wherever training stopped (or after the last batch)
             if trainer.interrupted:
                 raise KeyboardInterrupt(f"training of {name} was interrupted")
             metrics = {
