@@ -21,7 +21,9 @@
         two checkpoints on the same wells as `score` reads them, paired per well: the mean of
         a − b (95 % paired bootstrap interval) of the μk, μs relative errors and of the
         per-well ω, τ relative L2. CKPT@adaptive (or @central) reads the measured boundary
-        that way at inference, whatever the checkpoint was trained with.
+        that way at inference, whatever the checkpoint was trained with. A CKPT ending in
+        .estimator is an exported estimator file; a DATA other than data/sim (data/test) is
+        read from its first N_WELLS wells instead of the split's validation wells.
     python experiments/reduced_protocol.py lift [N_WELLS]
         how well the local head's boundary lift reproduces the simulated surface node on the
         first N_WELLS (100) wells: τ_m − J_TD·dω_TD/dt (central, backward, forward differences)
@@ -176,7 +178,10 @@ def _inputs(ckpt: str, data: str, n: int, noise: float):
 
     torch.set_num_threads(1)
     ckpt, _, smoothing = ckpt.partition("@")
-    est = Estimator.from_lightning_checkpoint(ckpt)
+    if ckpt.endswith(".estimator"):  # an exported estimator (e.g. an earlier shipped one)
+        est = Estimator.load(ckpt)
+    else:
+        est = Estimator.from_lightning_checkpoint(ckpt)
     if smoothing:
         from dataclasses import replace
 
@@ -187,10 +192,12 @@ def _inputs(ckpt: str, data: str, n: int, noise: float):
                 module.lift = replace(module.lift, smoothing=smoothing)
     ds = read_dataset(ROOT / data)
     split, _ = read_split(ROOT / "data/split")
-    ids = split.val[:n]
+    # data/sim: the split's first n validation wells; another dataset (data/test): its first n
+    ids = split.val[:n] if Path(data).name == "sim" else list(range(min(n, ds.n_wells)))
     surface, length = np.asarray(ds.surface[ids]), ds.manifest["length_m"].to_numpy()[ids]
     if noise:
-        std = np.asarray(ds.surface[split.train], dtype=np.float64).reshape(-1, 2).std(axis=0)
+        train = ds if Path(data).name == "sim" else read_dataset(ROOT / "data/sim")
+        std = np.asarray(train.surface[split.train], dtype=np.float64).reshape(-1, 2).std(axis=0)
         rng = np.random.default_rng(0)
         surface = (surface + noise * std * rng.standard_normal(surface.shape)).astype(np.float32)
     return est, ds, ids, surface, length, ds.manifest[["mu_k", "mu_s"]].to_numpy()[ids]
