@@ -33,21 +33,28 @@ def silent_server():
         yield f"http://127.0.0.1:{s.getsockname()[1]}"
 
 
-@pytest.fixture
-def answering_server():
-    class NotFound(http.server.BaseHTTPRequestHandler):
-        def do_GET(self):
-            self.send_error(404)
+class _Quiet(http.server.BaseHTTPRequestHandler):
+    def log_message(self, *args):
+        pass
 
-        def log_message(self, *args):
-            pass
 
-    server = http.server.HTTPServer(("127.0.0.1", 0), NotFound)
+def _serve(handler: type[http.server.BaseHTTPRequestHandler]):
+    """Serve `handler` on a free local port in a thread; yields its URL (fixture body)."""
+    server = http.server.HTTPServer(("127.0.0.1", 0), handler)
     thread = threading.Thread(target=server.serve_forever, daemon=True)
     thread.start()
     yield f"http://127.0.0.1:{server.server_address[1]}"
     server.shutdown()
     server.server_close()
+
+
+@pytest.fixture
+def answering_server():
+    class NotFound(_Quiet):
+        def do_GET(self):
+            self.send_error(404)
+
+    yield from _serve(NotFound)
 
 
 def test_a_server_that_answers_passes(answering_server):
@@ -262,7 +269,7 @@ def dying_server():
     """A server whose /health answers (the start check passes) and that drops every MLflow API
     request unanswered: a tracking server that dies after the stage started."""
 
-    class HealthOnly(http.server.BaseHTTPRequestHandler):
+    class HealthOnly(_Quiet):
         def do_GET(self):
             if self.path == "/health":
                 self.send_response(200)
@@ -272,15 +279,7 @@ def dying_server():
 
         do_POST = do_GET
 
-        def log_message(self, *args):
-            pass
-
-    server = http.server.HTTPServer(("127.0.0.1", 0), HealthOnly)
-    thread = threading.Thread(target=server.serve_forever, daemon=True)
-    thread.start()
-    yield f"http://127.0.0.1:{server.server_address[1]}"
-    server.shutdown()
-    server.server_close()
+    yield from _serve(HealthOnly)
 
 
 def test_mlflow_requests_to_a_server_are_bounded_unless_the_user_set_them(monkeypatch):
