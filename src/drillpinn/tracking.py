@@ -42,9 +42,9 @@ def tracking_uri(root: str | Path, override: str | None = None) -> str:
 
 
 # A tracking server that answered the start check (tracking_check) but dies mid-run: each MLflow
-# request gives up after HTTP_TIMEOUT_S per try and HTTP_RETRIES retries (20 s measured with MLflow's
-# back-off) instead of its defaults (120 s per try, 7 retries: many minutes of silence). A value
-# the user set in the environment wins.
+# request gives up after HTTP_TIMEOUT_S per try and HTTP_RETRIES retries (20 s measured against
+# a silent socket) instead of its defaults (120 s per try, 7 retries: many minutes of silence).
+# A value the user set in the environment wins.
 HTTP_TIMEOUT_S = 10
 HTTP_RETRIES = 1
 
