@@ -27,6 +27,17 @@ simulate:
   duration: 100.0       # [s]
   surface_rate_hz: 20   # surface signals decimated from the simulator's 100 Hz
   well: wellB           # or a survey CSV (md_m, inc_deg)
+  survey:               # docs/surveys.md
+    mode: well          # well: `well` for every well | drawn: one survey per well (field only)
+    drawn:              # mode drawn: vertical, kick-off, build, tangent, maybe a second segment
+      kickoff_m: [200.0, 1200.0]      # kick-off depth ~ U [m]
+      build_deg_per_30m: [1.0, 4.0]   # build (and drop) rate ~ U [deg/30 m]
+      final_inc_deg: [10.0, 75.0]     # inclination after the build ~ U [deg]; ≥ 10°: a
+                                      # vertical string has no friction to learn μ from
+      second_p: 0.3                   # wells with a second segment ...
+      drop_p: 0.5                     # ... of which this fraction drops (S-shape), others build
+      tangent_m: [200.0, 1000.0]      # tangent before the second segment ~ U [m]
+      second_change_deg: [10.0, 30.0] # its inclination change ~ U [deg], kept within 0-90 deg
   variant: reference    # reference | corrected (README: simulator variants)
   n_cells: 1000
   label_dt: 0.2         # state labels every label_dt seconds ...
@@ -37,11 +48,23 @@ test:                   # held-out test wells (data/test/): the simulate scenari
 suites:                 # out-of-distribution test suites (data/suites/<suite>/, evaluate only;
   seed: 31415           # config.SuitesConfig): the simulate scenario with one condition changed
   n_wells: 100          # wells per suite
+  length: [2500.0, 4000.0]  # L ~ U [m] of every suite but unseen_shapes, on simulate.well:
+                        # the paper's range, kept whatever simulate.length_* draws
   mid_operation_s: 300.0  # mid_operation: the last simulate.duration s of a 300-s record
   rpm: [40.0, 120.0]    # rpm_40, rpm_120: other set points
   noise: [0.02, 0.1]    # noise_0.02, noise_0.1: white noise, fraction of each channel's std
   logger_hz: 1.0        # logger: a 1-Hz record, resampled as `drillpinn estimate` does
   omega_c: 3.0          # omega_c: a stick/slip threshold outside the training value (1.5)
+  unseen_shapes:        # unseen_shapes: drawn surveys, ranges partly outside simulate.survey.drawn
+    length: [1500.0, 6000.0]          # L ~ U [m] (training: simulate.length_min/max)
+    survey:
+      kickoff_m: [50.0, 1400.0]       # down to near-vertical wells (late kick-off, slow
+      build_deg_per_30m: [0.5, 8.0]   # build) but never a fully vertical one: no friction,
+      final_inc_deg: [5.0, 90.0]      # no μ to estimate; up to horizontal
+      second_p: 0.7
+      drop_p: 0.6
+      tangent_m: [100.0, 1500.0]
+      second_change_deg: [10.0, 60.0]
 split:
   seed: 7
   val_fraction: 0.2
@@ -81,6 +104,8 @@ train:
   inference_smoothing: adaptive  # local head, in the exported estimator: through a
                         # Savitzky-Golay filter picked per well by its measured noise
                         # (docs/state_head.md: trained central, read adaptive is best)
+  physics_inputs: false # both estimators also get τ_m/T₁, (τ_m − J_TD·dω_TD/dt)/T₁ and log T₁,
+                        # T₁ the friction torque per unit μ of the well (models/inputs.py)
   cnn_channels: [32, 64, 64, 128]
   cnn_kernel: 7
   accelerator: cpu      # cpu | gpu | auto

@@ -115,6 +115,9 @@ def test_a_survey_csv_is_read_in_the_project_and_bounds_the_length(
     assert line.startswith("validate: error: simulate.length_max = 4000 is beyond the survey")
     assert line.endswith("'short', which covers 0–3000 m; allowed: up to 3000 m")
     shrunk_mapping["simulate"]["length_max"] = 3000.0
+    line = _refused(tmp_path, shrunk_mapping, capsys)  # the suites lie on it too
+    assert line.startswith("validate: error: suites.length (its high) = 4000 is beyond the survey")
+    shrunk_mapping["suites"]["length"] = [2500.0, 3000.0]
     (tmp_path / "params.yaml").write_text(yaml.safe_dump(shrunk_mapping))
     assert main([]) == 0 and (tmp_path / STAMP).read_text() == STAMP_TEXT
 
@@ -174,4 +177,33 @@ def test_the_project_store_is_checked_read_only_without_root(
     assert _refused(tmp_path, shrunk_mapping, capsys) == (
         f"validate: error: tracking store sqlite:///{db} is read-only; make it writable or "
         "point MLFLOW_TRACKING_URI at another store"
+    )
+
+
+def test_drawn_surveys_allow_lengths_beyond_the_well(tmp_path, monkeypatch, shrunk_mapping, capsys):
+    monkeypatch.chdir(tmp_path)
+    shrunk_mapping["simulate"]["survey"]["mode"] = "drawn"
+    shrunk_mapping["simulate"]["length_max"] = 6000.0  # drawn surveys reach every L
+    (tmp_path / "params.yaml").write_text(yaml.safe_dump(shrunk_mapping))
+    assert main([]) == 0 and (tmp_path / STAMP).read_text() == STAMP_TEXT
+    (tmp_path / STAMP).unlink()
+    shrunk_mapping["simulate"]["length_min"] = 4500.0  # training may draw beyond wellB ...
+    (tmp_path / "params.yaml").write_text(yaml.safe_dump(shrunk_mapping))
+    assert main([]) == 0
+    (tmp_path / STAMP).unlink()
+    shrunk_mapping["suites"]["length"] = [2500.0, 4500.0]  # ... the other suites may not
+    line = _refused(tmp_path, shrunk_mapping, capsys)
+    assert line.startswith("validate: error: suites.length (its high) = 4500 is beyond the survey")
+    assert line.endswith("(the suites but unseen_shapes lie on it)")
+
+
+def test_too_few_cells_for_the_unseen_shapes_lengths_is_refused(
+    tmp_path, monkeypatch, shrunk_mapping, capsys
+):
+    monkeypatch.chdir(tmp_path)
+    shrunk_mapping["simulate"]["n_cells"] = 40  # enough for 2500-4000 m, not for 9000 m
+    shrunk_mapping["suites"]["unseen_shapes"]["length"] = [1500.0, 9000.0]
+    line = _refused(tmp_path, shrunk_mapping, capsys)
+    assert line.startswith(
+        "validate: error: simulate.n_cells = 40 with suites.unseen_shapes.length[1] = 9000"
     )

@@ -167,7 +167,7 @@ def run(args: argparse.Namespace) -> int:
 
     survey = None
     if well is not None:
-        survey, notes = survey_check(well, envelope, args.length)
+        survey, notes = survey_check(well, envelope, args.length, estimator.physics_inputs)
         survey["file"] = str(args.well)
         warnings += notes
     warnings += check_window(record, window, estimator, args.length, well)
@@ -175,8 +175,10 @@ def run(args: argparse.Namespace) -> int:
     # --- work -------------------------------------------------------------------------------
     spread = cost_s = info = interval = None
     if args.method == "network":
-        result = est.estimate_window(estimator, window, args.length, args.n_depths)
-        interval, notes = est.mu_interval(model, window, args.length, result, bool(warnings))
+        result = est.estimate_window(estimator, window, args.length, args.n_depths, well=well)
+        interval, notes = est.mu_interval(
+            model, window, args.length, result, bool(warnings), well=well
+        )
         warnings += notes
     else:
         fe = _run_filter(args, estimator, window, well)
@@ -271,7 +273,7 @@ def _run_filter(args: argparse.Namespace, estimator, window, well=None):
 
     prior = None
     if args.method == "hybrid":
-        net = est.estimate_window(estimator, window, args.length, n_depths=None)
+        net = est.estimate_window(estimator, window, args.length, n_depths=None, well=well)
         rel = ef.PRIOR_REL_STD if args.prior_rel_std is None else tuple(args.prior_rel_std)
         prior = ef.hybrid_prior(net.mu_k, net.mu_s, rel)
     duration = window.t_end - window.t_start

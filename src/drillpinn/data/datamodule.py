@@ -47,6 +47,14 @@ class WellDataset(Dataset):
         self.state = torch.as_tensor(norm.state(state.astype(np.float64)), dtype=torch.float32)
         self.tau_m = torch.as_tensor(surface[..., 1], dtype=torch.float32)
         self.length = torch.as_tensor(length, dtype=torch.float32)
+        self.surveys = ds.wells(idx)  # each well's own survey (WellProfile)
+        self.length_m = np.asarray(length, dtype=np.float64)  # L [m] exactly (surveys end at L)
+        self._length_scalars = self.scalars
+
+    def set_geometry(self, extra: np.ndarray) -> None:
+        """scalars = (L̂, *extra) per well (extra: (well, k) normalised geometry scalars)."""
+        extra_t = torch.as_tensor(np.asarray(extra), dtype=torch.float32)
+        self.scalars = torch.cat([self._length_scalars, extra_t], dim=1)
 
     def __len__(self) -> int:
         return int(self.well.shape[0])

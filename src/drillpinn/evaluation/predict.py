@@ -24,7 +24,6 @@ from drillpinn.config import AssimilationConfig, SimulateConfig
 from drillpinn.data.dataset import Dataset
 from drillpinn.estimator import Estimator, FieldEstimate
 from drillpinn.sim.simulate import simulate
-from drillpinn.sim.well import resolve_well
 
 MU_FLOOR = 1e-3  # smallest μ handed to the simulator
 
@@ -66,24 +65,33 @@ def predict_dual(
 ) -> Prediction:
     """μ and the field of every well `ids` from the dual PINN (on the label grid)."""
     surface, length = _inputs(ds, ids)
+    wells = ds.wells(ids)
     n_x = ds.omega.shape[2]
     # in chunks of wells: bounded memory, and the batch shapes of the original evaluation
     parts = [
-        estimator.field(surface[i : i + chunk], length[i : i + chunk], None, n_x)
+        estimator.field(
+            surface[i : i + chunk],
+            length[i : i + chunk],
+            None,
+            n_x,
+            wells[i : i + chunk],
+        )
         for i in range(0, len(ids), chunk)
     ]
     mu, omega, tau = (np.concatenate([getattr(p, k) for p in parts]) for k in FieldEstimate._fields)
-    one_s, one_l = surface[:1], length[:1]
-    lat_mu = _median_ms(lambda: estimator.mu(one_s, one_l), repeats)
-    lat_field = _median_ms(lambda: estimator.field(one_s, one_l, None, n_x), repeats)
+    one_s, one_l, one_w = surface[:1], length[:1], wells[:1]
+    lat_mu = _median_ms(lambda: estimator.mu(one_s, one_l, one_w), repeats)
+    lat_field = _median_ms(lambda: estimator.field(one_s, one_l, None, n_x, one_w), repeats)
     return Prediction(mu, omega, tau, lat_mu, lat_field)
 
 
 def predict_cnn(estimator: Estimator, ds: Dataset, ids: list[int], repeats: int = 5) -> Prediction:
     """μ of every well `ids` from the CNN baseline."""
     surface, length = _inputs(ds, ids)
-    mu = estimator.mu(surface, length)
-    lat = _median_ms(lambda: estimator.mu(surface[:1], length[:1]), repeats)
+    wells = ds.wells(ids)
+    mu = estimator.mu(surface, length, wells)
+    one_w = wells[:1]
+    lat = _median_ms(lambda: estimator.mu(surface[:1], length[:1], one_w), repeats)
     return Prediction(mu, None, None, lat)
 
 
@@ -99,13 +107,13 @@ def predict_replay(cfg: SimulateConfig, ds: Dataset, ids: list[int], mu: np.ndar
     loop) and their own ω_c (a window that does not start from rest is replayed from rest)."""
     mu = feasible_mu(mu)
     man = ds.manifest.iloc[ids]
-    params, well = cfg.string_params(), resolve_well(cfg.well)
+    params, well = cfg.string_params(), ds.wells(ids)
     t_label = np.asarray(ds.t_label)
 
     def run(sel: slice):
         return simulate(
             params,
-            well,
+            well[sel],
             man["length_m"].to_numpy()[sel],
             mu[sel, 1],
             mu[sel, 0],
@@ -176,6 +184,7 @@ def predict_assimilation(
             t_label=np.asarray(ds.t_label),
             x_label=np.asarray(ds.x_label[ids]),
             prior=prior,
+            wells=ds.wells(ids),
             on_progress=advance,
         )
     return Prediction(res.mu, res.omega, res.tau, float("nan"), 1e3 * res.cost_s / len(ids))

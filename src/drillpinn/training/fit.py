@@ -155,6 +155,57 @@ def _without_interrupt_notices() -> Iterator[None]:
             logger.removeFilter(drop)
 
 
+class _StopAtBatchEnd:
+    """Ctrl-C and SIGTERM during training stop it at the next batch boundary, not in the middle
+    of whatever Python was doing: an interrupt raised inside an MLflow or checkpoint write left
+    the store's connection mid-transaction, and closing the run then waited on its own lock and
+    printed a traceback. `_signals_recorded` only records the signal; this callback raises it
+    as the KeyboardInterrupt every `with` block unwinds from (runs FAILED, one line)."""
+
+    def __init__(self) -> None:
+        self.caught: list[int] = []
+
+    def check(self) -> None:
+        if self.caught:
+            raise KeyboardInterrupt(f"signal {self.caught[0]}")
+
+    def callback(self):
+        import lightning.pytorch as pl
+
+        outer = self
+
+        class StopAtBatchEnd(pl.Callback):
+            def on_train_batch_start(self, *args, **kwargs):
+                outer.check()
+
+            def on_train_batch_end(self, *args, **kwargs):
+                outer.check()
+
+            def on_validation_batch_end(self, *args, **kwargs):
+                outer.check()
+
+        return StopAtBatchEnd()
+
+
+@contextlib.contextmanager
+def _signals_recorded(caught: list[int]) -> Iterator[None]:
+    """SIGINT and SIGTERM append to `caught` instead of raising (main thread only)."""
+    import signal
+    import threading
+
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    previous = {
+        s: signal.signal(s, lambda n, f: caught.append(n)) for s in (signal.SIGINT, signal.SIGTERM)
+    }
+    try:
+        yield
+    finally:
+        for s, handler in previous.items():
+            signal.signal(s, handler)
+
+
 def _resume_path(ckpt_dir: Path, fp: str, resume: bool, write: bool = True) -> Path | None:
     """latest.ckpt of an unfinished run with the same fingerprint, else None (dir cleared,
     unless `write` is False: a DDP rank other than 0 reads what rank 0 left)."""
@@ -192,6 +243,72 @@ def surface_lift(norm, params, duration: float, smoothing: str = "central"):
     )
 
 
+def section_coefficients(params) -> tuple[float, float]:
+    """(w_pipe, w_collar): friction torque per metre per unit μ of a horizontal section of the
+    simulated string `params` [N m/m], g ρ A r_o / κ as the simulator applies it
+    (`physics.profile.StringProfile`, whose κ the torque-and-drag T₁ divides by too)."""
+    import numpy as np
+
+    from drillpinn.physics.profile import StringProfile
+    from drillpinn.sim.well import WellProfile
+
+    length = 4.0 * params.bha.length  # any string with a pipe and a collar section
+    flat = WellProfile("horizontal", (0.0, length), (90.0, 90.0))
+    prof = StringProfile.from_params(params, np.array([length]), flat)
+    nodes, fs, lp = prof.nodes[0].numpy(), prof.fs_unit[0].numpy(), float(prof.lp[0])
+    w_pipe = float(fs[nodes < lp].mean() / float(prof.kappa_pipe[0]))
+    w_collar = float(fs[nodes > lp].mean() / float(prof.kappa_collar[0]))
+    return w_pipe, w_collar
+
+
+def physics_inputs(dm, params, smoothing: str = "central"):
+    """The physics-normalised inputs' constants (`models.inputs.PhysicsInputs`), fitted on the
+    data module's training wells (each on its own survey): log T₁ (floored as the networks get
+    it) and the two friction ratios standardised."""
+    import numpy as np
+    import torch
+
+    from drillpinn.models.inputs import PhysicsInputs, floored_log_t1
+
+    w_pipe, w_collar = section_coefficients(params)
+    train = dm.train_set
+    wells = train.surveys
+    lengths = train.length_m
+    log_t1 = floored_log_t1(w_pipe, w_collar, params.bha.length, lengths, wells)
+    norm = dm.norm
+    base = dict(
+        w_pipe=w_pipe,
+        w_collar=w_collar,
+        bha_length=params.bha.length,
+        top_inertia=params.top_drive.inertia,
+        duration=dm.duration,
+        surface_mean=norm.surface_mean,
+        surface_std=norm.surface_std,
+        log_t1_mean=float(log_t1.mean()),
+        log_t1_std=float(log_t1.std()) if log_t1.std() > 1e-9 else 1.0,
+        smoothing=smoothing,
+        log_t1_range=(float(log_t1.min()), float(log_t1.max())),
+    )
+    raw = PhysicsInputs(**base, ratio_mean=(0.0, 0.0), ratio_std=(1.0, 1.0))
+    scalars = torch.as_tensor(
+        np.concatenate([train.scalars[:, :1].numpy(), raw.geometry_scalars(lengths, wells)], 1),
+        dtype=torch.float32,
+    )
+    with torch.no_grad():
+        ratios = (
+            torch.cat(
+                [
+                    raw.channels(train.surface[i : i + 64], scalars[i : i + 64])[..., 2:]
+                    for i in range(0, len(train), 64)
+                ]
+            )
+            .reshape(-1, 2)
+            .double()
+        )
+    mean, std = ratios.mean(0).tolist(), ratios.std(0).tolist()
+    return PhysicsInputs(**base, ratio_mean=tuple(mean), ratio_std=tuple(std))
+
+
 def build_module(name: str, cfg: TrainConfig, dm, sim_cfg: SimulateConfig):
     """The LightningModule of estimator `name`, handed its network, for the data module's data."""
     from drillpinn.models.cnn import CNNBaseline
@@ -203,12 +320,24 @@ def build_module(name: str, cfg: TrainConfig, dm, sim_cfg: SimulateConfig):
 
     seq_len = int(dm.train_set.surface.shape[1])
     params = sim_cfg.string_params()
+    well = resolve_well(sim_cfg.well)  # the envelope's survey; each well's own is in dm
     lift = surface_lift(dm.norm, params, dm.duration, cfg.boundary_smoothing)
-    dual_cfg, cnn_cfg = model_configs(cfg, seq_len, lift)
+    inputs = None
+    if cfg.physics_inputs:
+        inputs = physics_inputs(dm, params, cfg.boundary_smoothing)
+        for wells in (dm.train_set, dm.val_set):  # L̂ and log T₁
+            wells.set_geometry(inputs.geometry_scalars(wells.length_m, wells.surveys))
+    dual_cfg, cnn_cfg = model_configs(cfg, seq_len, lift, inputs)
+    envelope = {
+        "length_range": [sim_cfg.length_min, sim_cfg.length_max],
+        "well": {"name": well.name, "md": [*well.md], "inclination_deg": [*well.inclination_deg]},
+        "surveys": sim_cfg.survey.mode,  # drawn: `well` is only the default survey
+    }
     if name == "cnn":
         rate = (seq_len - 1) / dm.duration
-        return CNNModule(CNNBaseline(cnn_cfg), cfg, dm.norm, seq_len, surface_rate_hz=rate)
-    well = resolve_well(sim_cfg.well)
+        return CNNModule(
+            CNNBaseline(cnn_cfg), cfg, dm.norm, seq_len, record=envelope, surface_rate_hz=rate
+        )
     module = DualPINNModule(
         DualPINN(dual_cfg),
         cfg,
@@ -216,14 +345,17 @@ def build_module(name: str, cfg: TrainConfig, dm, sim_cfg: SimulateConfig):
         seq_len,
         dm.duration,
         dm.t_label.tolist(),
-        length_range=[sim_cfg.length_min, sim_cfg.length_max],
-        well={"name": well.name, "md": [*well.md], "inclination_deg": [*well.inclination_deg]},
+        **envelope,
     )
     man = dm.dataset.manifest
-    # each well's own ω_c (the field scenario draws it per well) in the friction residual
+    # each well's own ω_c (the field scenario draws it per well) and its own survey (drawn
+    # surveys, docs/surveys.md) in the friction residual
     module.attach_physics(
         StringProfile.from_params(
-            params, man["length_m"].to_numpy(), well, omega_c=man["omega_c"].to_numpy()
+            params,
+            man["length_m"].to_numpy(),
+            dm.dataset.wells(),
+            omega_c=man["omega_c"].to_numpy(),
         )
     )
     return module
@@ -321,6 +453,7 @@ def fit(
                 save_top_k=1,
                 enable_version_counter=False,
             )
+            stop = _StopAtBatchEnd()
             trainer = pl.Trainer(
                 max_epochs=budget.max_epochs or cfg.epochs,
                 limit_train_batches=budget.limit_train_batches,
@@ -337,6 +470,7 @@ def fit(
                 deterministic=True,
                 logger=logger,
                 callbacks=[
+                    stop.callback(),
                     latest,
                     ckpt,
                     LearningRateMonitor(),
@@ -348,8 +482,15 @@ def fit(
                 enable_progress_bar=progress,
                 enable_model_summary=False,
             )
-            with _without_interrupt_notices():
-                trainer.fit(module, datamodule=dm, ckpt_path=resume_from)
+            with _without_interrupt_notices(), _signals_recorded(stop.caught):
+                try:
+                    trainer.fit(module, datamodule=dm, ckpt_path=resume_from)
+                except SystemExit:
+                    # Lightning stopped on the signal itself (its SIGTERMException at a batch
+                    # end, or sys.exit(1) after our KeyboardInterrupt): raise it as the signal
+                    if not stop.caught:
+                        raise
+            stop.check()  # the signal, wherever training stopped (or after the last batch)
             if trainer.interrupted:
                 raise KeyboardInterrupt(f"training of {name} was interrupted")
             metrics = {
