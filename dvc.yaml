@@ -69,6 +69,7 @@ stages:
       - simulate.n_wells
       - simulate.length_min
       - simulate.length_max
+      - simulate.paper_length
       - simulate.mu_s_min
       - simulate.mu_s_max
       - simulate.ratio_min
@@ -119,6 +120,7 @@ stages:
       - simulate.field
       - simulate.length_min
       - simulate.length_max
+      - simulate.paper_length
       - simulate.mu_s_min
       - simulate.mu_s_max
       - simulate.ratio_min

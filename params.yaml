@@ -3,7 +3,8 @@
 # paper's dataset (design.md decision 4).
 simulate:
   seed: 2024
-  scenario: field       # field | paper (from rest at `rpm`, one `omega_c`, the reference PI gains)
+  scenario: field       # field | paper (from rest at `rpm`, one `omega_c`, the reference PI
+                        # gains, on `well` with L ~ U[paper_length])
   field:                # the field scenario: each well a record of window start + `duration` s,
                         # of which the last `duration` s are kept; every value drawn per well
     rpm: [30.0, 150.0]  # set points ~ U[low, high] [rpm]; the first from rest through the 1-s lag
@@ -15,8 +16,10 @@ simulate:
     omega_c: [1.0, 2.0] # stick/slip threshold ~ U [rad/s] (the omega_c suite's 3.0 lies outside)
     gain_factor: [0.5, 2.0]  # kp, ki = reference (38e3, 100e3) × f, f ~ log-U, each on its own
   n_wells: 1000
-  length_min: 2500.0    # L ~ U[length_min, length_max] [m]
-  length_max: 4000.0
+  length_min: 1500.0    # field scenario: L ~ U[length_min, length_max] [m]
+  length_max: 6000.0
+  paper_length: [2500.0, 4000.0]  # paper scenario: L ~ U [m] on `well` (survey.mode ignored);
+                        # also every suite's but unseen_shapes
   mu_s_min: 0.2         # mu_s ~ U[mu_s_min, mu_s_max]
   mu_s_max: 0.8
   ratio_min: 0.3        # mu_k = r * mu_s, r ~ U[ratio_min, ratio_max]
@@ -28,7 +31,7 @@ simulate:
   surface_rate_hz: 20   # surface signals decimated from the simulator's 100 Hz
   well: wellB           # or a survey CSV (md_m, inc_deg)
   survey:               # docs/surveys.md
-    mode: well          # well: `well` for every well | drawn: one survey per well (field only)
+    mode: drawn         # drawn: one survey per well (field scenario) | well: `well` for all
     drawn:              # mode drawn: vertical, kick-off, build, tangent, maybe a second segment
       kickoff_m: [200.0, 1200.0]      # kick-off depth ~ U [m]
       build_deg_per_30m: [1.0, 4.0]   # build (and drop) rate ~ U [deg/30 m]
@@ -48,8 +51,6 @@ test:                   # held-out test wells (data/test/): the simulate scenari
 suites:                 # out-of-distribution test suites (data/suites/<suite>/, evaluate only;
   seed: 31415           # config.SuitesConfig): the simulate scenario with one condition changed
   n_wells: 100          # wells per suite
-  length: [2500.0, 4000.0]  # L ~ U [m] of every suite but unseen_shapes, on simulate.well:
-                        # the paper's range, kept whatever simulate.length_* draws
   mid_operation_s: 300.0  # mid_operation: the last simulate.duration s of a 300-s record
   rpm: [40.0, 120.0]    # rpm_40, rpm_120: other set points
   noise: [0.02, 0.1]    # noise_0.02, noise_0.1: white noise, fraction of each channel's std
@@ -104,7 +105,7 @@ train:
   inference_smoothing: adaptive  # local head, in the exported estimator: through a
                         # Savitzky-Golay filter picked per well by its measured noise
                         # (docs/state_head.md: trained central, read adaptive is best)
-  physics_inputs: false # both estimators also get τ_m/T₁, (τ_m − J_TD·dω_TD/dt)/T₁ and log T₁,
+  physics_inputs: true  # both estimators also get τ_m/T₁, (τ_m − J_TD·dω_TD/dt)/T₁ and log T₁,
                         # T₁ the friction torque per unit μ of the well (models/inputs.py)
   cnn_channels: [32, 64, 64, 128]
   cnn_kernel: 7

@@ -22,7 +22,8 @@ def test_real_params_load():
     params = load_params(ROOT / "params.yaml")
     sim = params.simulate
     assert sim.n_wells == 1000 and sim.rpm == 60.0 and sim.duration == 100.0
-    assert (sim.length_min, sim.length_max) == (2500.0, 4000.0)
+    assert (sim.length_min, sim.length_max) == (1500.0, 6000.0) and sim.survey.mode == "drawn"
+    assert tuple(sim.paper_length) == (2500.0, 4000.0) and params.train.physics_inputs
     assert (sim.mu_s_min, sim.mu_s_max, sim.ratio_min, sim.ratio_max) == (0.2, 0.8, 0.3, 0.9)
     assert sim.variant == "reference" and sim.well == "wellB" and sim.surface_rate_hz == 20
     assert params.split.val_fraction == 0.2
@@ -188,13 +189,17 @@ def test_bad_survey_ranges_name_the_key(raw, where, key, value, expected):
     assert expected in str(err.value)
 
 
-def test_drawn_surveys_need_the_field_scenario(raw):
+def test_the_paper_scenario_is_one_switch(raw):
+    """`scenario: paper` puts every well on `well` with L ~ U[paper_length], whatever the
+    field scenario's survey mode and length range (issues 14 item 3, 15 item 1)."""
     bad = copy.deepcopy(raw)
-    bad["simulate"]["survey"]["mode"] = "drawn"
-    assert parse_params(bad).simulate.survey.mode == "drawn"  # field: allowed
+    field = parse_params(bad).simulate
+    assert field.survey.mode == "drawn" and (field.length_min, field.length_max) == (1500, 6000)
     bad["simulate"]["scenario"] = "paper"
-    with pytest.raises(ConfigError, match=r"survey\.mode = 'drawn' needs simulate\.scenario"):
-        parse_params(bad)
+    paper = parse_params(bad).simulate
+    assert paper.survey.mode == "well" and paper.well == "wellB"
+    assert (paper.length_min, paper.length_max) == (2500.0, 4000.0) == tuple(paper.paper_length)
+    assert paper.survey.drawn == field.survey.drawn  # only the mode is set
     bad["simulate"]["survey"]["mode"] = "straight"
     with pytest.raises(ConfigError, match=r"simulate\.survey\.mode"):
         parse_params(bad)

@@ -82,11 +82,21 @@ def _old_module(path: pathlib.Path):
     return module.eval()
 
 
+def _old_scalars(module, length, wells):
+    """L̂ and, with physics inputs (the module's network 1 config), the normalised log T₁."""
+    config = module.model.config
+    physics = config.parameter.inputs if hasattr(config, "parameter") else config.inputs
+    scalars = module.norm.length(np.asarray(length, dtype=np.float64))[:, None]
+    if physics is not None:
+        scalars = np.concatenate([scalars, physics.geometry_scalars(length, wells)], axis=1)
+    return torch.as_tensor(scalars, dtype=torch.float32)
+
+
 @torch.no_grad()
-def _old_predict_dual(module, surface, length, n_x, chunk=16):
+def _old_predict_dual(module, surface, length, n_x, wells, chunk=16):
     norm = module.norm
     s = torch.as_tensor(norm.surface(surface), dtype=torch.float32)
-    lz = torch.as_tensor(norm.length(length)[:, None], dtype=torch.float32)
+    lz = _old_scalars(module, length, wells)
     t_hat, x_hat = module.t_label.cpu(), torch.linspace(0, 1, n_x)
     mus, fields = [], []
     for i in range(0, len(surface), chunk):
@@ -97,10 +107,10 @@ def _old_predict_dual(module, surface, length, n_x, chunk=16):
 
 
 @torch.no_grad()
-def _old_estimate_window(module, window_surface, length, n_depths):
+def _old_estimate_window(module, window_surface, length, n_depths, well):
     norm = module.norm
     s = torch.as_tensor(norm.surface(window_surface[None]), dtype=torch.float32)
-    lz = torch.as_tensor(norm.length(np.array([[float(length)]])), dtype=torch.float32)
+    lz = _old_scalars(module, [float(length)], [well])
     mu_only = norm.mu_inverse(module.model.parameter(s, lz).double())[0].numpy()
     out = module.model(s, lz)
     mu = norm.mu_inverse(out.mu_hat.double())[0].numpy()
@@ -120,7 +130,8 @@ def test_same_numbers_as_the_lightning_module_path(shrunk_models, wells):
 
     # evaluation: μ and the field of every well on the label grid, bit for bit
     new = predict_dual(dual, ds, ids, repeats=1)
-    mu, field = _old_predict_dual(old, surface, length, ds.omega.shape[2])
+    wells = ds.wells(ids)
+    mu, field = _old_predict_dual(old, surface, length, ds.omega.shape[2], wells)
     np.testing.assert_array_equal(new.mu, mu)
     np.testing.assert_array_equal(new.omega, field[..., 0])
     np.testing.assert_array_equal(new.tau, field[..., 1])
@@ -128,10 +139,10 @@ def test_same_numbers_as_the_lightning_module_path(shrunk_models, wells):
     # estimate: one window, μ only and μ + field
     record = est.surface_record(np.asarray(ds.t_surface), surface[1, :, 0], surface[1, :, 1])
     window = est.select_window(record, dual.seq_len, dual.duration)
-    mu_only, mu, state = _old_estimate_window(old, window.surface, length[1], 30)
-    only = est.estimate_window(dual, window, length[1], None)
+    mu_only, mu, state = _old_estimate_window(old, window.surface, length[1], 30, wells[1])
+    only = est.estimate_window(dual, window, length[1], None, well=wells[1])
     assert (only.mu_k, only.mu_s) == tuple(mu_only)
-    full = est.estimate_window(dual, window, length[1], 30)
+    full = est.estimate_window(dual, window, length[1], 30, well=wells[1])
     assert (full.mu_k, full.mu_s) == tuple(mu)
     np.testing.assert_array_equal(full.omega, state[..., 0])
     np.testing.assert_array_equal(full.tau, state[..., 1])
@@ -140,7 +151,7 @@ def test_same_numbers_as_the_lightning_module_path(shrunk_models, wells):
     cnn_old = _old_module(models / "cnn.ckpt")
     with torch.no_grad():
         s = torch.as_tensor(cnn_old.norm.surface(surface), dtype=torch.float32)
-        lz = torch.as_tensor(cnn_old.norm.length(length)[:, None], dtype=torch.float32)
+        lz = _old_scalars(cnn_old, length, wells)
         mu_cnn = cnn_old.norm.mu_inverse(cnn_old.model(s, lz).double()).numpy()
     cnn = predict_cnn(Estimator.load(models / "cnn.estimator"), ds, ids, repeats=1)
     np.testing.assert_array_equal(cnn.mu, mu_cnn)

@@ -52,11 +52,13 @@ def test_paper_suite_is_the_paper_protocol_with_its_own_wells(shrunk_params):
     spec = _spec(shrunk_params, "paper")
     assert shrunk_params.simulate.scenario == "field"  # whatever the training scenario
     assert spec.cfg.scenario == "paper"
-    own = {"seed", "n_wells", "scenario"}
+    own = {"seed", "n_wells", "scenario", "survey", "length_min", "length_max"}
     cfg, sim = spec.cfg.model_dump(), shrunk_params.simulate.model_dump()
     assert {k: v for k, v in cfg.items() if k not in own} == {
         k: v for k, v in sim.items() if k not in own
     }
+    assert spec.cfg.survey.mode == "well" and sim["survey"]["mode"] == "drawn"
+    assert (spec.cfg.length_min, spec.cfg.length_max) == tuple(spec.cfg.paper_length)
     assert spec.cfg.n_wells == shrunk_params.suites.n_wells
     assert spec.cfg.seed not in (shrunk_params.simulate.seed, shrunk_params.test.seed)
     assert spec.noise is None and spec.logger_hz is None and spec.changed == {}
@@ -157,7 +159,7 @@ def test_unseen_shapes_lie_on_their_own_drawn_surveys(suites_dir, shrunk_params)
     assert spec.seed[1] == suites_mod.KINDS["unseen_shapes"] == 6
     assert spec.cfg.survey.mode == "drawn" and spec.cfg.survey.drawn == u.survey
     assert spec.changed == {"length": u.length, "survey": u.survey.model_dump()}
-    assert shrunk_params.simulate.survey.mode == "well"  # whatever training draws from
+    assert spec.cfg.survey.drawn != shrunk_params.simulate.survey.drawn  # its own ranges
     # partly outside the training ranges: steeper, longer
     train = shrunk_params.simulate.survey.drawn
     assert u.survey.final_inc_deg[1] > train.final_inc_deg[1] and u.length[1] > 4000.0
@@ -185,8 +187,13 @@ def test_unseen_shapes_lie_on_their_own_drawn_surveys(suites_dir, shrunk_params)
 
 
 def test_suites_but_unseen_shapes_keep_their_wells_whatever_training_draws(shrunk_mapping):
-    """Every suite but unseen_shapes lies on simulate.well with suites.length: training on
-    drawn surveys over 1500-6000 m leaves them the wells they were (issue 15)."""
+    """Every suite but unseen_shapes lies on simulate.well with simulate.paper_length:
+    training on drawn surveys over 1500-6000 m (the default) leaves them the wells they are
+    when training draws on wellB over 2500-4000 m (issue 15)."""
+    assert shrunk_mapping["simulate"]["survey"]["mode"] == "drawn"
+    shrunk_mapping["simulate"]["survey"]["mode"] = "well"
+    shrunk_mapping["simulate"]["length_min"] = 2500.0
+    shrunk_mapping["simulate"]["length_max"] = 4000.0
     base = {s.name: s for s in suite_specs(parse_params(shrunk_mapping))}
     shrunk_mapping["simulate"]["survey"]["mode"] = "drawn"
     shrunk_mapping["simulate"]["length_min"] = 1500.0
@@ -202,8 +209,8 @@ def test_suites_but_unseen_shapes_keep_their_wells_whatever_training_draws(shrun
             k: getattr(base[name].cfg, k) for k in same
         }, name
     assert drawn["unseen_shapes"].cfg.length_max == 6000.0
-    shrunk_mapping["suites"]["length"] = [2500.0, 4500.0]
-    with pytest.raises(InputError, match=r"suites.length reaches 4500 m, beyond the survey"):
+    shrunk_mapping["simulate"]["paper_length"] = [2500.0, 4500.0]
+    with pytest.raises(InputError, match=r"paper_length reaches 4500 m, beyond the survey"):
         suite_specs(parse_params(shrunk_mapping))
 
 

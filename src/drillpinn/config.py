@@ -127,8 +127,14 @@ class SimulateConfig(Section):
     )
     field: FieldScenario
     n_wells: int = Field(ge=1)
-    length_min: float = Field(gt=230.0, description="L ~ U[length_min, length_max] [m]")
+    length_min: float = Field(
+        gt=230.0, description="field scenario: L ~ U[length_min, length_max] [m]"
+    )
     length_max: float = Field(gt=230.0)
+    paper_length: _range(230.01) = Field(
+        description="the paper scenario's L ~ U[low, high] [m] on `well`, also that of every "
+        "suite but unseen_shapes (the suites keep their wells whatever training draws)"
+    )
     mu_s_min: PositiveFloat
     mu_s_max: PositiveFloat
     ratio_min: float = Field(gt=0, le=1, description="mu_k = r·mu_s, r ~ U[ratio_min, ratio_max]")
@@ -143,6 +149,22 @@ class SimulateConfig(Section):
     n_cells: int = Field(ge=10)
     label_dt: PositiveFloat
     label_depths: int = Field(ge=2)
+
+    @model_validator(mode="before")
+    @classmethod
+    def _paper_preset(cls, data):
+        """`scenario: paper` is one switch (issue 14 item 3, issue 15 item 1): the paper's
+        wells are all on `well` (wellB by default) with L ~ U[paper_length], whatever
+        `survey.mode` and `length_min/max` (the field scenario's) say."""
+        if isinstance(data, dict) and data.get("scenario") == "paper":
+            data = dict(data)
+            survey = data.get("survey")
+            if isinstance(survey, dict) and survey.get("mode") == "drawn":
+                data["survey"] = {**survey, "mode": "well"}
+            low_high = data.get("paper_length")
+            if isinstance(low_high, (list, tuple)) and len(low_high) == 2:
+                data["length_min"], data["length_max"] = low_high
+        return data
 
     @model_validator(mode="after")
     def _ranges(self) -> SimulateConfig:
@@ -242,10 +264,6 @@ class SuitesConfig(Section):
 
     seed: int = Field(ge=0)
     n_wells: int = Field(ge=1)
-    length: _range(230.01) = Field(
-        description="L ~ U[low, high] [m] of every suite but unseen_shapes (the paper's range: "
-        "the suites keep their wells whatever range training draws)"
-    )
     mid_operation_s: PositiveFloat = Field(description="record length of the mid-operation suite")
     rpm: list[PositiveFloat] = Field(min_length=1, description="set points [rpm], one suite each")
     noise: list[PositiveFloat] = Field(
@@ -505,11 +523,6 @@ class Params(BaseModel):
                     f"{name} = {seed} equals simulate.seed: those wells would repeat the "
                     "training and validation wells; choose another seed"
                 )
-        if self.simulate.scenario == "paper" and self.simulate.survey.mode == "drawn":
-            raise ValueError(
-                "simulate.survey.mode = 'drawn' needs simulate.scenario = 'field'; the paper "
-                "scenario keeps the one survey simulate.well (allowed there: mode 'well')"
-            )
         if self.suites.seed == self.test.seed:
             raise ValueError(
                 f"suites.seed = {self.suites.seed} equals test.seed: the suites would repeat "

@@ -126,15 +126,16 @@ def suite_specs(params: Params) -> list[SuiteSpec]:
     # every suite but unseen_shapes: simulate.well, and the suites' own L range (the paper's),
     # so the suites keep their wells whatever range and surveys training draws
     reach = resolve_well(sim.well).max_depth
-    if s.length[1] > reach:
+    paper_length = sim.paper_length
+    if paper_length[1] > reach:
         raise InputError(
-            f"suites.length reaches {s.length[1]:g} m, beyond the survey {sim.well!r} "
+            f"simulate.paper_length reaches {paper_length[1]:g} m, beyond the survey {sim.well!r} "
             f"(0–{reach:g} m) the suites lie on; allowed: up to {reach:g} m"
         )
     one_survey = {
         "survey": sim.survey.model_copy(update={"mode": "well"}),
-        "length_min": s.length[0],
-        "length_max": s.length[1],
+        "length_min": paper_length[0],
+        "length_max": paper_length[1],
     }
     names = [e[0] for e in entries]
     if len(set(names)) != len(names):

@@ -88,6 +88,7 @@ def test_absurd_simulate_values_are_warned_and_still_valid(
 
 def test_length_beyond_the_survey_is_refused(tmp_path, monkeypatch, shrunk_mapping, capsys):
     monkeypatch.chdir(tmp_path)
+    shrunk_mapping["simulate"]["survey"]["mode"] = "well"  # drawn surveys reach every L
     shrunk_mapping["simulate"]["length_max"] = 4500.0  # wellB covers 0–4000 m
     assert _refused(tmp_path, shrunk_mapping, capsys) == (
         "validate: error: simulate.length_max = 4500 is beyond the survey 'wellB', which covers "
@@ -111,13 +112,16 @@ def test_a_survey_csv_is_read_in_the_project_and_bounds_the_length(
     monkeypatch.chdir(tmp_path)
     (tmp_path / "short.csv").write_text("md_m,inc_deg\n0,0\n1000,30\n3000,30\n")
     shrunk_mapping["simulate"]["well"] = "short.csv"
+    shrunk_mapping["simulate"]["survey"]["mode"] = "well"
     line = _refused(tmp_path, shrunk_mapping, capsys)
-    assert line.startswith("validate: error: simulate.length_max = 4000 is beyond the survey")
+    assert line.startswith("validate: error: simulate.length_max = 6000 is beyond the survey")
     assert line.endswith("'short', which covers 0–3000 m; allowed: up to 3000 m")
     shrunk_mapping["simulate"]["length_max"] = 3000.0
-    line = _refused(tmp_path, shrunk_mapping, capsys)  # the suites lie on it too
-    assert line.startswith("validate: error: suites.length (its high) = 4000 is beyond the survey")
-    shrunk_mapping["suites"]["length"] = [2500.0, 3000.0]
+    line = _refused(tmp_path, shrunk_mapping, capsys)  # the paper scenario and suites too
+    assert line.startswith(
+        "validate: error: simulate.paper_length (its high) = 4000 is beyond the survey"
+    )
+    shrunk_mapping["simulate"]["paper_length"] = [2500.0, 3000.0]
     (tmp_path / "params.yaml").write_text(yaml.safe_dump(shrunk_mapping))
     assert main([]) == 0 and (tmp_path / STAMP).read_text() == STAMP_TEXT
 
@@ -125,12 +129,12 @@ def test_a_survey_csv_is_read_in_the_project_and_bounds_the_length(
 def test_too_few_cells_for_the_length_range_is_refused(
     tmp_path, monkeypatch, shrunk_mapping, capsys
 ):
-    """20 cells on 4000 m leave the 230-m BHA one cell (on 2500 m, two); the grid needs two per
-    section, and the simulate stage would refuse every drawn L above about 3070 m."""
+    """20 cells on 6000 m leave the 230-m BHA one cell (on 1500 m, three); the grid needs two
+    per section, and the simulate stage would refuse every drawn L above about 3070 m."""
     monkeypatch.chdir(tmp_path)
     shrunk_mapping["simulate"]["n_cells"] = 20
     line = _refused(tmp_path, shrunk_mapping, capsys)
-    assert line.startswith("validate: error: simulate.n_cells = 20 with simulate.length_max = 4000")
+    assert line.startswith("validate: error: simulate.n_cells = 20 with simulate.length_max = 6000")
     assert "leaves 19 pipe and 1 collar cells" in line and "each section needs at least 2" in line
 
 
@@ -191,10 +195,12 @@ def test_drawn_surveys_allow_lengths_beyond_the_well(tmp_path, monkeypatch, shru
     (tmp_path / "params.yaml").write_text(yaml.safe_dump(shrunk_mapping))
     assert main([]) == 0
     (tmp_path / STAMP).unlink()
-    shrunk_mapping["suites"]["length"] = [2500.0, 4500.0]  # ... the other suites may not
+    shrunk_mapping["simulate"]["paper_length"] = [2500.0, 4500.0]  # ... the suites may not
     line = _refused(tmp_path, shrunk_mapping, capsys)
-    assert line.startswith("validate: error: suites.length (its high) = 4500 is beyond the survey")
-    assert line.endswith("(the suites but unseen_shapes lie on it)")
+    assert line.startswith(
+        "validate: error: simulate.paper_length (its high) = 4500 is beyond the survey"
+    )
+    assert line.endswith("(the paper scenario and the suites but unseen_shapes lie on it)")
 
 
 def test_too_few_cells_for_the_unseen_shapes_lengths_is_refused(

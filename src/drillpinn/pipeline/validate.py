@@ -39,12 +39,11 @@ STAMP = Path("data/params_ok.json")
 STAMP_TEXT = '{"params.yaml": "valid"}\n'
 
 
-def check_survey(
-    cfg: SimulateConfig, work: Path, suites_length: tuple[float, float] | None = None
-) -> None:
+def check_survey(cfg: SimulateConfig, work: Path) -> None:
     """Refuse a `simulate.well` that cannot be read (a survey CSV is relative to `work`), a
     `simulate.length_max` beyond its last station (`survey.mode: well`; drawn surveys reach
-    every L), a `suites.length` beyond it (every suite but unseen_shapes lies on it), and a
+    every L), a `simulate.paper_length` beyond it (the paper scenario and every suite but
+    unseen_shapes lie on it), and a
     length range whose ends leave a section fewer than two of `simulate.n_cells` cells: the
     simulate stages refuse each of them only after DVC removed their outputs.
 
@@ -57,21 +56,22 @@ def check_survey(
     except InputError as err:
         raise ConfigError(f"simulate.well = {cfg.well!r}: {err}") from None
     reaches = [("simulate.length_max", cfg.length_max)] if cfg.survey.mode == "well" else []
-    if suites_length is not None:
-        reaches.append(("suites.length (its high)", suites_length[1]))
+    reaches.append(("simulate.paper_length (its high)", cfg.paper_length[1]))
     for key, length in reaches:
         if length > well.max_depth:
             raise ConfigError(
                 f"{key} = {length:g} is beyond the survey {well.name!r}, which covers "
                 f"0–{well.max_depth:g} m; allowed: up to {well.max_depth:g} m"
                 + (
-                    ""
-                    if key.startswith("simulate")
-                    else " (the suites but unseen_shapes lie on it)"
+                    " (the paper scenario and the suites but unseen_shapes lie on it)"
+                    if "paper_length" in key
+                    else ""
                 )
             )
     for key in ("length_min", "length_max"):
         check_cells(cfg, f"simulate.{key}", getattr(cfg, key))
+    for i, length in enumerate(cfg.paper_length):
+        check_cells(cfg, f"simulate.paper_length[{i}]", length)
 
 
 def check_cells(cfg: SimulateConfig, key: str, length: float) -> None:
@@ -102,7 +102,7 @@ def validate(work: Path, tracking_override: str | None) -> int:
     """Check params.yaml at `work`, its survey and the tracking store; warn about implausible
     `simulate` values; write the stamp. Raises InputError (ConfigError included) on refusal."""
     params = load_params(work / PARAMS_FILE)
-    check_survey(params.simulate, work, tuple(params.suites.length))
+    check_survey(params.simulate, work)
     for i, length in enumerate(params.suites.unseen_shapes.length):
         check_cells(params.simulate, f"suites.unseen_shapes.length[{i}]", length)
     check_store(work, tracking_override)
