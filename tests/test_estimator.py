@@ -74,11 +74,19 @@ def _old_module(path: pathlib.Path):
     # the export reads the measured boundary as train.inference_smoothing says, not as trained
     from dataclasses import replace
 
+    from drillpinn.models.inputs import PhysicsInputs
     from drillpinn.models.local import SurfaceLift
 
+    smoothing = hp["train"]["inference_smoothing"]
     for m in module.modules():
         if isinstance(getattr(m, "lift", None), SurfaceLift):
-            m.lift = replace(m.lift, smoothing=hp["train"]["inference_smoothing"])
+            m.lift = replace(m.lift, smoothing=smoothing)
+        # ... and so do the physics inputs' dω_TD/dt (network 1's and the CNN's)
+        if isinstance(getattr(m, "inputs", None), PhysicsInputs):
+            m.inputs = replace(m.inputs, smoothing=smoothing)
+        config = getattr(m, "config", None)
+        if isinstance(getattr(config, "inputs", None), PhysicsInputs):
+            m.config = replace(config, inputs=replace(config.inputs, smoothing=smoothing))
     return module.eval()
 
 
@@ -165,7 +173,7 @@ def test_the_export_reads_the_boundary_as_inference_smoothing_says(shrunk_models
     """Trained on the raw boundary (train.boundary_smoothing: central), exported reading it
     through the adaptive filter (train.inference_smoothing: adaptive); the same weights."""
     models, _ = shrunk_models
-    _, _, surface, length = wells
+    ds, _, surface, length = wells
     hp = torch.load(models / "dual_pinn.ckpt", weights_only=True)["hyper_parameters"]["train"]
     assert (hp["boundary_smoothing"], hp["inference_smoothing"]) == ("central", "adaptive")
     shipped = Estimator.load(models / "dual_pinn.estimator")
@@ -176,7 +184,11 @@ def test_the_export_reads_the_boundary_as_inference_smoothing_says(shrunk_models
     # the reading matters on a noisy window: the measured boundary (x = 0) differs
     rng = np.random.default_rng(0)
     noisy = surface[:2] * (1 + 0.05 * rng.standard_normal(surface[:2].shape))
-    fields = [e.field(noisy.astype(np.float32), length[:2], None, 8) for e in (shipped, central)]
+    two = ds.wells([0, 1])
+    fields = [
+        e.field(noisy.astype(np.float32), length[:2], None, 8, wells=two)
+        for e in (shipped, central)
+    ]
     assert not np.allclose(fields[0].tau[..., 0], fields[1].tau[..., 0])
 
 

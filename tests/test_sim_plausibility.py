@@ -104,6 +104,8 @@ def test_section_warnings_give_the_drawn_wells_torque_span(shrunk_mapping):
     from drillpinn.sim_plausibility import breakaway_torque, check_section, friction_torque
 
     section = shrunk_mapping["simulate"]
+    section["survey"]["mode"] = "well"  # on wellB, within its 4000 m
+    section["length_min"], section["length_max"] = section["paper_length"]
     section["rpm"] = 1e6
     section["field"]["rpm"] = [30.0, 150.0]
     lo, hi = section["length_min"], section["length_max"]

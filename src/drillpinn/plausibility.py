@@ -142,6 +142,30 @@ def survey_check(
     return info, warnings
 
 
+def missing_survey_check(envelope: Envelope, physics=None) -> list[str]:
+    """The warning for an estimate run without the user's survey (`--well`), when the answer
+    depends on it: the networks take the geometry (`physics`), or were trained on drawn
+    surveys, so the default survey the estimate assumed is one of many shapes, not the model's
+    only one. A model trained on one survey and blind to the geometry assumes that survey,
+    which the JSON names (`model.well`): no warning."""
+    drawn = "drawn surveys" in envelope.well_source
+    if physics is None and not drawn:
+        return []
+    why = [
+        reason
+        for reason, applies in (
+            ("takes the well's geometry as input", physics is not None),
+            ("was trained on drawn surveys of many shapes", drawn),
+        )
+        if applies
+    ]
+    return [
+        f"no survey given: the estimate assumed {envelope.well.name!r} as the well's survey, "
+        f"but the model {' and '.join(why)}; μ is only right for a well of that shape: pass "
+        "--well survey.csv (columns md_m, inc_deg)"
+    ]
+
+
 def physics_survey_check(well: WellProfile, length: float, physics) -> tuple[dict, list[str]]:
     """`survey_check` for networks that take the geometry (`train.physics_inputs`): T₁ of this
     survey at L against the training wells' range; a warning outside it."""

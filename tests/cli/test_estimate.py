@@ -6,6 +6,7 @@ with MLflow in a temporary store where `fit` registers it as `drillpinn-dual-pin
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import math
 import os
@@ -34,14 +35,20 @@ LATEST = f"models:/{REGISTERED_MODEL}@latest"
 
 
 @pytest.fixture(scope="module")
-def trained(shrunk_models, shrunk_data) -> SimpleNamespace:
-    """A 1-epoch dual PINN: its estimator file, the MLflow store it is registered in, one well."""
+def trained(shrunk_models, shrunk_data, tmp_path_factory) -> SimpleNamespace:
+    """A 1-epoch dual PINN: its estimator file, the MLflow store it is registered in, one well
+    and its drawn survey (`well`, and as a CSV `survey`)."""
     data, _ = shrunk_data
     models, uri = shrunk_models
     model = models / "dual_pinn.estimator"
     ds = read_dataset(data)
     well = 1
+    (survey,) = ds.wells([well])
+    csv = tmp_path_factory.mktemp("survey") / f"{survey.name}.csv"
+    pd.DataFrame({"md_m": survey.md, "inc_deg": survey.inclination_deg}).to_csv(csv, index=False)
     return SimpleNamespace(
+        well=survey,
+        survey=csv,
         models=models,
         model=model,
         uri=uri,
@@ -68,8 +75,12 @@ def si_columns(w: SimpleNamespace) -> dict[str, np.ndarray]:
     return {"t_s": w.t, "omega_td_rad_per_s": w.surface[:, 0], "tau_m_Nm": w.surface[:, 1]}
 
 
-def direct_mu(w: SimpleNamespace) -> np.ndarray:
-    return w.estimator.mu(w.surface[None], np.array([w.length]))[0]
+def direct_mu(w: SimpleNamespace, own_survey: bool = True) -> np.ndarray:
+    """μ of the fixture's well straight from the estimator, on its own survey or (as the
+    served model and `estimate` without --well) on the default one."""
+    return w.estimator.mu(w.surface[None], np.array([w.length]), [w.well] if own_survey else None)[
+        0
+    ]
 
 
 # ---------------------------------------------------------------------------------------------
@@ -96,15 +107,16 @@ def test_round_trip_in_each_unit_set(trained, tmp_path, units, capsys):
     csv = write_csv(tmp_path / "surface.csv", UNIT_SETS[units](trained))
     out = tmp_path / "est.json"
     argv = ["estimate", "--input", csv, "--length", trained.length, "--model", trained.model]
-    assert run_cli([*argv, "--out", out]) == 0
+    assert run_cli([*argv, "--well", trained.survey, "--out", out]) == 0
     doc = json.loads(out.read_text())
     np.testing.assert_allclose([doc["mu_k"], doc["mu_s"]], direct_mu(trained), rtol=1e-6, atol=1e-9)
     assert json.loads(capsys.readouterr().out) == doc
     assert doc["window"]["n_samples"] == trained.estimator.seq_len
     assert doc["window"]["resample_rate_hz"] == pytest.approx(20.0)
     assert doc["window"]["resampling"].startswith("linear interpolation from 20 Hz")
-    assert doc["model"]["trained_length_range_m"] == [2500.0, 4000.0]
-    assert doc["model"]["well"] == "wellB"
+    assert doc["model"]["trained_length_range_m"] == [1500.0, 6000.0]
+    assert doc["model"]["well"] == "wellB"  # the default survey, not the one used
+    assert doc["survey"]["name"] == trained.well.name and doc["survey"]["given_to_networks"]
     # no plausibility warning in any unit set; the one note is the fixture's calibration on 2
     # validation wells, too few for a bounded 90 % interval
     assert len(doc["warnings"]) == 1 and "has no upper bound" in doc["warnings"][0]
@@ -166,7 +178,9 @@ def test_longer_record_uses_its_last_window(trained):
     record = est.surface_record(t, surface[:, 0], surface[:, 1])
     window = est.select_window(record, trained.estimator.seq_len, trained.estimator.duration)
     assert window.t_start == pytest.approx(1000.0) and window.t_end == pytest.approx(1004.0)
-    mu = est.estimate_window(trained.estimator, window, trained.length, n_depths=None)
+    mu = est.estimate_window(
+        trained.estimator, window, trained.length, n_depths=None, well=trained.well
+    )
     np.testing.assert_allclose([mu.mu_k, mu.mu_s], direct_mu(trained), rtol=1e-6, atol=1e-9)
 
 
@@ -183,10 +197,10 @@ def test_low_rate_record_is_resampled(trained):
 def test_length_outside_the_trained_range_warns(trained, tmp_path, capsys):
     csv = write_csv(tmp_path / "surface.csv", si_columns(trained))
     out = tmp_path / "est.json"
-    argv = ["estimate", "--input", csv, "--length", 2000, "--model", trained.model, "--out", out]
+    argv = ["estimate", "--input", csv, "--length", 1000, "--model", trained.model, "--out", out]
     assert run_cli(argv) == 0
     err = capsys.readouterr().err
-    assert "warning: length L = 2000 m is outside the trained range 2500–4000 m" in err
+    assert "warning: length L = 1000 m is outside the trained range 1500–6000 m" in err
     assert "outside the trained range" in json.loads(out.read_text())["warnings"][0]
 
 
@@ -395,11 +409,12 @@ def test_registered_pyfunc_predicts_like_the_estimator_file(trained, tmp_path, c
     model = mlflow.pyfunc.load_model(LATEST)
     pred = model.predict({"surface": trained.surface[None], "length_m": np.array([trained.length])})
     mu = pred[["mu_k", "mu_s"]].to_numpy()[0]
-    np.testing.assert_allclose(mu, direct_mu(trained), rtol=1e-6, atol=1e-9)
+    np.testing.assert_allclose(mu, direct_mu(trained, own_survey=False), rtol=1e-6, atol=1e-9)
 
     monkeypatch.setenv("MLFLOW_TRACKING_URI", trained.uri)
     csv = write_csv(tmp_path / "surface.csv", si_columns(trained))
-    assert run_cli(["estimate", "-i", csv, "-L", trained.length, "-m", LATEST]) == 0
+    argv = ["estimate", "-i", csv, "-L", trained.length, "-m", LATEST, "--well", trained.survey]
+    assert run_cli(argv) == 0
     doc = json.loads(capsys.readouterr().out)
     np.testing.assert_allclose([doc["mu_k"], doc["mu_s"]], direct_mu(trained), rtol=1e-6, atol=1e-9)
     assert doc["model"]["kind"] == "mlflow" and doc["model"]["run_id"]
@@ -454,7 +469,9 @@ def test_mlflow_models_serve_answers_the_documented_request(trained, tmp_path):
             os.killpg(server.pid, signal.SIGTERM)
             server.wait(timeout=30)
     row = answer["predictions"][0]
-    np.testing.assert_allclose([row["mu_k"], row["mu_s"]], direct_mu(trained), rtol=1e-6, atol=1e-9)
+    np.testing.assert_allclose(
+        [row["mu_k"], row["mu_s"]], direct_mu(trained, own_survey=False), rtol=1e-6, atol=1e-9
+    )
 
 
 def test_registry_model_with_a_dead_tracking_server_is_refused_at_once(
@@ -590,10 +607,15 @@ def test_the_network_json_is_the_old_one_plus_the_method_keys(trained, tmp_path)
     window = est.select_window(record, trained.estimator.seq_len, trained.estimator.duration)
     result = est.estimate_window(trained.estimator, window, trained.length)
     model = est.load_model(trained.model)
-    interval, notes = est.mu_interval(model, window, trained.length, result)
+    from drillpinn.plausibility import missing_survey_check
+
+    missing = missing_survey_check(trained.estimator.envelope, trained.estimator.physics_inputs)
+    assert len(missing) == 1  # no --well: warned, so the window counts as doubtful
+    interval, notes = est.mu_interval(model, window, trained.length, result, True)
     # calibrated on the fixture's 2 validation wells: no upper bound at 90 %, and it says so
     assert interval is not None and interval["mu_k"][1] is interval["mu_s"][1] is None
-    assert len(notes) == 1 and "interval of mu_k, mu_s has no upper bound" in notes[0]
+    assert any("interval of mu_k, mu_s has no upper bound" in n for n in notes)
+    notes = missing + notes
     old = est.summary(
         result,
         input_file=doc["input"]["file"],
@@ -694,7 +716,7 @@ def test_the_network_reports_its_calibrated_interval(trained, tmp_path, capsys):
     csv = write_csv(tmp_path / "surface.csv", si_columns(trained))
     out = tmp_path / "est.json"
     argv = ["estimate", "-i", csv, "-L", trained.length, "-m", model, "-o", out]
-    assert run_cli(argv) == 0
+    assert run_cli([*argv, "--well", trained.survey]) == 0
     doc = json.loads(out.read_text())
     iv_doc = doc["interval"]
     assert iv_doc["level"] == 0.9 and iv_doc["regime"] in ("sticks", "turns")
@@ -736,7 +758,7 @@ def test_a_doubtful_window_says_its_interval_may_not_hold(trained, tmp_path):
     model = _calibrated_copy(trained, tmp_path / "m")
     csv = write_csv(tmp_path / "surface.csv", si_columns(trained))
     out = tmp_path / "est.json"
-    length = 2000.0  # outside the trained range 2500–4000 m: warned
+    length = 1000.0  # outside the trained range 1500–6000 m: warned
     assert run_cli(["estimate", "-i", csv, "-L", length, "-m", model, "-o", out]) == 0
     doc = json.loads(out.read_text())
     assert doc["mu_k_interval"] is not None
@@ -754,41 +776,65 @@ def _survey(path: Path, md, inc) -> Path:
     return path
 
 
-def test_the_trained_survey_draws_no_warning_and_is_named(trained, tmp_path):
-    from drillpinn.sim.well import wellB
-
-    b = wellB()
-    survey = _survey(tmp_path / "wellB_copy.csv", b.md, b.inclination_deg)
+def test_the_well_s_own_survey_draws_no_warning_and_is_named(trained, tmp_path):
+    """The networks take the geometry: `--well` gives them the well's drawn survey, inside
+    the training wells' T₁ range (no warning); without it the default survey is assumed, and
+    a warning says so instead of a silent answer."""
     csv = write_csv(tmp_path / "surface.csv", si_columns(trained))
     out = tmp_path / "est.json"
     argv = ["estimate", "-i", csv, "-L", trained.length, "-m", trained.model, "-o", out]
-    assert run_cli([*argv, "--well", survey]) == 0
+    assert run_cli([*argv, "--well", trained.survey]) == 0
     doc = json.loads(out.read_text())
-    assert doc["survey"]["file"] == str(survey) and doc["survey"]["name"] == "wellB_copy"
-    assert doc["survey"]["unit_torque_ratio"] == pytest.approx(1.0, abs=1e-12)
+    assert doc["survey"]["file"] == str(trained.survey)
+    assert doc["survey"]["name"] == trained.well.name and doc["survey"]["given_to_networks"]
     assert not any("survey" in w for w in doc["warnings"])
-    assert run_cli(argv) == 0  # without --well: null, and the model block names the assumption
+    assert run_cli(argv) == 0  # without --well: null, the model block names the assumption
     doc = json.loads(out.read_text())
     assert doc["survey"] is None and doc["model"]["well"] == "wellB"
+    (line,) = [w for w in doc["warnings"] if w.startswith("no survey given")]
+    assert "assumed 'wellB'" in line and "--well survey.csv" in line
+    assert "takes the well's geometry" in line and "trained on drawn surveys" in line
 
 
-def test_a_survey_unlike_the_trained_one_is_warned_with_its_torque_ratio(trained, tmp_path):
-    """A near-vertical well (10° at most) has a fraction of wellB's friction torque per unit μ
-    at this L; a late build to 85° exceeds wellB's 60°: both are warned, in one line each."""
+def test_a_survey_outside_the_training_wells_is_warned(trained, tmp_path):
+    """A near-vertical well (10° at most) has a fraction of the training wells' friction
+    torque per unit μ at this L: warned in one line (above the range: test_physics_inputs)."""
     csv = write_csv(tmp_path / "surface.csv", si_columns(trained))
     out = tmp_path / "est.json"
     base = ["estimate", "-i", csv, "-L", trained.length, "-m", trained.model, "-o", out]
-    vertical = _survey(tmp_path / "vertical.csv", [0, 1000, 5000], [0, 5, 10])
-    assert run_cli([*base, "--well", vertical]) == 0
-    doc = json.loads(out.read_text())
-    ratio = doc["survey"]["unit_torque_ratio"]
+    low, high = trained.estimator.physics_inputs.log_t1_range
+    for name, md, inc, words in (("vertical", [0, 1000, 7000], [0, 5, 10], "near-vertical"),):
+        path = _survey(tmp_path / f"{name}.csv", md, inc)
+        assert run_cli([*base, "--well", path]) == 0
+        doc = json.loads(out.read_text())
+        t1 = doc["survey"]["unit_torque_Nm"]
+        assert not math.exp(low) <= t1 <= math.exp(high), name
+        (line,) = [w for w in doc["warnings"] if w.startswith(f"survey {name!r}")]
+        assert "outside the training wells'" in line and words in line
+
+
+def test_a_model_blind_to_the_geometry_warns_with_the_torque_ratio(trained):
+    """A network without geometry inputs, trained on wellB only (the references), assumes
+    wellB: a near-vertical well (10° at most) has a fraction of wellB's friction torque per
+    unit μ at this L, a late build to 85° exceeds wellB's 60°; each is one warning."""
+    from drillpinn.plausibility import missing_survey_check, survey_check
+    from drillpinn.sim.well import WellProfile
+
+    envelope = trained.estimator.envelope
+    blind = dataclasses.replace(envelope, well_source="checkpoint")
+    vertical = WellProfile("vertical", (0.0, 1000.0, 5000.0), (0.0, 5.0, 10.0))
+    info, notes = survey_check(vertical, blind, 3000.0, None)
+    ratio = info["unit_torque_ratio"]
     assert 0 < ratio < 0.5
-    (line,) = [w for w in doc["warnings"] if w.startswith("survey 'vertical'")]
+    (line,) = [w for w in notes if w.startswith("survey 'vertical'")]
     assert f"{ratio:.2f}× that of 'wellB'" in line and "do not take the geometry" in line
-    late = _survey(tmp_path / "late.csv", [0, 1500, 2500, 5000], [0, 0, 85, 85])
-    assert run_cli([*base, "--well", late]) == 0
-    warnings = json.loads(out.read_text())["warnings"]
-    assert any("inclination up to 85° against 60°" in w for w in warnings)
+    late = WellProfile("late", (0.0, 1500.0, 2500.0, 5000.0), (0.0, 0.0, 85.0, 85.0))
+    _, notes = survey_check(late, blind, 3000.0, None)
+    assert any("inclination up to 85° against 60°" in w for w in notes)
+    # such a model assumes its one trained survey, which the JSON names: no warning without
+    # --well; trained on drawn surveys it would warn
+    assert missing_survey_check(blind, None) == []
+    assert len(missing_survey_check(envelope, None)) == 1
 
 
 @pytest.mark.parametrize(

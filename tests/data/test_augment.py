@@ -185,7 +185,7 @@ def _setup(shrunk_params, enabled: bool, kind: str, n_wells: int = 4):
     sim = shrunk_params.simulate
     seq_len, n_t, n_x = shrunk_params.seq_len, 5, 4
     train = shrunk_params.train.model_copy(
-        update={"augment": _config(enabled), "state_head": "fourier"}
+        update={"augment": _config(enabled), "state_head": "fourier", "physics_inputs": False}
     )
     norm = Normaliser(MEAN, STD, 3000.0, 400.0, (0.3, 0.5), (0.1, 0.2), 8.0, 25_000.0)
     dual_cfg, cnn_cfg = model_configs(train, seq_len)

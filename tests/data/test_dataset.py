@@ -36,13 +36,13 @@ def test_shapes_dtypes_and_ranges(dataset, shrunk_params):
     np.testing.assert_allclose(dataset.t_surface[1], 1 / cfg.surface_rate_hz)
 
 
-def test_paper_surface_is_the_simulator_output_decimated(shrunk_params):
+def test_paper_surface_is_the_simulator_output_decimated(paper_sim):
     """Paper scenario: well 0 re-simulated alone at 100 Hz from rest at the one set point,
     every 5th sample, is its 20 Hz surface signal."""
     from drillpinn.sim.simulate import simulate
     from drillpinn.sim.well import wellB
 
-    cfg = shrunk_params.simulate.model_copy(update={"scenario": "paper"})
+    cfg = paper_sim
     dataset = generate(cfg)
     row = dataset.manifest.iloc[0]
     res = simulate(
@@ -54,6 +54,9 @@ def test_paper_surface_is_the_simulator_output_decimated(shrunk_params):
     m = dataset.manifest
     assert (m["window_start_s"] == 0).all() and (m["rpm"] == cfg.rpm).all()
     assert (m["omega_c"] == cfg.omega_c).all()
+    # `scenario: paper` alone: every well on wellB, L within the paper's 2500-4000 m
+    assert dataset.wells() == [wellB()] * len(m)
+    assert m["length_m"].between(2500.0, 4000.0).all()
 
 
 def test_field_window_is_the_last_part_of_the_well_own_record(dataset, shrunk_params):
@@ -61,7 +64,6 @@ def test_field_window_is_the_last_part_of_the_well_own_record(dataset, shrunk_pa
     window_start + duration s under its own schedule, ω_c and gains, re-timed to start at 0."""
     from drillpinn.data.dataset import sample_scenarios, schedule_targets
     from drillpinn.sim.simulate import simulate, steps_for
-    from drillpinn.sim.well import wellB
 
     cfg = shrunk_params.simulate
     sc = sample_scenarios(cfg, np.random.default_rng(cfg.seed))
@@ -76,7 +78,7 @@ def test_field_window_is_the_last_part_of_the_well_own_record(dataset, shrunk_pa
     at_label = first + np.rint(dataset.t_label / 0.01).astype(int)  # the window's label times
     res = simulate(
         cfg.string_params(),
-        wellB(),
+        dataset.wells([i])[0],  # its own drawn survey
         m["length_m"][i],
         m["mu_s"][i],
         m["mu_k"][i],
@@ -105,7 +107,7 @@ def test_field_draws_stay_in_their_ranges_and_share_l_and_mu_with_paper(shrunk_p
     sc = sample_scenarios(cfg, np.random.default_rng(cfg.seed))
     paper = sample_scenarios(
         cfg.model_copy(update={"scenario": "paper"}), np.random.default_rng(cfg.seed)
-    )
+    )  # the same L range: the field draws extend the paper's, whatever the range
     np.testing.assert_array_equal(sc.length, paper.length)
     np.testing.assert_array_equal(sc.mu_s, paper.mu_s)
     rest = sc.window_start == 0
@@ -195,7 +197,7 @@ def test_drawn_surveys_are_stored_per_well_and_read_back(shrunk_params, dataset,
     # the survey draws are a stream of their own: L and μ are those of mode well (seed alike)
     from drillpinn.data.dataset import sample_scenarios
 
-    well_mode = cfg.model_copy(update={"survey": shrunk_params.simulate.survey})
+    well_mode = cfg.model_copy(update={"survey": cfg.survey.model_copy(update={"mode": "well"})})
     same = sample_scenarios(well_mode, np.random.default_rng(cfg.seed))
     np.testing.assert_array_equal(m["length_m"], same.length)
     np.testing.assert_array_equal(m["mu_s"], same.mu_s)
@@ -214,9 +216,10 @@ def test_drawn_surveys_are_stored_per_well_and_read_back(shrunk_params, dataset,
     assert directory_hash(tmp_path) != before
 
 
-def test_mode_well_stores_the_one_survey_and_old_datasets_read_as_it(dataset, tmp_path):
+def test_mode_well_stores_the_one_survey_and_old_datasets_read_as_it(wellb_sim, tmp_path):
     from drillpinn.sim.well import wellB
 
+    dataset = generate(wellb_sim)
     assert dataset.surveys == (wellB(),) and (dataset.manifest["survey"] == 0).all()
     assert dataset.wells([0, 2]) == [wellB(), wellB()]
     write_dataset(dataset, tmp_path)

@@ -122,12 +122,11 @@ def test_calibration_recovers_a_linear_map_and_refuses_bad_input():
         TorqueDragBaseline.fit(raw, raw[:, :1])
 
 
-def test_calibrated_estimates_on_simulated_wells(shrunk_params):
+def test_calibrated_estimates_on_simulated_wells(paper_sim):
     # The paper scenario at its own 1000-cell grid, 60 s (two or more stick-slip cycles after
     # start-up); training and test wells in two datasets, as the evaluate stage has them.
-    cfg = shrunk_params.simulate.model_copy(
+    cfg = paper_sim.model_copy(
         update={
-            "scenario": "paper",
             "duration": 60.0,
             "n_cells": 1000,
             "label_depths": 2,
@@ -156,11 +155,13 @@ def test_each_well_is_read_on_its_own_survey(shrunk_params):
     # drawn surveys: T₁ of each well from its own survey, not from simulate.well
     from drillpinn.evaluation.torque_drag import STARTUP_S, dataset_raw_estimates
 
-    sim = shrunk_params.simulate
-    cfg = sim.model_copy(update={"survey": sim.survey.model_copy(update={"mode": "drawn"})})
+    cfg = shrunk_params.simulate
+    assert cfg.survey.mode == "drawn"  # the default
     ds = generate(cfg)
-    ids = [0, 3, 5]
-    lengths = ds.manifest["length_m"].to_numpy()[ids]
+    all_lengths = ds.manifest["length_m"].to_numpy()
+    ids = [int(i) for i in np.flatnonzero(all_lengths <= wellB().max_depth)[:3]]
+    assert len(ids) >= 2  # wells wellB also reaches, to compare with
+    lengths = all_lengths[ids]
     params = cfg.string_params()
     surface, t = np.asarray(ds.surface[ids]), np.asarray(ds.t_surface)
     startup = min(STARTUP_S, 0.5 * float(t[-1]))
@@ -171,4 +172,4 @@ def test_each_well_is_read_on_its_own_survey(shrunk_params):
 
     got = dataset_raw_estimates(ds, ids, cfg)
     np.testing.assert_allclose(got, raw([ds.surveys[i] for i in ids]), rtol=1e-12)
-    assert not np.allclose(got, raw(wellB()), rtol=1e-3)
+    assert not np.allclose(got, raw([wellB()] * len(ids)), rtol=1e-3)

@@ -124,19 +124,24 @@ def test_estimators_train_with_physics_inputs_and_read_the_survey(
         )
         files = export_trained(tmp_path / "models", trained)
     ds = read_dataset(data)
-    surface = np.asarray(ds.surface[:3])
-    length = ds.manifest["length_m"].to_numpy()[:3]
+    ids = np.flatnonzero(ds.manifest["length_m"].to_numpy() <= wellB().max_depth)[:3]
+    assert len(ids) >= 2  # wells the default survey (wellB) reaches
+    surface = np.asarray(ds.surface[ids])
+    length = ds.manifest["length_m"].to_numpy()[ids]
+    own = ds.wells(ids)
     for name, path in files.items():
         est = Estimator.load(path)
         inp = est.physics_inputs
         assert inp is not None and inp.ratio_std[0] > 0, name
         again = Estimator.load(path)
-        np.testing.assert_array_equal(est.mu(surface, length), again.mu(surface, length))
-        # the default survey is the trained one; another survey changes the estimate
-        trained_well = est.mu(surface, length, [wellB()] * 3)
-        np.testing.assert_array_equal(est.mu(surface, length), trained_well)
-        other = est.mu(surface, length, [_flat("h", 90.0)] * 3)
-        assert not np.allclose(other, trained_well), name
+        np.testing.assert_array_equal(est.mu(surface, length, own), again.mu(surface, length, own))
+        # without surveys the default one (simulate.well) is assumed; another survey changes
+        # the estimate
+        default = est.mu(surface, length, [wellB()] * len(ids))
+        np.testing.assert_array_equal(est.mu(surface, length), default)
+        assert not np.allclose(est.mu(surface, length, own), default), name
+        other = est.mu(surface, length, [_flat("h", 90.0)] * len(ids))
+        assert not np.allclose(other, default), name
 
 
 def test_the_survey_check_of_geometry_networks_uses_the_trained_t1_range():

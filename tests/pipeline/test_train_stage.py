@@ -39,11 +39,12 @@ def test_export_is_path_free_deterministic_and_loadable(shrunk_models, shrunk_da
 
     ds = read_dataset(shrunk_data[0])
     surface, length = np.asarray(ds.surface[:3]), ds.manifest["length_m"].to_numpy()[:3]
-    mu_full = Estimator.from_lightning_checkpoint(source).mu(surface, length)
+    wells = ds.wells([0, 1, 2])
+    mu_full = Estimator.from_lightning_checkpoint(source).mu(surface, length, wells)
     exported = Estimator.from_lightning_checkpoint(a)
-    np.testing.assert_array_equal(exported.mu(surface, length), mu_full)
+    np.testing.assert_array_equal(exported.mu(surface, length, wells), mu_full)
     np.testing.assert_array_equal(
-        Estimator.load(models / "dual_pinn.estimator").mu(surface, length), mu_full
+        Estimator.load(models / "dual_pinn.estimator").mu(surface, length, wells), mu_full
     )
 
 

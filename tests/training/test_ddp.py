@@ -132,8 +132,9 @@ def test_ddp_on_two_cpu_processes_matches_one_process(
     ds = read_dataset(data)
     ids = np.asarray(indices.val)
     surface, length = np.asarray(ds.surface[ids]), ds.manifest["length_m"].to_numpy()[ids]
+    wells = ds.wells(ids)
     mu = {
-        name: Estimator.load(d / "models" / "dual_pinn.estimator").mu(surface, length)
+        name: Estimator.load(d / "models" / "dual_pinn.estimator").mu(surface, length, wells)
         for name, d in (("single", single_dir), ("ddp", ddp_dir))
     }
     assert np.all(np.isfinite(mu["ddp"]))

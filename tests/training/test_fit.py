@@ -102,10 +102,13 @@ def test_fit_logs_metrics_and_exports_a_servable_model(shrunk_params, shrunk_dat
     steps = client.get_metric_history(dual.info.run_id, "train/loss")
     assert len(steps) == 2  # 6 train wells / batch 3, logged every step
 
-    # the pyfunc model answers like the estimator file it wraps
+    # the pyfunc model answers like the estimator file it wraps (on the default survey, which
+    # reaches these wells: the served model takes no survey yet)
     ds = read_dataset(data)
-    surface = np.asarray(ds.surface[:2])
-    length = ds.manifest["length_m"].to_numpy()[:2]
+    ids = np.flatnonzero(ds.manifest["length_m"].to_numpy() <= 4000.0)[:2]
+    assert len(ids) == 2
+    surface = np.asarray(ds.surface[ids])
+    length = ds.manifest["length_m"].to_numpy()[ids]
     model = mlflow.pyfunc.load_model(f"runs:/{dual.info.run_id}/estimator")
     pred = model.predict({"surface": surface, "length_m": length})
     direct = Estimator.load(tmp_path / "models" / "dual_pinn.estimator").mu(surface, length)

@@ -163,13 +163,15 @@ def run(args: argparse.Namespace) -> int:
     window = est.select_window(record, estimator.seq_len, estimator.duration)
     warnings += window.warnings
     # refuses garbage before any network runs
-    from drillpinn.plausibility import check_window, survey_check
+    from drillpinn.plausibility import check_window, missing_survey_check, survey_check
 
     survey = None
     if well is not None:
         survey, notes = survey_check(well, envelope, args.length, estimator.physics_inputs)
         survey["file"] = str(args.well)
         warnings += notes
+    else:
+        warnings += missing_survey_check(envelope, estimator.physics_inputs)
     warnings += check_window(record, window, estimator, args.length, well)
 
     # --- work -------------------------------------------------------------------------------
