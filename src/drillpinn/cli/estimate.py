@@ -88,9 +88,11 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         type=Path,
         metavar="SURVEY.csv",
         help="the well's inclination survey (columns md_m, inc_deg, as `drillpinn simulate "
-        "--well` reads): checked against the survey the model was trained on, with a warning "
-        "when its friction torque per unit μ at L differs (the networks take no geometry); "
-        "default: the trained survey is assumed, and the JSON says which",
+        "--well` reads): given to networks that take the geometry (train.physics_inputs), "
+        "with a warning when its friction torque per unit μ at L lies outside the training "
+        "wells'; for a network without geometry inputs, compared with the one survey it was "
+        "trained on; default: the model's default survey is assumed, the JSON says which, "
+        "and a warning says so when the answer depends on it",
     )
     p.add_argument("--out", "-o", type=Path, metavar="EST.json", help="write the estimate (JSON)")
     p.add_argument(
