@@ -404,6 +404,12 @@ def check_length(length: float, envelope: Envelope, well: WellProfile | None = N
         raise InputError(
             f"length L = {length:g} m is beyond the survey {survey.name!r}, which covers "
             f"0–{survey.max_depth:g} m"
+            + (
+                " (the model's default survey, assumed without --well; give the well's own "
+                "with --well survey.csv)"
+                if well is None
+                else ""
+            )
         )
     lo, hi = envelope.length_range
     if not lo <= length <= hi:

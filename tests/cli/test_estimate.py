@@ -268,7 +268,11 @@ def test_bad_csv_is_refused(trained, tmp_path, capsys, case):
 @pytest.mark.parametrize(
     ("length", "expected"),
     [
-        (5000, "beyond the survey 'wellB', which covers 0–4000 m"),
+        (
+            5000,
+            "beyond the survey 'wellB', which covers 0–4000 m (the model's default survey, "
+            "assumed without --well; give the well's own with --well survey.csv)",
+        ),
         (200, "must exceed the 230-m BHA"),
         (230, "must exceed the 230-m BHA"),
         (-5, "must be a finite number > 0"),
