@@ -1,0 +1,205 @@
+"""Learning curve (issue 16 item 1): μ error against the number of training wells, at a fixed
+optimiser-step budget, scored on all 200 validation wells of data/sim.
+
+    python experiments/learning_curve.py run cnn|dual_pinn N[,N...] [STEPS] [SEED]
+    python experiments/learning_curve.py report
+
+`run` trains the estimator on the first N training wells of data/split (nested subsets: each
+larger set contains the smaller) for STEPS optimiser steps (default 5000, the default
+pipeline's 100 epochs × 50 batches of 16 at N = 800), i.e. ceil(STEPS / batches per epoch)
+epochs, with the default `train` params; the split's normaliser (fitted on all 800 training
+wells) is kept so that the points differ in their wells only. Validation during training sees
+one batch (it selects nothing: the final model is the last epoch). The model is then scored on
+all 200 validation wells, each on its own survey: mean relative μ error with its 95 % bootstrap
+interval over wells. Results: experiments/runs/lc_<kind>_<N>/result.json.
+
+`report` writes reports/learning_curve/: table.csv, learning_curve.md and learning_curve.png,
+with a power-law fit err = a·N^(−b) per coefficient and estimator (least squares in log-log
+over the points) and what it predicts at 2× and 4× the largest N. Nothing here reads the test
+wells.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+RUNS = ROOT / "experiments" / "runs"
+OUT = ROOT / "reports" / "learning_curve"
+FILE = {"cnn": "cnn.estimator", "dual_pinn": "dual_pinn.estimator"}
+
+
+def run(kind: str, n_wells: int, steps: int = 5000, seed: int | None = None) -> dict:
+    import torch
+
+    from drillpinn import tracking
+    from drillpinn.config import load_params
+    from drillpinn.training.fit import FitBudget, fit
+
+    torch.set_num_threads(1)
+    name = f"lc_{kind}_{n_wells}" + (f"_s{seed}" if seed is not None else "")
+    out = RUNS / name
+    out.mkdir(parents=True, exist_ok=True)
+    params = load_params(ROOT / "params.yaml")
+    cfg = params.train if seed is None else params.train.model_copy(update={"seed": seed})
+    batches = math.ceil(n_wells / cfg.batch_size)
+    epochs = math.ceil(steps / batches)
+    uri = f"sqlite:///{out / 'mlflow.db'}"
+    tracking.configure(uri, out)
+    t0 = time.time()
+    with tracking.tracked_run(f"learning_curve/{name}"):
+        fit(
+            cfg,
+            params.simulate,
+            ROOT / "data/sim",
+            ROOT / "data/split",
+            out / "models",
+            uri,
+            resume=False,
+            progress=False,
+            budget=FitBudget(max_epochs=epochs, max_wells=n_wells, limit_val_batches=1),
+            estimators=(kind,),
+        )
+    result = {
+        "kind": kind,
+        "n_wells": n_wells,
+        "steps": epochs * batches,
+        "epochs": epochs,
+        "seed": cfg.seed,
+        "minutes": (time.time() - t0) / 60,
+        **score(out / "models" / FILE[kind]),
+    }
+    (out / "result.json").write_text(json.dumps(result, indent=1))
+    return result
+
+
+def score(path: Path) -> dict:
+    """Mean relative μ errors of the estimator at `path` on the 200 validation wells."""
+    from drillpinn.data.dataset import read_dataset
+    from drillpinn.data.split import read_split
+    from drillpinn.estimator import Estimator
+    from drillpinn.evaluation.uncertainty import bootstrap_mean
+
+    est = Estimator.load(path)
+    ds = read_dataset(ROOT / "data/sim")
+    split, _ = read_split(ROOT / "data/split")
+    ids = [int(i) for i in split.val]
+    surface, length = np.asarray(ds.surface[ids]), ds.manifest["length_m"].to_numpy()[ids]
+    mu = ds.manifest[["mu_k", "mu_s"]].to_numpy()[ids]
+    rel = np.abs(est.mu(surface, length, ds.wells(ids)) - mu) / mu
+    out: dict = {"n_val": len(ids)}
+    for c, key in enumerate(("mu_k_rel_err", "mu_s_rel_err")):  # [mean, 95 % low, high]
+        iv = bootstrap_mean(rel[:, c], n_boot=2000, seed=0)
+        out[key] = [iv.estimate, iv.low, iv.high]
+    return out
+
+
+def _power_law(n: np.ndarray, err: np.ndarray) -> tuple[float, float]:
+    """(a, b) of err = a·n^(−b), least squares in log-log."""
+    slope, intercept = np.polyfit(np.log(n), np.log(err), 1)
+    return float(math.exp(intercept)), float(-slope)
+
+
+def report() -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    import pandas as pd
+
+    rows = [json.loads(p.read_text()) for p in sorted(RUNS.glob("lc_*/result.json"))]
+    if not rows:
+        raise SystemExit("no learning-curve runs in experiments/runs/lc_*; run `run` first")
+    table = pd.DataFrame(
+        [
+            {
+                "estimator": r["kind"],
+                "n_train_wells": r["n_wells"],
+                "seed": r["seed"],
+                "steps": r["steps"],
+                "epochs": r["epochs"],
+                "minutes": round(r["minutes"], 1),
+                **{
+                    f"{key}_{part}": r[key][i]
+                    for key in ("mu_k_rel_err", "mu_s_rel_err")
+                    for i, part in enumerate(("mean", "low", "high"))
+                },
+            }
+            for r in rows
+        ]
+    ).sort_values(["estimator", "n_train_wells", "seed"])
+    OUT.mkdir(parents=True, exist_ok=True)
+    table.to_csv(OUT / "table.csv", index=False)
+    lines = [
+        "# Learning curve (issue 16 item 1)",
+        "",
+        "Written by `python experiments/learning_curve.py report` from the runs of "
+        "`python experiments/learning_curve.py run KIND N STEPS`: the default `train` params on "
+        "the first N training wells of data/split (nested), a fixed optimiser-step budget, scored "
+        "on all 200 validation wells (drawn surveys, field scenario); mean relative error with "
+        "its 95 % bootstrap interval over wells. No test well is read.",
+        "",
+        "| estimator | N train wells | steps (epochs) | μk | μs | minutes |",
+        "|---|---:|---|---|---|---:|",
+    ]
+    for r in table.itertuples():
+        lines.append(
+            f"| {r.estimator} | {r.n_train_wells} | {r.steps} ({r.epochs}) | "
+            f"{100 * r.mu_k_rel_err_mean:.2f} % [{100 * r.mu_k_rel_err_low:.2f}, "
+            f"{100 * r.mu_k_rel_err_high:.2f}] | {100 * r.mu_s_rel_err_mean:.2f} % "
+            f"[{100 * r.mu_s_rel_err_low:.2f}, {100 * r.mu_s_rel_err_high:.2f}] | {r.minutes} |"
+        )
+    lines += ["", "## Power-law fit err = a·N^(−b) (least squares in log-log)", ""]
+    lines += [
+        "| estimator | coefficient | b | predicted at 2× / 4× the largest N |",
+        "|---|---|---:|---|",
+    ]
+    fig, axes = plt.subplots(1, 2, figsize=(10, 4), sharex=True)
+    for kind, group in table.groupby("estimator"):
+        mean = group.groupby("n_train_wells").mean(numeric_only=True)
+        n = mean.index.to_numpy(dtype=float)
+        for ax, key, label in zip(
+            axes, ("mu_k_rel_err", "mu_s_rel_err"), ("μk", "μs"), strict=True
+        ):
+            m = mean[f"{key}_mean"].to_numpy()
+            lo, hi = mean[f"{key}_low"].to_numpy(), mean[f"{key}_high"].to_numpy()
+            ax.errorbar(
+                n, 100 * m, yerr=[100 * (m - lo), 100 * (hi - m)], marker="o", capsize=3, label=kind
+            )
+            if len(n) >= 2:
+                a, b = _power_law(n, m)
+                grid = np.geomspace(n.min(), 4 * n.max(), 50)
+                ax.plot(grid, 100 * a * grid ** (-b), "--", alpha=0.6)
+                pred = [100 * a * (k * n.max()) ** (-b) for k in (2, 4)]
+                lines.append(f"| {kind} | {label} | {b:.2f} | {pred[0]:.2f} % / {pred[1]:.2f} % |")
+            ax.set_title(f"{label} mean relative error (validation, n = 200)")
+    for ax in axes:
+        ax.set_xscale("log")
+        ax.set_yscale("log")
+        ax.set_xlabel("training wells (fixed step budget)")
+        ax.set_ylabel("%")
+        ax.legend()
+    fig.tight_layout()
+    fig.savefig(OUT / "learning_curve.png", dpi=120)
+    lines += ["", "![learning curve](learning_curve.png)", ""]
+    (OUT / "learning_curve.md").write_text("\n".join(lines))
+    print("\n".join(lines))
+
+
+if __name__ == "__main__":
+    what, rest = sys.argv[1], sys.argv[2:]
+    if what == "run":
+        steps = int(rest[2]) if len(rest) > 2 else 5000
+        seed = int(rest[3]) if len(rest) > 3 else None
+        for n in (int(v) for v in rest[1].split(",")):
+            print(json.dumps(run(rest[0], n, steps, seed)), flush=True)
+    elif what == "report":
+        report()
+    else:
+        raise SystemExit(f"unknown command {what!r}; allowed: run, report")
