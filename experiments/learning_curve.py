@@ -2,6 +2,7 @@
 optimiser-step budget, scored on all 200 validation wells of data/sim.
 
     python experiments/learning_curve.py run cnn|dual_pinn N[,N...] [STEPS] [SEED]
+    python experiments/learning_curve.py rescore KIND N [STEPS] [SEED]
     python experiments/learning_curve.py report
 
 `run` trains the estimator on the first N training wells of data/split (nested subsets: each
@@ -66,27 +67,41 @@ def run(kind: str, n_wells: int, steps: int = 5000, seed: int | None = None) -> 
             budget=FitBudget(max_epochs=epochs, max_wells=n_wells, limit_val_batches=1),
             estimators=(kind,),
         )
+    return rescore(out, kind, n_wells, epochs * batches, epochs, cfg.seed, time.time() - t0)
+
+
+def rescore(
+    out: Path,
+    kind: str,
+    n_wells: int,
+    steps: int,
+    epochs: int,
+    seed: int,
+    seconds: float | None = None,
+) -> dict:
+    """Score the final checkpoint of the run in `out` and write its result.json."""
     result = {
         "kind": kind,
         "n_wells": n_wells,
-        "steps": epochs * batches,
+        "steps": steps,
         "epochs": epochs,
-        "seed": cfg.seed,
-        "minutes": (time.time() - t0) / 60,
-        **score(out / "models" / FILE[kind]),
+        "seed": seed,
+        "minutes": None if seconds is None else seconds / 60,
+        **score(out / "models" / f"{kind}.ckpt"),
     }
     (out / "result.json").write_text(json.dumps(result, indent=1))
     return result
 
 
 def score(path: Path) -> dict:
-    """Mean relative μ errors of the estimator at `path` on the 200 validation wells."""
+    """Mean relative μ errors of the final checkpoint at `path`, exported as the train stage
+    exports it (`Estimator.from_lightning_checkpoint`), on the 200 validation wells."""
     from drillpinn.data.dataset import read_dataset
     from drillpinn.data.split import read_split
     from drillpinn.estimator import Estimator
     from drillpinn.evaluation.uncertainty import bootstrap_mean
 
-    est = Estimator.load(path)
+    est = Estimator.from_lightning_checkpoint(path)
     ds = read_dataset(ROOT / "data/sim")
     split, _ = read_split(ROOT / "data/split")
     ids = [int(i) for i in split.val]
@@ -199,7 +214,18 @@ if __name__ == "__main__":
         seed = int(rest[3]) if len(rest) > 3 else None
         for n in (int(v) for v in rest[1].split(",")):
             print(json.dumps(run(rest[0], n, steps, seed)), flush=True)
+    elif what == "rescore":  # rescore KIND N [STEPS] [SEED]: a run whose scoring failed
+        from drillpinn.config import load_params
+
+        kind, n = rest[0], int(rest[1])
+        steps = int(rest[2]) if len(rest) > 2 else 5000
+        train = load_params(ROOT / "params.yaml").train
+        seed = int(rest[3]) if len(rest) > 3 else train.seed
+        batches = math.ceil(n / train.batch_size)
+        epochs = math.ceil(steps / batches)
+        name = f"lc_{kind}_{n}" + (f"_s{rest[3]}" if len(rest) > 3 else "")
+        print(json.dumps(rescore(RUNS / name, kind, n, epochs * batches, epochs, seed)))
     elif what == "report":
         report()
     else:
-        raise SystemExit(f"unknown command {what!r}; allowed: run, report")
+        raise SystemExit(f"unknown command {what!r}; allowed: run, rescore, report")
