@@ -3,6 +3,7 @@ optimiser-step budget, scored on all 200 validation wells of data/sim.
 
     python experiments/learning_curve.py run cnn|dual_pinn N[,N...] [STEPS] [SEED]
     python experiments/learning_curve.py rescore KIND N [STEPS] [SEED]
+    python experiments/learning_curve.py default KIND
     python experiments/learning_curve.py report
 
 `run` trains the estimator on the first N training wells of data/split (nested subsets: each
@@ -139,7 +140,8 @@ def report() -> None:
                 "seed": r["seed"],
                 "steps": r["steps"],
                 "epochs": r["epochs"],
-                "minutes": round(r["minutes"], 1),
+                "minutes": None if r["minutes"] is None else round(r["minutes"], 1),
+                "source": r.get("note", "`run`"),
                 **{
                     f"{key}_{part}": r[key][i]
                     for key in ("mu_k_rel_err", "mu_s_rel_err")
@@ -160,15 +162,16 @@ def report() -> None:
         "on all 200 validation wells (drawn surveys, field scenario); mean relative error with "
         "its 95 % bootstrap interval over wells. No test well is read.",
         "",
-        "| estimator | N train wells | steps (epochs) | μk | μs | minutes |",
-        "|---|---:|---|---|---|---:|",
+        "| estimator | N train wells | steps (epochs) | μk | μs | minutes | source |",
+        "|---|---:|---|---|---|---:|---|",
     ]
     for r in table.itertuples():
         lines.append(
             f"| {r.estimator} | {r.n_train_wells} | {r.steps} ({r.epochs}) | "
             f"{100 * r.mu_k_rel_err_mean:.2f} % [{100 * r.mu_k_rel_err_low:.2f}, "
             f"{100 * r.mu_k_rel_err_high:.2f}] | {100 * r.mu_s_rel_err_mean:.2f} % "
-            f"[{100 * r.mu_s_rel_err_low:.2f}, {100 * r.mu_s_rel_err_high:.2f}] | {r.minutes} |"
+            f"[{100 * r.mu_s_rel_err_low:.2f}, {100 * r.mu_s_rel_err_high:.2f}] | "
+            f"{'–' if pd.isna(r.minutes) else r.minutes} | {r.source} |"
         )
     lines += ["", "## Power-law fit err = a·N^(−b) (least squares in log-log)", ""]
     lines += [
@@ -225,6 +228,20 @@ if __name__ == "__main__":
         epochs = math.ceil(steps / batches)
         name = f"lc_{kind}_{n}" + (f"_s{rest[3]}" if len(rest) > 3 else "")
         print(json.dumps(rescore(RUNS / name, kind, n, epochs * batches, epochs, seed)))
+    elif what == "default":  # default KIND: the default pipeline's model as the N = 800 point
+        from drillpinn.config import load_params
+
+        kind, train = rest[0], load_params(ROOT / "params.yaml").train
+        out = RUNS / f"lc_{kind}_800"
+        (out / "models").mkdir(parents=True, exist_ok=True)
+        link = out / "models" / f"{kind}.ckpt"
+        link.unlink(missing_ok=True)
+        link.symlink_to(ROOT / "models" / f"{kind}.ckpt")
+        steps = train.epochs * math.ceil(800 / train.batch_size)
+        result = rescore(out, kind, 800, steps, train.epochs, train.seed)
+        result["note"] = "the default pipeline's models/" + f"{kind}.ckpt (dvc repro train)"
+        (out / "result.json").write_text(json.dumps(result, indent=1))
+        print(json.dumps(result))
     elif what == "report":
         report()
     else:
