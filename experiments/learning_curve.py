@@ -5,6 +5,16 @@ optimiser-step budget, scored on all 200 validation wells of data/sim.
     python experiments/learning_curve.py rescore KIND N [STEPS] [SEED]
     python experiments/learning_curve.py default KIND
     python experiments/learning_curve.py report
+    python experiments/learning_curve.py extend          (training wells beyond data/sim's 800)
+    python experiments/learning_curve.py run_extended KIND N[,N...]
+
+`extend` merges data/sim with 800 more wells of the default scenario simulated with seed 7777
+into experiments/runs/lc_data (split: data/split's 800 training wells then the new ones, its
+validation wells and normaliser), simulated first with
+    python -c "from pathlib import Path; from drillpinn.config import load_params; from
+    drillpinn.pipeline.simulate import run_simulate; p = load_params(Path('params.yaml'));
+    run_simulate(p.simulate.model_copy(update={'seed': 7777, 'n_wells': 800}),
+    Path('experiments/runs/lc_extra_sim'))"
 
 `run` trains the estimator on the first N training wells of data/split (nested subsets: each
 larger set contains the smaller) for STEPS optimiser steps (default 5000, the default
@@ -37,7 +47,57 @@ OUT = ROOT / "reports" / "learning_curve"
 FILE = {"cnn": "cnn.estimator", "dual_pinn": "dual_pinn.estimator"}
 
 
-def run(kind: str, n_wells: int, steps: int = 5000, seed: int | None = None) -> dict:
+EXTRA_SIM = RUNS / "lc_extra_sim"  # more training wells: `extend` simulates them with
+EXTRA_DATA = RUNS / "lc_data"  # another seed and merges them after data/sim's wells ...
+EXTRA_SPLIT = RUNS / "lc_split"  # ... with data/split's validation wells and normaliser
+
+
+def extend() -> dict:
+    """Merge data/sim with EXTRA_SIM (simulated by the command in the module docstring) into
+    EXTRA_DATA; EXTRA_SPLIT: training ids = data/split's, then every extra well; validation
+    ids and the normaliser = data/split's. The first 800 training wells are those of `run`."""
+    import dataclasses
+
+    import pandas as pd
+
+    from drillpinn.data.dataset import read_dataset, write_dataset
+    from drillpinn.data.split import SplitIndices, read_split, write_split
+
+    a, b = read_dataset(ROOT / "data/sim", mmap=False), read_dataset(EXTRA_SIM, mmap=False)
+    manifest_b = b.manifest.copy()
+    manifest_b["survey"] = manifest_b["survey"] + len(a.surveys)
+    if "well_id" in manifest_b:
+        manifest_b["well_id"] = manifest_b["well_id"] + len(a.manifest)
+    merged = dataclasses.replace(
+        a,
+        manifest=pd.concat([a.manifest, manifest_b], ignore_index=True),
+        surface=np.concatenate([a.surface, b.surface]),
+        tau_m_full=np.concatenate([a.tau_m_full, b.tau_m_full]),
+        x_label=np.concatenate([a.x_label, b.x_label]),
+        omega=np.concatenate([a.omega, b.omega]),
+        tau=np.concatenate([a.tau, b.tau]),
+        surveys=a.surveys + b.surveys,
+        meta={**a.meta, "merged_with": b.meta.get("config")},
+    )
+    EXTRA_DATA.mkdir(parents=True, exist_ok=True)
+    write_dataset(merged, EXTRA_DATA)
+    split, norm = read_split(ROOT / "data/split")
+    extra = list(range(len(a.manifest), len(a.manifest) + len(b.manifest)))
+    EXTRA_SPLIT.mkdir(parents=True, exist_ok=True)
+    write_split(
+        EXTRA_SPLIT, SplitIndices(list(split.train) + extra, list(split.val), split.seed), norm
+    )
+    return {"n_wells": len(merged.manifest), "n_train": len(split.train) + len(extra)}
+
+
+def run(
+    kind: str,
+    n_wells: int,
+    steps: int = 5000,
+    seed: int | None = None,
+    data: Path = ROOT / "data/sim",
+    split_dir: Path = ROOT / "data/split",
+) -> dict:
     import torch
 
     from drillpinn import tracking
@@ -59,8 +119,8 @@ def run(kind: str, n_wells: int, steps: int = 5000, seed: int | None = None) -> 
         fit(
             cfg,
             params.simulate,
-            ROOT / "data/sim",
-            ROOT / "data/split",
+            data,
+            split_dir,
             out / "models",
             uri,
             resume=False,
@@ -217,6 +277,15 @@ if __name__ == "__main__":
         seed = int(rest[3]) if len(rest) > 3 else None
         for n in (int(v) for v in rest[1].split(",")):
             print(json.dumps(run(rest[0], n, steps, seed)), flush=True)
+    elif what == "extend":  # after simulating EXTRA_SIM (see the docstring)
+        print(json.dumps(extend()))
+    elif what == "run_extended":  # run_extended KIND N[,N...]: on EXTRA_DATA / EXTRA_SPLIT
+        for n in (int(v) for v in rest[1].split(",")):
+            result = run(rest[0], n, data=EXTRA_DATA, split_dir=EXTRA_SPLIT)
+            result["note"] = "`run_extended`: data/sim + 800 wells of seed 7777"
+            path = RUNS / f"lc_{rest[0]}_{n}" / "result.json"
+            path.write_text(json.dumps(result, indent=1))
+            print(json.dumps(result), flush=True)
     elif what == "rescore":  # rescore KIND N [STEPS] [SEED]: a run whose scoring failed
         from drillpinn.config import load_params
 
