@@ -220,14 +220,15 @@ def report() -> None:
         "`python experiments/learning_curve.py run KIND N STEPS`: the default `train` params on "
         "the first N training wells of data/split (nested), a fixed optimiser-step budget, scored "
         "on all 200 validation wells (drawn surveys, field scenario); mean relative error with "
-        "its 95 % bootstrap interval over wells. No test well is read.",
+        "its 95 % bootstrap interval over wells; the plot and the fit average the seeds of a "
+        "point. No test well is read.",
         "",
-        "| estimator | N train wells | steps (epochs) | μk | μs | minutes | source |",
-        "|---|---:|---|---|---|---:|---|",
+        "| estimator | N train wells | seed | steps (epochs) | μk | μs | minutes | source |",
+        "|---|---:|---:|---|---|---|---:|---|",
     ]
     for r in table.itertuples():
         lines.append(
-            f"| {r.estimator} | {r.n_train_wells} | {r.steps} ({r.epochs}) | "
+            f"| {r.estimator} | {r.n_train_wells} | {r.seed} | {r.steps} ({r.epochs}) | "
             f"{100 * r.mu_k_rel_err_mean:.2f} % [{100 * r.mu_k_rel_err_low:.2f}, "
             f"{100 * r.mu_k_rel_err_high:.2f}] | {100 * r.mu_s_rel_err_mean:.2f} % "
             f"[{100 * r.mu_s_rel_err_low:.2f}, {100 * r.mu_s_rel_err_high:.2f}] | "
