@@ -6,7 +6,7 @@ optimiser-step budget, scored on all 200 validation wells of data/sim.
     python experiments/learning_curve.py default KIND
     python experiments/learning_curve.py report
     python experiments/learning_curve.py extend          (training wells beyond data/sim's 800)
-    python experiments/learning_curve.py run_extended KIND N[,N...]
+    python experiments/learning_curve.py run_extended KIND N[,N...] [STEPS]
 
 `extend` merges data/sim with 800 more wells of the default scenario simulated with seed 7777
 into experiments/runs/lc_data (split: data/split's 800 training wells then the new ones, its
@@ -105,7 +105,11 @@ def run(
     from drillpinn.training.fit import FitBudget, fit
 
     torch.set_num_threads(1)
-    name = f"lc_{kind}_{n_wells}" + (f"_s{seed}" if seed is not None else "")
+    name = (
+        f"lc_{kind}_{n_wells}"
+        + (f"_s{seed}" if seed is not None else "")
+        + (f"_st{steps}" if steps != 5000 else "")
+    )
     out = RUNS / name
     out.mkdir(parents=True, exist_ok=True)
     params = load_params(ROOT / "params.yaml")
@@ -240,7 +244,9 @@ def report() -> None:
         "|---|---|---:|---|",
     ]
     fig, axes = plt.subplots(1, 2, figsize=(10, 4), sharex=True)
-    for kind, group in table.groupby("estimator"):
+    table["budget"] = (table["steps"] / 1000).round().astype(int) * 1000
+    for (name, budget), group in table.groupby(["estimator", "budget"]):
+        kind = f"{name}, {budget} steps"
         mean = group.groupby("n_train_wells").mean(numeric_only=True)
         n = mean.index.to_numpy(dtype=float)
         for ax, key, label in zip(
@@ -281,10 +287,12 @@ if __name__ == "__main__":
     elif what == "extend":  # after simulating EXTRA_SIM (see the docstring)
         print(json.dumps(extend()))
     elif what == "run_extended":  # run_extended KIND N[,N...]: on EXTRA_DATA / EXTRA_SPLIT
+        steps = int(rest[2]) if len(rest) > 2 else 5000
         for n in (int(v) for v in rest[1].split(",")):
-            result = run(rest[0], n, data=EXTRA_DATA, split_dir=EXTRA_SPLIT)
+            result = run(rest[0], n, steps, data=EXTRA_DATA, split_dir=EXTRA_SPLIT)
             result["note"] = "`run_extended`: data/sim + 800 wells of seed 7777"
-            path = RUNS / f"lc_{rest[0]}_{n}" / "result.json"
+            path = RUNS / (f"lc_{rest[0]}_{n}" + (f"_st{steps}" if steps != 5000 else ""))
+            path = path / "result.json"
             path.write_text(json.dumps(result, indent=1))
             print(json.dumps(result), flush=True)
     elif what == "rescore":  # rescore KIND N [STEPS] [SEED]: a run whose scoring failed
