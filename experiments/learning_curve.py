@@ -5,16 +5,14 @@ optimiser-step budget, scored on all 200 validation wells of data/sim.
     python experiments/learning_curve.py rescore KIND N [STEPS] [SEED]
     python experiments/learning_curve.py default KIND
     python experiments/learning_curve.py report
-    python experiments/learning_curve.py extend          (training wells beyond data/sim's 800)
+    python experiments/learning_curve.py paired RUN_A RUN_B    (run directory names)
+    python experiments/learning_curve.py simulate_extra  (training wells beyond data/sim's 800)
+    python experiments/learning_curve.py extend
     python experiments/learning_curve.py run_extended KIND N[,N...] [STEPS]
 
-`extend` merges data/sim with 800 more wells of the default scenario simulated with seed 7777
-into experiments/runs/lc_data (split: data/split's 800 training wells then the new ones, its
-validation wells and normaliser), simulated first with
-    python -c "from pathlib import Path; from drillpinn.config import load_params; from
-    drillpinn.pipeline.simulate import run_simulate; p = load_params(Path('params.yaml'));
-    run_simulate(p.simulate.model_copy(update={'seed': 7777, 'n_wells': 800}),
-    Path('experiments/runs/lc_extra_sim'))"
+`simulate_extra` simulates 800 more wells of the default scenario with seed 7777; `extend`
+merges them after data/sim's into experiments/runs/lc_data (split: data/split's 800 training
+wells then the new ones, its validation wells and normaliser).
 
 `run` trains the estimator on the first N training wells of data/split (nested subsets: each
 larger set contains the smaller) for STEPS optimiser steps (default 5000, the default
@@ -44,18 +42,38 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 RUNS = ROOT / "experiments" / "runs"
 OUT = ROOT / "reports" / "learning_curve"
-FILE = {"cnn": "cnn.estimator", "dual_pinn": "dual_pinn.estimator"}
-
-
+DEFAULT_STEPS = 5000
+EXTRA_SEED, EXTRA_WELLS = 7777, 800
+EXTRA_NOTE = f"`run_extended`: data/sim + {EXTRA_WELLS} wells of seed {EXTRA_SEED}"
 EXTRA_SIM = RUNS / "lc_extra_sim"  # more training wells: `extend` simulates them with
 EXTRA_DATA = RUNS / "lc_data"  # another seed and merges them after data/sim's wells ...
 EXTRA_SPLIT = RUNS / "lc_split"  # ... with data/split's validation wells and normaliser
 
 
+def run_name(kind: str, n_wells: int, steps: int = DEFAULT_STEPS, seed: int | None = None) -> str:
+    """The run directory under RUNS: lc_<kind>_<N>[_s<seed>][_st<steps>]."""
+    return (
+        f"lc_{kind}_{n_wells}"
+        + (f"_s{seed}" if seed is not None else "")
+        + (f"_st{steps}" if steps != DEFAULT_STEPS else "")
+    )
+
+
+def simulate_extra() -> dict:
+    """EXTRA_WELLS wells of the default `simulate` section with seed EXTRA_SEED into EXTRA_SIM."""
+    from drillpinn.config import load_params
+    from drillpinn.pipeline.simulate import run_simulate
+
+    sim = load_params(ROOT / "params.yaml").simulate
+    cfg = sim.model_copy(update={"seed": EXTRA_SEED, "n_wells": EXTRA_WELLS})
+    return run_simulate(cfg, EXTRA_SIM)
+
+
 def extend() -> dict:
-    """Merge data/sim with EXTRA_SIM (simulated by the command in the module docstring) into
+    """Merge data/sim with EXTRA_SIM (`simulate_extra`) into
     EXTRA_DATA; EXTRA_SPLIT: training ids = data/split's, then every extra well; validation
     ids and the normaliser = data/split's. The first 800 training wells are those of `run`."""
+    # by simulate_extra
     import dataclasses
 
     import pandas as pd
@@ -93,10 +111,11 @@ def extend() -> dict:
 def run(
     kind: str,
     n_wells: int,
-    steps: int = 5000,
+    steps: int = DEFAULT_STEPS,
     seed: int | None = None,
     data: Path = ROOT / "data/sim",
     split_dir: Path = ROOT / "data/split",
+    note: str | None = None,
 ) -> dict:
     import torch
 
@@ -105,11 +124,7 @@ def run(
     from drillpinn.training.fit import FitBudget, fit
 
     torch.set_num_threads(1)
-    name = (
-        f"lc_{kind}_{n_wells}"
-        + (f"_s{seed}" if seed is not None else "")
-        + (f"_st{steps}" if steps != 5000 else "")
-    )
+    name = run_name(kind, n_wells, steps, seed)
     out = RUNS / name
     out.mkdir(parents=True, exist_ok=True)
     params = load_params(ROOT / "params.yaml")
@@ -132,7 +147,8 @@ def run(
             budget=FitBudget(max_epochs=epochs, max_wells=n_wells, limit_val_batches=1),
             estimators=(kind,),
         )
-    return rescore(out, kind, n_wells, epochs * batches, epochs, cfg.seed, time.time() - t0)
+    steps = epochs * batches
+    return rescore(out, kind, n_wells, steps, epochs, cfg.seed, time.time() - t0, note)
 
 
 def rescore(
@@ -143,8 +159,10 @@ def rescore(
     epochs: int,
     seed: int,
     seconds: float | None = None,
+    note: str | None = None,
 ) -> dict:
-    """Score the final checkpoint of the run in `out` and write its result.json."""
+    """Score the final checkpoint of the run in `out` and write its result.json (`note`, if
+    any, is the report's source column)."""
     result = {
         "kind": kind,
         "n_wells": n_wells,
@@ -153,18 +171,19 @@ def rescore(
         "seed": seed,
         "minutes": None if seconds is None else seconds / 60,
         **score(out / "models" / f"{kind}.ckpt"),
+        **({"note": note} if note else {}),
     }
     (out / "result.json").write_text(json.dumps(result, indent=1))
     return result
 
 
-def score(path: Path) -> dict:
-    """Mean relative μ errors of the final checkpoint at `path`, exported as the train stage
-    exports it (`Estimator.from_lightning_checkpoint`), on the 200 validation wells."""
+def relative_errors(path: Path) -> np.ndarray:
+    """(200, 2) relative μk, μs errors on the validation wells of the final checkpoint at
+    `path`, exported as the train stage exports it (`Estimator.from_lightning_checkpoint`),
+    each well read on its own survey."""
     from drillpinn.data.dataset import read_dataset
     from drillpinn.data.split import read_split
     from drillpinn.estimator import Estimator
-    from drillpinn.evaluation.uncertainty import bootstrap_mean
 
     est = Estimator.from_lightning_checkpoint(path)
     ds = read_dataset(ROOT / "data/sim")
@@ -172,11 +191,31 @@ def score(path: Path) -> dict:
     ids = [int(i) for i in split.val]
     surface, length = np.asarray(ds.surface[ids]), ds.manifest["length_m"].to_numpy()[ids]
     mu = ds.manifest[["mu_k", "mu_s"]].to_numpy()[ids]
-    rel = np.abs(est.mu(surface, length, ds.wells(ids)) - mu) / mu
-    out: dict = {"n_val": len(ids)}
+    return np.abs(est.mu(surface, length, ds.wells(ids)) - mu) / mu
+
+
+def score(path: Path) -> dict:
+    """Mean relative μ errors of the checkpoint at `path` on the 200 validation wells."""
+    from drillpinn.evaluation.uncertainty import bootstrap_mean
+
+    rel = relative_errors(path)
+    out: dict = {"n_val": len(rel)}
     for c, key in enumerate(("mu_k_rel_err", "mu_s_rel_err")):  # [mean, 95 % low, high]
         iv = bootstrap_mean(rel[:, c], n_boot=2000, seed=0)
         out[key] = [iv.estimate, iv.low, iv.high]
+    return out
+
+
+def paired(a: str, b: str) -> dict:
+    """Per-well paired difference a − b of the μ errors of two runs (directory names under
+    RUNS, same validation wells), with its 95 % bootstrap interval."""
+    from drillpinn.evaluation.uncertainty import paired_difference
+
+    errors = [relative_errors(next((RUNS / r / "models").glob("*.ckpt"))) for r in (a, b)]
+    out: dict = {"a": a, "b": b, "n_val": len(errors[0])}
+    for c, key in enumerate(("mu_k_rel_err", "mu_s_rel_err")):
+        d = paired_difference(errors[0][:, c], errors[1][:, c], n_boot=2000, seed=0)
+        out[key] = {"a_minus_b": [d.estimate, d.low, d.high], "significant": d.is_significant}
     return out
 
 
@@ -280,47 +319,49 @@ def report() -> None:
 if __name__ == "__main__":
     what, rest = sys.argv[1], sys.argv[2:]
     if what == "run":
-        steps = int(rest[2]) if len(rest) > 2 else 5000
+        steps = int(rest[2]) if len(rest) > 2 else DEFAULT_STEPS
         seed = int(rest[3]) if len(rest) > 3 else None
         for n in (int(v) for v in rest[1].split(",")):
             print(json.dumps(run(rest[0], n, steps, seed)), flush=True)
-    elif what == "extend":  # after simulating EXTRA_SIM (see the docstring)
+    elif what == "simulate_extra":
+        print(json.dumps(simulate_extra()))
+    elif what == "extend":  # after simulate_extra
         print(json.dumps(extend()))
-    elif what == "run_extended":  # run_extended KIND N[,N...]: on EXTRA_DATA / EXTRA_SPLIT
-        steps = int(rest[2]) if len(rest) > 2 else 5000
+    elif what == "run_extended":  # run_extended KIND N[,N...] [STEPS]: on EXTRA_DATA / EXTRA_SPLIT
+        steps = int(rest[2]) if len(rest) > 2 else DEFAULT_STEPS
         for n in (int(v) for v in rest[1].split(",")):
-            result = run(rest[0], n, steps, data=EXTRA_DATA, split_dir=EXTRA_SPLIT)
-            result["note"] = "`run_extended`: data/sim + 800 wells of seed 7777"
-            path = RUNS / (f"lc_{rest[0]}_{n}" + (f"_st{steps}" if steps != 5000 else ""))
-            path = path / "result.json"
-            path.write_text(json.dumps(result, indent=1))
+            result = run(rest[0], n, steps, data=EXTRA_DATA, split_dir=EXTRA_SPLIT, note=EXTRA_NOTE)
             print(json.dumps(result), flush=True)
     elif what == "rescore":  # rescore KIND N [STEPS] [SEED]: a run whose scoring failed
         from drillpinn.config import load_params
 
         kind, n = rest[0], int(rest[1])
-        steps = int(rest[2]) if len(rest) > 2 else 5000
+        steps = int(rest[2]) if len(rest) > 2 else DEFAULT_STEPS
         train = load_params(ROOT / "params.yaml").train
-        seed = int(rest[3]) if len(rest) > 3 else train.seed
+        given_seed = int(rest[3]) if len(rest) > 3 else None
         batches = math.ceil(n / train.batch_size)
         epochs = math.ceil(steps / batches)
-        name = f"lc_{kind}_{n}" + (f"_s{rest[3]}" if len(rest) > 3 else "")
-        print(json.dumps(rescore(RUNS / name, kind, n, epochs * batches, epochs, seed)))
+        out = RUNS / run_name(kind, n, steps, given_seed)
+        seed = train.seed if given_seed is None else given_seed
+        print(json.dumps(rescore(out, kind, n, epochs * batches, epochs, seed)))
     elif what == "default":  # default KIND: the default pipeline's model as the N = 800 point
         from drillpinn.config import load_params
 
         kind, train = rest[0], load_params(ROOT / "params.yaml").train
-        out = RUNS / f"lc_{kind}_800"
+        out = RUNS / run_name(kind, 800)
         (out / "models").mkdir(parents=True, exist_ok=True)
         link = out / "models" / f"{kind}.ckpt"
         link.unlink(missing_ok=True)
         link.symlink_to(ROOT / "models" / f"{kind}.ckpt")
         steps = train.epochs * math.ceil(800 / train.batch_size)
-        result = rescore(out, kind, 800, steps, train.epochs, train.seed)
-        result["note"] = "the default pipeline's models/" + f"{kind}.ckpt (dvc repro train)"
-        (out / "result.json").write_text(json.dumps(result, indent=1))
-        print(json.dumps(result))
+        note = f"the default pipeline's models/{kind}.ckpt (dvc repro train)"
+        print(json.dumps(rescore(out, kind, 800, steps, train.epochs, train.seed, note=note)))
+    elif what == "paired":
+        print(json.dumps(paired(rest[0], rest[1]), indent=1))
     elif what == "report":
         report()
     else:
-        raise SystemExit(f"unknown command {what!r}; allowed: run, rescore, report")
+        raise SystemExit(
+            f"unknown command {what!r}; allowed: run, rescore, default, paired, simulate_extra, "
+            "extend, run_extended, report"
+        )

@@ -43,9 +43,9 @@ def check_survey(cfg: SimulateConfig, work: Path) -> None:
     """Refuse a `simulate.well` that cannot be read (a survey CSV is relative to `work`), a
     `simulate.length_max` beyond its last station (`survey.mode: well`; drawn surveys reach
     every L), a `simulate.paper_length` beyond it (the paper scenario and every suite but
-    unseen_shapes lie on it), and a
-    length range whose ends leave a section fewer than two of `simulate.n_cells` cells: the
-    simulate stages refuse each of them only after DVC removed their outputs.
+    unseen_shapes lie on it), and a length range whose ends leave a section fewer than two of
+    `simulate.n_cells` cells: the simulate stages refuse each of them only after DVC removed
+    their outputs.
 
     Raises:
         ConfigError: one line naming the key, its value and what is allowed.
