@@ -127,26 +127,19 @@ def shrunk_params() -> Params:
 
 
 @pytest.fixture(scope="session")
-def wellb_sim(shrunk_params):
-    """The shrunk `simulate` with every well on `simulate.well` (wellB) and L ~ U[paper_length]
-    (the defaults drew surveys and lengths of 1500-6000 m since issue 15)."""
-    sim = shrunk_params.simulate
-    return sim.model_copy(
-        update={
-            "survey": sim.survey.model_copy(update={"mode": "well"}),
-            "length_min": sim.paper_length[0],
-            "length_max": sim.paper_length[1],
-        }
-    )
-
-
-@pytest.fixture(scope="session")
-def paper_sim(shrunk_params):
+def paper_sim():
     """The shrunk `simulate` as `scenario: paper` in params.yaml gives it (config's preset):
     wellB, L ~ U[paper_length]."""
     raw = shrunk_raw()
     raw["simulate"]["scenario"] = "paper"
     return parse_params(raw).simulate
+
+
+@pytest.fixture(scope="session")
+def wellb_sim(paper_sim):
+    """The shrunk field scenario on the paper preset's wells: every well on `simulate.well`
+    (wellB), L ~ U[paper_length] (the defaults draw surveys and 1500-6000 m since issue 15)."""
+    return paper_sim.model_copy(update={"scenario": "field"})
 
 
 GIT = ["git", "-c", "user.name=t", "-c", "user.email=t@t", "-c", "commit.gpgsign=false"]
