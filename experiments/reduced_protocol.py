@@ -203,13 +203,19 @@ def _inputs(ckpt: str, data: str, n: int, noise: float):
     return est, ds, ids, surface, length, ds.manifest[["mu_k", "mu_s"]].to_numpy()[ids]
 
 
+def _predict(ckpt: str, data: str, n: int, noise: float):
+    """(dataset, ids, (well, 2) relative μ errors, field) of `ckpt` on `_inputs`' wells, each
+    well read on its own survey (the geometry inputs read it)."""
+    est, ds, ids, surface, length, mu_true = _inputs(ckpt, data, n, noise)
+    wells = ds.wells(ids)
+    rel = np.abs(est.mu(surface, length, wells) - mu_true) / mu_true
+    return ds, ids, rel, est.field(surface, length, wells=wells)
+
+
 def score(ckpt: str, data: str, n: int, noise: float = 0.0) -> dict:
     from drillpinn.evaluation.uncertainty import bootstrap_mean
 
-    est, ds, ids, surface, length, mu_true = _inputs(ckpt, data, n, noise)
-    wells = ds.wells(ids)  # each well's own survey (the geometry inputs read it)
-    rel = np.abs(est.mu(surface, length, wells) - mu_true) / mu_true
-    f = est.field(surface, length, wells=wells)
+    ds, ids, rel, f = _predict(ckpt, data, n, noise)
     out: dict = {"n_wells": len(ids)}
     for c, key in enumerate(("mu_k_rel_err", "mu_s_rel_err")):  # [mean, 95 % low, high]
         iv = bootstrap_mean(rel[:, c], n_boot=2000, seed=0)
@@ -222,10 +228,7 @@ def score(ckpt: str, data: str, n: int, noise: float = 0.0) -> dict:
 
 def _per_well(ckpt: str, data: str, n: int, noise: float) -> dict[str, np.ndarray]:
     """Per-well μ relative errors and ω, τ relative L2 of a checkpoint (`score`'s wells)."""
-    est, ds, ids, surface, length, mu_true = _inputs(ckpt, data, n, noise)
-    wells = ds.wells(ids)  # each well's own survey (the geometry inputs read it)
-    rel = np.abs(est.mu(surface, length, wells) - mu_true) / mu_true
-    f = est.field(surface, length, wells=wells)
+    ds, ids, rel, f = _predict(ckpt, data, n, noise)
     out = {"mu_k_rel_err": rel[:, 0], "mu_s_rel_err": rel[:, 1]}
     for name, pred in (("omega", f.omega), ("tau", f.tau)):
         true = np.asarray(getattr(ds, name)[ids], dtype=np.float64)
