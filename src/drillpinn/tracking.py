@@ -42,10 +42,12 @@ def tracking_uri(root: str | Path, override: str | None = None) -> str:
 
 
 # A tracking server that answered the start check (tracking_check) but dies mid-run: each MLflow
-# request gives up after HTTP_TIMEOUT_S per try and HTTP_RETRIES retries (20 s measured against
-# a silent socket) instead of its defaults (120 s per try, 7 retries: many minutes of silence).
-# A value the user set in the environment wins.
-HTTP_TIMEOUT_S = 10
+# request gives up after HTTP_TIMEOUT_S per try and HTTP_RETRIES retries (10.0 s measured against
+# a silent socket by benchmarks/tracking_timeout.py; issue 19's bar is 15 s) instead of MLflow's
+# defaults (120 s per try, 7 retries: many minutes of silence). The read timeout is per
+# socket read, not per upload, so a live server storing a large artifact is not cut off. A value
+# the user set in the environment wins.
+HTTP_TIMEOUT_S = 5
 HTTP_RETRIES = 1
 
 
