@@ -250,6 +250,7 @@ stages:
       - src/drillpinn/sim/surveys.py
       - src/drillpinn/sim/well.py
       - src/drillpinn/startup.py
+      - src/drillpinn/survey_shape.py
       - src/drillpinn/tracking.py
       - src/drillpinn/tracking_check.py
       - src/drillpinn/training
@@ -304,6 +305,7 @@ stages:
       - src/drillpinn/sim/surveys.py
       - src/drillpinn/sim/well.py
       - src/drillpinn/startup.py
+      - src/drillpinn/survey_shape.py
       - src/drillpinn/tracking.py
       - src/drillpinn/tracking_check.py
       - src/drillpinn/training

@@ -2,11 +2,11 @@
 
 A server that passed the start check (`tracking_check`) and then died mid-run, as a socket that
 accepts connections and never answers: the stage's next MLflow call waits for MLflow's
-per-request timeout on each try, plus urllib3's backoff between tries. `tracking.bound_http_requests`
-sets that budget (`tracking.HTTP_TIMEOUT_S`, `tracking.HTTP_RETRIES`) unless the environment
-already does. This times `--requests` calls against such a socket with the project's budget
-and prints the seconds per call, the budget, and MLflow's own defaults for comparison (not
-timed: minutes per call).
+per-request timeout on each try, plus urllib3's backoff between tries.
+`tracking.bound_http_requests` sets that budget (`tracking.HTTP_TIMEOUT_S`,
+`tracking.HTTP_RETRIES`) unless the environment already does. This times `--requests` calls
+against such a socket with the project's budget and prints the seconds per call, the budget,
+and MLflow's own defaults for comparison (not timed: minutes per call).
 
     python benchmarks/tracking_timeout.py [--requests 2]
 """
@@ -49,7 +49,7 @@ def main() -> None:
             t0 = time.monotonic()
             try:
                 client.get_experiment_by_name(tracking.EXPERIMENT)
-            except Exception:  # noqa: BLE001 - the give-up is what is timed
+            except Exception:  # the give-up is what is timed
                 pass
             times.append(time.monotonic() - t0)
     print("| | per-request timeout | retries | backoff factor | seconds per call |")

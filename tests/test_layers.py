@@ -14,6 +14,7 @@ LAYERS = {
     "sim": 2,
     "config": 3,
     "sim_plausibility": 3,
+    "survey_shape": 3,
     **dict.fromkeys(("physics", "data", "models"), 4),
     "driller": 4,
     "estimator": 5,
@@ -21,10 +22,10 @@ LAYERS = {
     "intervals": 5,
     **dict.fromkeys(("estimate", "sim_export", "serving", "evaluation", "training"), 6),
     "suites": 6,
-    **dict.fromkeys(("plotting", "plausibility", "pyfunc_model", "tuning"), 7),
+    **dict.fromkeys(("plotting", "plausibility", "tuning"), 7),
     "estimate_filter": 7,
-    "pipeline": 8,
-    "cli": 9,
+    **dict.fromkeys(("pipeline", "served"), 8),
+    **dict.fromkeys(("cli", "pyfunc_model"), 9),
 }
 
 

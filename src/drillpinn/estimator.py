@@ -46,6 +46,7 @@ from drillpinn.sim.well import WellProfile, wellB
 MLFLOW_ARTIFACT = "estimator"  # the artifact key of the file in the logged MLflow model
 _DTYPES = ("<f4", "<f8", "<i8")  # what the networks hold (BatchNorm counts batches in int64)
 Kind = Literal["dual_pinn", "cnn"]
+SURVEYS = ("one", "drawn")  # Envelope.surveys: how the training wells' surveys were chosen
 
 
 @dataclass(frozen=True)
@@ -58,6 +59,10 @@ class Envelope:
         bha_length: [m]; a string must be longer.
         input_stats: speed and torque statistics of the training windows (None in files
             written before they were stored; `drillpinn.plausibility` then checks physics only).
+        surveys: "one" (every training well on `well`) or "drawn" (one drawn survey per
+            training well: `well` is only the default survey an estimate without one assumes).
+        shape_ranges: {feature: (min, max)} of the training wells' survey shapes
+            (`drillpinn.survey_shape`); None in files written before they were stored.
     """
 
     length_range: tuple[float, float]
@@ -66,6 +71,12 @@ class Envelope:
     well_source: str = "checkpoint"
     bha_length: float = BHAParams().length
     input_stats: InputStats | None = None
+    surveys: str = "one"
+    shape_ranges: dict[str, tuple[float, float]] | None = None
+
+    def __post_init__(self) -> None:
+        if self.surveys not in SURVEYS:
+            raise ValueError(f"Envelope.surveys must be one of {SURVEYS}, got {self.surveys!r}")
 
 
 class FieldEstimate(NamedTuple):
@@ -210,6 +221,10 @@ class Estimator:
         }
         if env.input_stats is not None:  # absent, not null: older estimators keep their bytes
             envelope["input_stats"] = env.input_stats.to_dict()
+        if env.surveys != "one":  # likewise
+            envelope["surveys"] = env.surveys
+        if env.shape_ranges is not None:
+            envelope["shape_ranges"] = {k: list(v) for k, v in env.shape_ranges.items()}
         return {
             "kind": self.kind,
             "config": asdict(self.network.config),
@@ -300,6 +315,8 @@ class Estimator:
             well_source=str(env["well_source"]),
             bha_length=float(env["bha_length"]),
             input_stats=None if stats is None else InputStats.from_dict(stats),
+            surveys=_surveys(env.get("surveys"), env["well_source"]),
+            shape_ranges=_shape_ranges(env.get("shape_ranges")),
         )
         norm = Normaliser.from_dict(meta["norm"])
         duration = None if meta["duration"] is None else float(meta["duration"])
@@ -393,17 +410,37 @@ def _envelope(hp: dict[str, Any], norm: Normaliser) -> Envelope:
         length_range = (norm.length_mean - half, norm.length_mean + half)
         length_source = "normaliser (mean ± √3·std of the training lengths)"
     survey = hp.get("well")
+    surveys = "drawn" if hp.get("surveys") == "drawn" else "one"
     if survey:
         well = WellProfile(survey["name"], tuple(survey["md"]), tuple(survey["inclination_deg"]))
         well_source = "checkpoint"
-        if hp.get("surveys") == "drawn":
+        if surveys == "drawn":
             well_source = (
                 "checkpoint: trained on drawn surveys, this is only the default survey; pass "
                 "the well's own (--well)"
             )
     else:
         well, well_source = wellB(), "default (wellB; not stored in the checkpoint)"
-    return Envelope(length_range, well, length_source, well_source)
+    return Envelope(
+        length_range,
+        well,
+        length_source,
+        well_source,
+        surveys=surveys,
+        shape_ranges=_shape_ranges(hp.get("shape_ranges")),
+    )
+
+
+def _surveys(stored: Any, well_source: str) -> str:
+    """The envelope's `surveys` from a file: stored since the field exists; before that, the
+    drawn-survey note `_envelope` wrote into `well_source` (the shipped estimator of 2026-12-18)."""
+    if stored is not None:
+        return str(stored)
+    return "drawn" if "trained on drawn surveys" in well_source else "one"
+
+
+def _shape_ranges(stored: Any) -> dict[str, tuple[float, float]] | None:
+    return None if not stored else {str(k): _pair(v) for k, v in stored.items()}
 
 
 def _pair(values: Any) -> tuple[float, float]:

@@ -92,6 +92,34 @@ SURVEY_TORQUE_WARN = 0.05  # a survey whose T₁ differs from the trained survey
 SURVEY_INC_WARN_DEG = 5.0  # … or whose inclination exceeds the trained survey's by this much
 
 
+# A survey's shape (survey_shape) this far outside a training range is warned on; closer than
+# that is rounding (a survey file's stations, the drawn ranges' floats).
+SHAPE_TOLERANCE = {"max_inclination_deg": 1.0, "kickoff_m": 25.0, "max_build_deg_per_30m": 0.1}
+_SHAPE_WORDS = {  # feature: (label, unit, format)
+    "max_inclination_deg": ("largest inclination", "°", "{:.0f}"),
+    "kickoff_m": ("kick-off depth", " m", "{:.0f}"),
+    "max_build_deg_per_30m": ("sharpest build or drop", "°/30 m", "{:.2g}"),
+}
+
+
+def shape_outside(shape: dict[str, float], ranges) -> list[str]:
+    """One phrase per shape feature beyond its training range by more than SHAPE_TOLERANCE
+    ('kick-off depth 60 m, against 200–1200 m in the training wells'); [] without ranges."""
+    phrases = []
+    for name, (label, unit, fmt) in _SHAPE_WORDS.items():
+        if not ranges or name not in ranges:
+            continue
+        low, high = (float(v) for v in ranges[name])
+        value = float(shape[name])
+        if low - SHAPE_TOLERANCE[name] <= value <= high + SHAPE_TOLERANCE[name]:
+            continue
+        phrases.append(
+            f"{label} {fmt.format(value)}{unit}, against {fmt.format(low)}–{fmt.format(high)}"
+            f"{unit} in the training wells"
+        )
+    return phrases
+
+
 def survey_check(
     well: WellProfile, envelope: Envelope, length: float, physics=None
 ) -> tuple[dict, list[str]]:
@@ -112,7 +140,8 @@ def survey_check(
         trained_unit_torque_Nm, unit_torque_ratio}, warnings).
     """
     if physics is not None:
-        return physics_survey_check(well, length, physics)
+        shapes = None if envelope is None else envelope.shape_ranges
+        return physics_survey_check(well, length, physics, shapes)
     trained = envelope.well
     t1, t1_trained = unit_torque(length, envelope, well), unit_torque(length, envelope)
     ratio = t1 / t1_trained
@@ -148,7 +177,7 @@ def missing_survey_check(envelope: Envelope, physics=None) -> list[str]:
     surveys, so the default survey the estimate assumed is one of many shapes, not the model's
     only one. A model trained on one survey and blind to the geometry assumes that survey,
     which the JSON names (`model.well`): no warning."""
-    drawn = "drawn surveys" in envelope.well_source
+    drawn = envelope.surveys == "drawn"
     if physics is None and not drawn:
         return []
     why = [
@@ -166,11 +195,19 @@ def missing_survey_check(envelope: Envelope, physics=None) -> list[str]:
     ]
 
 
-def physics_survey_check(well: WellProfile, length: float, physics) -> tuple[dict, list[str]]:
+def physics_survey_check(
+    well: WellProfile, length: float, physics, shape_ranges=None
+) -> tuple[dict, list[str]]:
     """`survey_check` for networks that take the geometry (`train.physics_inputs`): T₁ of this
-    survey at L against the training wells' range; a warning outside it."""
+    survey at L against the training wells' range, and its shape down to L (largest
+    inclination, kick-off depth, sharpest build; `survey_shape`) against the training wells'
+    `shape_ranges` (the envelope's; None in estimators written before they were stored); a
+    warning for each outside."""
+    from drillpinn.survey_shape import shape_features
+
     t1 = float(physics.t1([float(length)], [well])[0])
     low, high = (math.exp(v) for v in physics.log_t1_range)
+    shape = shape_features(well, length)
     info = {
         "name": well.name,
         "stations": len(well.md),
@@ -178,7 +215,10 @@ def physics_survey_check(well: WellProfile, length: float, physics) -> tuple[dic
         "unit_torque_Nm": t1,
         "given_to_networks": True,
         "trained_unit_torque_range_Nm": [low, high],
+        "shape": shape,
     }
+    if shape_ranges is not None:
+        info["trained_shape_ranges"] = {k: list(v) for k, v in shape_ranges.items()}
     warnings = []
     if not low <= t1 <= high:
         warnings.append(
@@ -186,6 +226,12 @@ def physics_survey_check(well: WellProfile, length: float, physics) -> tuple[dic
             f"{t1:.4g} N m, is outside the training wells' {low:.4g}–{high:.4g} N m; the "
             "estimate is an extrapolation"
             + (" (a near-vertical string shows little friction to read μ from)" if t1 < low else "")
+        )
+    beyond = shape_outside(shape, shape_ranges)
+    if beyond:
+        warnings.append(
+            f"survey {well.name!r} down to L = {length:g} m has a shape unlike the training "
+            f"wells': {'; '.join(beyond)}; the estimate is an extrapolation"
         )
     return info, warnings
 

@@ -2,6 +2,6 @@
 
 import mlflow.models
 
-from drillpinn.serving import EstimatorModel
+from drillpinn.served import EstimatorModel
 
 mlflow.models.set_model(EstimatorModel())

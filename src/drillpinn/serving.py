@@ -4,15 +4,24 @@ Input (a dict of arrays, the model's tensor signature):
     surface   (well, time, 2) float64: top-drive speed [rad/s] and motor torque [N m] at the
               training sampling rate, `time` = the training sequence length;
     length_m  (well,) float64: measured depth L [m].
-Output: a DataFrame with columns mu_k, mu_s (one row per well).
+Params (optional, MLflow's inference params): the survey of the request's wells,
+    survey_md_m, survey_inc_deg: the stations' measured depth [m] and inclination [deg], as the
+              columns of `drillpinn estimate --well` (one survey for every well of the request;
+              both absent: the model's default survey, as `estimate` without --well).
+Output: a DataFrame with columns mu_k, mu_s and warnings (one row per well; warnings is the
+    "; "-joined warnings `drillpinn estimate` would print for that L and survey, "" if none).
+    A survey or L the estimate refuses is an error, not a row.
 
 The model's one artifact is the weights-only `.estimator` file (`drillpinn.estimator`), and its
-code is `pyfunc_model.py`, two lines that take `EstimatorModel` from the installed package
-(MLflow's models-from-code): nothing is pickled into the model. `drillpinn estimate --model
+code is `pyfunc_model.py`, two lines that take `served.EstimatorModel` from the installed
+package (MLflow's models-from-code): nothing is pickled into the model. This module only logs
+it (a dependency of the train stage); what answers a request is in `served`, so the warnings a
+served model gives can change without retraining. `drillpinn estimate --model
 models:/…` does not even run that code; it downloads the artifact and loads the file itself.
 
 `mlflow models serve -m <uri> --env-manager local` answers
-`{"inputs": {"surface": [...], "length_m": [...]}}` with these rows.
+`{"inputs": {"surface": [...], "length_m": [...]}, "params": {"survey_md_m": [...],
+"survey_inc_deg": [...]}}` with these rows.
 """
 
 from __future__ import annotations
@@ -25,7 +34,6 @@ import numpy as np
 import pandas as pd
 
 from drillpinn.estimator import MLFLOW_ARTIFACT as ARTIFACT
-from drillpinn.estimator import Estimator
 
 # The train stage registers the dual PINN under this name; `models:/<name>@latest` (MLflow's
 # reserved alias, always the newest version) is what `drillpinn estimate` and serving load.
@@ -33,28 +41,19 @@ REGISTERED_MODEL = "drillpinn-dual-pinn"
 CODE = Path(__file__).with_name("pyfunc_model.py")
 
 
-class EstimatorModel(mlflow.pyfunc.PythonModel):
-    """pyfunc wrapper of an `Estimator` read from the model's artifact."""
-
-    def load_context(self, context: Any) -> None:
-        self.estimator = Estimator.load(context.artifacts[ARTIFACT])
-
-    # no type hints here: MLflow would try to build a schema from them; the signature is logged
-    def predict(self, context, model_input, params=None):
-        if isinstance(model_input, pd.DataFrame):
-            model_input = {c: np.stack(model_input[c].to_numpy()) for c in model_input.columns}
-        mu = self.estimator.mu(model_input["surface"], model_input["length_m"])
-        return pd.DataFrame({"mu_k": mu[:, 0], "mu_s": mu[:, 1]})
-
-
 def log_estimator(
     estimator_file: Path, seq_len: int, name: str = "estimator", registered_name: str | None = None
 ) -> Any:
     """Log the `.estimator` file as a pyfunc model with its input signature in the active run."""
     from mlflow.models import infer_signature
+    from mlflow.types.schema import ParamSchema, ParamSpec
 
     example = {"surface": np.zeros((1, seq_len, 2)), "length_m": np.array([3000.0])}
-    signature = infer_signature(example, pd.DataFrame({"mu_k": [0.3], "mu_s": [0.5]}))
+    output = pd.DataFrame({"mu_k": [0.3], "mu_s": [0.5], "warnings": [""]})
+    signature = infer_signature(example, output)
+    signature.params = ParamSchema(
+        [ParamSpec(name, "double", [], (-1,)) for name in ("survey_md_m", "survey_inc_deg")]
+    )
     return mlflow.pyfunc.log_model(
         name=name,
         python_model=str(CODE),

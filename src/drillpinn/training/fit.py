@@ -316,6 +316,7 @@ def build_module(name: str, cfg: TrainConfig, dm, sim_cfg: SimulateConfig):
     from drillpinn.models.dual import DualPINN
     from drillpinn.physics.profile import StringProfile
     from drillpinn.sim.well import resolve_well
+    from drillpinn.survey_shape import shape_ranges
     from drillpinn.training.module import CNNModule, DualPINNModule
 
     seq_len = int(dm.train_set.surface.shape[1])
@@ -332,6 +333,8 @@ def build_module(name: str, cfg: TrainConfig, dm, sim_cfg: SimulateConfig):
         "length_range": [sim_cfg.length_min, sim_cfg.length_max],
         "well": {"name": well.name, "md": [*well.md], "inclination_deg": [*well.inclination_deg]},
         "surveys": sim_cfg.survey.mode,  # drawn: `well` is only the default survey
+        # the training wells' shapes, for the estimate's out-of-shape warning (survey_shape)
+        "shape_ranges": shape_ranges(dm.train_set.surveys, dm.train_set.length_m),
     }
     if name == "cnn":
         rate = (seq_len - 1) / dm.duration

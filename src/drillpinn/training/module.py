@@ -236,6 +236,7 @@ class DualPINNModule(_EstimatorModule):
         length_range: list[float] | None = None,
         well: dict[str, Any] | None = None,
         surveys: str | None = None,
+        shape_ranges: dict[str, list[float]] | None = None,
     ):
         surface_rate_hz = (seq_len - 1) / duration
         record = {
@@ -244,6 +245,7 @@ class DualPINNModule(_EstimatorModule):
             "length_range": length_range,
             "well": well,
             "surveys": surveys,
+            "shape_ranges": shape_ranges,
         }
         super().__init__(network, train, norm, seq_len, record, surface_rate_hz)
         self.duration = duration

@@ -1,0 +1,67 @@
+"""What answers a request to the served MLflow model (`serving` logs it; the input, params and
+output are in its docstring): μ from the window, L and the request's survey, with the warnings
+`drillpinn estimate` would give for that L and survey."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import mlflow.pyfunc
+import numpy as np
+import pandas as pd
+
+from drillpinn.errors import InputError
+from drillpinn.estimate import check_length
+from drillpinn.estimator import Estimator
+from drillpinn.plausibility import missing_survey_check, survey_check
+from drillpinn.serving import ARTIFACT
+from drillpinn.sim.well import WellProfile
+
+
+class EstimatorModel(mlflow.pyfunc.PythonModel):
+    """pyfunc wrapper of an `Estimator` read from the model's artifact."""
+
+    def load_context(self, context: Any) -> None:
+        self.estimator = Estimator.load(context.artifacts[ARTIFACT])
+
+    # no type hints here: MLflow would try to build a schema from them; the signature is logged
+    def predict(self, context, model_input, params=None):
+        if isinstance(model_input, pd.DataFrame):
+            model_input = {c: np.stack(model_input[c].to_numpy()) for c in model_input.columns}
+        lengths = np.asarray(model_input["length_m"], dtype=np.float64)
+        well = request_survey(params)
+        notes = [survey_warnings(self.estimator, float(n), well) for n in lengths]
+        wells = None if well is None else [well] * len(lengths)
+        mu = self.estimator.mu(model_input["surface"], lengths, wells)
+        return pd.DataFrame(
+            {"mu_k": mu[:, 0], "mu_s": mu[:, 1], "warnings": ["; ".join(w) for w in notes]}
+        )
+
+
+def request_survey(params: dict[str, Any] | None) -> WellProfile | None:
+    """The survey a request's params give (`serving` docstring), or None for the default one.
+
+    Raises:
+        InputError: one column without the other, or a survey `WellProfile` refuses.
+    """
+    md = list((params or {}).get("survey_md_m") or [])
+    inc = list((params or {}).get("survey_inc_deg") or [])
+    if not md and not inc:
+        return None
+    if len(md) != len(inc):
+        raise InputError(
+            f"params survey_md_m and survey_inc_deg must hold one value per station, got "
+            f"{len(md)} depths and {len(inc)} inclinations"
+        )
+    return WellProfile("request", tuple(float(v) for v in md), tuple(float(v) for v in inc))
+
+
+def survey_warnings(estimator: Estimator, length: float, well: WellProfile | None) -> list[str]:
+    """What `drillpinn estimate` warns about L and the survey before reading the window: L
+    outside the trained range, the survey outside the training wells' (or, without one, that
+    the default was assumed). Raises `InputError` where `estimate` refuses."""
+    envelope = estimator.envelope
+    notes = check_length(length, envelope, well)
+    if well is None:
+        return notes + missing_survey_check(envelope, estimator.physics_inputs)
+    return notes + survey_check(well, envelope, length, estimator.physics_inputs)[1]
