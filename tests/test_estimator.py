@@ -370,3 +370,57 @@ def test_old_checkpoint_takes_the_range_from_the_normaliser(shrunk_models, tmp_p
     lo, hi = envelope.length_range
     norm = Estimator.load(models / "dual_pinn.estimator").norm
     assert lo < norm.length_mean < hi
+
+
+def test_the_envelope_records_how_the_training_surveys_were_chosen_and_their_shapes(
+    shrunk_models, shrunk_data
+):
+    """The shrunk data are drawn surveys: both estimators say so (`surveys`) and carry the
+    shape ranges of exactly the training wells; both survive the file and the checkpoint."""
+    from drillpinn.data.split import read_split
+    from drillpinn.survey_shape import shape_ranges
+
+    models, _ = shrunk_models
+    data, split = shrunk_data
+    ds = read_dataset(data)
+    ids = list(read_split(split)[0].train)
+    lengths = ds.manifest["length_m"].to_numpy()[ids]
+    expected = {k: tuple(v) for k, v in shape_ranges(ds.wells(ids), lengths).items()}
+    everyone = shape_ranges(ds.wells(list(range(ds.n_wells))), ds.manifest["length_m"])
+    assert {k: tuple(v) for k, v in everyone.items()} != expected  # the validation wells differ
+    for name in ("dual_pinn", "cnn"):
+        envelope = Estimator.load(models / f"{name}.estimator").envelope
+        assert envelope.surveys == "drawn", name
+        assert set(envelope.shape_ranges) == set(expected), name
+        for key, pair in expected.items():
+            assert envelope.shape_ranges[key] == pytest.approx(pair, rel=1e-12), (name, key)
+        ckpt = Estimator.from_lightning_checkpoint(models / f"{name}.ckpt").envelope
+        assert ckpt.surveys == "drawn" and ckpt.shape_ranges == envelope.shape_ranges
+
+
+def test_files_without_the_new_envelope_fields_still_load(shrunk_models):
+    """An estimator written before `surveys` and `shape_ranges` were fields (the shipped one of
+    2026-12-18) reads `surveys` from its drawn-survey note and has no shape ranges; an
+    estimator trained on one survey writes neither key, so its bytes are those of before."""
+    import dataclasses
+
+    models, _ = shrunk_models
+    estimator = Estimator.load(models / "dual_pinn.estimator")
+    meta = estimator.metadata()
+    env = meta["envelope"]
+    assert env["surveys"] == "drawn" and set(env["shape_ranges"]) == {
+        "max_inclination_deg",
+        "kickoff_m",
+        "max_build_deg_per_30m",
+    }
+    for key in ("surveys", "shape_ranges"):
+        env.pop(key)
+    old = Estimator.from_metadata(meta).envelope
+    assert old.surveys == "drawn" and old.shape_ranges is None  # from well_source's note
+    env["well_source"] = "checkpoint"
+    assert Estimator.from_metadata(meta).envelope.surveys == "one"
+    one = dataclasses.replace(estimator.envelope, surveys="one", shape_ranges=None)
+    written = dataclasses.replace(estimator, envelope=one).metadata()["envelope"]
+    assert "surveys" not in written and "shape_ranges" not in written
+    with pytest.raises(ValueError, match=r"Envelope\.surveys must be one of"):
+        dataclasses.replace(estimator.envelope, surveys="many")

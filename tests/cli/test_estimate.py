@@ -27,6 +27,7 @@ import pytest
 from drillpinn import cli
 from drillpinn import estimate as est
 from drillpinn.data.dataset import read_dataset
+from drillpinn.errors import InputError
 from drillpinn.estimator import Estimator
 from drillpinn.serving import REGISTERED_MODEL
 
@@ -408,12 +409,36 @@ def test_output_equal_to_input_is_refused(trained, tmp_path, capsys):
 # registry
 
 
+def _survey_params(well) -> dict[str, list[float]]:
+    return {"survey_md_m": list(well.md), "survey_inc_deg": list(well.inclination_deg)}
+
+
 def test_registered_pyfunc_predicts_like_the_estimator_file(trained, tmp_path, capsys, monkeypatch):
+    """Without a survey the served model assumes the default one and says so in `warnings`,
+    as `estimate` without --well; with the well's survey as params it answers as the file does
+    on that survey, with no warning; a half-given survey is refused."""
+    from drillpinn.served import survey_warnings
+
     mlflow.set_tracking_uri(trained.uri)
     model = mlflow.pyfunc.load_model(LATEST)
-    pred = model.predict({"surface": trained.surface[None], "length_m": np.array([trained.length])})
+    request = {"surface": trained.surface[None], "length_m": np.array([trained.length])}
+    pred = model.predict(request)
     mu = pred[["mu_k", "mu_s"]].to_numpy()[0]
     np.testing.assert_allclose(mu, direct_mu(trained, own_survey=False), rtol=1e-6, atol=1e-9)
+    assert pred["warnings"][0].startswith("no survey given: the estimate assumed 'wellB'")
+    pred = model.predict(request, params=_survey_params(trained.well))
+    mu = pred[["mu_k", "mu_s"]].to_numpy()[0]
+    np.testing.assert_allclose(mu, direct_mu(trained), rtol=1e-6, atol=1e-9)
+    assert pred["warnings"][0] == "; ".join(
+        survey_warnings(trained.estimator, trained.length, trained.well)
+    )
+    sharp = {"survey_md_m": [0.0, 30.0, 200.0, 7000.0], "survey_inc_deg": [0.0, 0.0, 80.0, 80.0]}
+    assert (
+        "has a shape unlike the training wells'"
+        in model.predict(request, params=sharp)["warnings"][0]
+    )
+    with pytest.raises(InputError, match="one value per station, got 4 depths and 3"):
+        model.predict(request, params={**sharp, "survey_inc_deg": [0.0, 0.0, 80.0]})
 
     monkeypatch.setenv("MLFLOW_TRACKING_URI", trained.uri)
     csv = write_csv(tmp_path / "surface.csv", si_columns(trained))
@@ -460,7 +485,8 @@ def test_mlflow_models_serve_answers_the_documented_request(trained, tmp_path):
                 "inputs": {
                     "surface": trained.surface[None].tolist(),
                     "length_m": [trained.length],
-                }
+                },
+                "params": _survey_params(trained.well),
             }
             request = urllib.request.Request(
                 f"http://127.0.0.1:{port}/invocations",
@@ -473,9 +499,7 @@ def test_mlflow_models_serve_answers_the_documented_request(trained, tmp_path):
             os.killpg(server.pid, signal.SIGTERM)
             server.wait(timeout=30)
     row = answer["predictions"][0]
-    np.testing.assert_allclose(
-        [row["mu_k"], row["mu_s"]], direct_mu(trained, own_survey=False), rtol=1e-6, atol=1e-9
-    )
+    np.testing.assert_allclose([row["mu_k"], row["mu_s"]], direct_mu(trained), rtol=1e-6, atol=1e-9)
 
 
 def test_registry_model_with_a_dead_tracking_server_is_refused_at_once(
@@ -813,7 +837,8 @@ def test_a_survey_outside_the_training_wells_is_warned(trained, tmp_path):
         doc = json.loads(out.read_text())
         t1 = doc["survey"]["unit_torque_Nm"]
         assert not math.exp(low) <= t1 <= math.exp(high), name
-        (line,) = [w for w in doc["warnings"] if w.startswith(f"survey {name!r}")]
+        (line,) = [w for w in doc["warnings"] if "friction torque per unit" in w]
+        assert line.startswith(f"survey {name!r}")
         assert "outside the training wells'" in line and words in line
 
 
@@ -825,7 +850,7 @@ def test_a_model_blind_to_the_geometry_warns_with_the_torque_ratio(trained):
     from drillpinn.sim.well import WellProfile
 
     envelope = trained.estimator.envelope
-    blind = dataclasses.replace(envelope, well_source="checkpoint")
+    blind = dataclasses.replace(envelope, well_source="checkpoint", surveys="one")
     vertical = WellProfile("vertical", (0.0, 1000.0, 5000.0), (0.0, 5.0, 10.0))
     info, notes = survey_check(vertical, blind, 3000.0, None)
     ratio = info["unit_torque_ratio"]

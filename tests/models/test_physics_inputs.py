@@ -161,6 +161,37 @@ def test_the_survey_check_of_geometry_networks_uses_the_trained_t1_range():
     assert len(notes) == 1 and "near-vertical" in notes[0]
 
 
+def test_a_survey_shaped_unlike_the_training_wells_is_warned_feature_by_feature():
+    """Inside the training wells' T₁ range a survey can still have a shape they never had: a
+    kick-off at 50 m and a build of 8°/30 m get one warning naming both (not the inclination,
+    which is inside); wellB inside every range, or ranges not stored (older files), none."""
+    from drillpinn.estimator import Envelope
+    from drillpinn.plausibility import survey_check
+
+    base = _inputs()
+    t1_b = float(base.t1([3000.0], [wellB()])[0])
+    inp = _inputs(log_t1_range=(np.log(0.5 * t1_b), np.log(2.0 * t1_b)))
+    ranges = {
+        "max_inclination_deg": (10.0, 90.0),
+        "kickoff_m": (200.0, 1300.0),
+        "max_build_deg_per_30m": (1.0, 4.0),
+    }
+    envelope = Envelope((1500.0, 6000.0), wellB(), surveys="drawn", shape_ranges=ranges)
+    info, notes = survey_check(wellB(), envelope, 3000.0, inp)
+    assert notes == [] and info["trained_shape_ranges"]["kickoff_m"] == [200.0, 1300.0]
+    sharp = WellProfile("sharp", (0.0, 50.0, 237.5, 4000.0), (0.0, 0.0, 50.0, 50.0))
+    info, notes = survey_check(sharp, envelope, 3000.0, inp)
+    assert info["shape"]["max_build_deg_per_30m"] == pytest.approx(8.0)
+    assert not any("friction torque per unit" in n for n in notes)  # T₁ is inside
+    (line,) = notes
+    assert line.startswith("survey 'sharp' down to L = 3000 m has a shape unlike the training")
+    assert "kick-off depth 58 m, against 200–1300 m" in line  # 50 m + 2° at 8°/30 m
+    assert "sharpest build or drop 8°/30 m, against 1–4°/30 m" in line
+    assert "inclination" not in line
+    old = Envelope((1500.0, 6000.0), wellB(), surveys="drawn")
+    assert survey_check(sharp, old, 3000.0, inp)[1] == []
+
+
 def test_drawn_wells_get_their_own_survey_s_geometry_in_training(shrunk_params, tmp_path):
     """On a dataset of drawn surveys the training scalars are (L̂, log T₁ of each well's own
     survey), in row order, and the normalisation is fitted on those; the wells differ."""
