@@ -81,6 +81,15 @@ def test_the_stated_budget_is_at_most_15_s():
     assert tracking_check.BUDGET_S <= 15 and tracking_check.CONNECT_TIMEOUT_S < 15
 
 
+def test_a_request_to_a_server_that_died_mid_run_is_bounded_by_15_s_in_all():
+    """Each try waits HTTP_TIMEOUT_S; with its retries the request stays within issue 19's
+    15 s (benchmarks/tracking_timeout.py measures it: 10.0 s against a silent socket)."""
+    from drillpinn import tracking
+
+    assert tracking.HTTP_TIMEOUT_S * (tracking.HTTP_RETRIES + 1) <= 15
+    assert tracking.HTTP_TIMEOUT_S >= 2  # a live server's slow answer is not cut off
+
+
 def test_sqlite_store_in_a_missing_directory_is_refused(tmp_path):
     check_tracking_uri(f"sqlite:///{tmp_path / 'mlflow.db'}")
     assert list(tmp_path.iterdir()) == []  # the check creates nothing
