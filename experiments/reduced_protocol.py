@@ -30,8 +30,9 @@
         and τ_m alone against τ(t, 0), ω_TD against ω(t, 0) (relative L2).
     python experiments/reduced_protocol.py profile CKPT [N_WELLS] [val|train]
         a checkpoint's field error by depth and by time on the first N_WELLS (40) validation
-        (or training) wells, as fractions of the field's RMS, and the correlation of the
-        per-well ω error with the bit's stuck fraction.
+        (or training) wells, each read on its own survey, as fractions of the field's RMS, the
+        correlation of the per-well ω error with the bit's stuck fraction and with L, and its
+        mean over each quarter of the wells ranked by stuck fraction.
 
 Needs `dvc repro split` first. Not part of the pipeline: a record of how the defaults were chosen.
 """
@@ -127,7 +128,8 @@ def profile(ckpt: str, n: int, which: str = "val") -> dict:
     ds = read_dataset(ROOT / "data/sim")
     split, _ = read_split(ROOT / "data/split")
     ids = getattr(split, which)[:n]
-    f = est.field(np.asarray(ds.surface[ids]), ds.manifest["length_m"].to_numpy()[ids])
+    length = ds.manifest["length_m"].to_numpy()[ids]
+    f = est.field(np.asarray(ds.surface[ids]), length, wells=ds.wells(ids))  # own surveys
     out = {}
     for name, pred in (("omega", f.omega), ("tau", f.tau)):
         true = np.asarray(getattr(ds, name)[ids])
@@ -145,6 +147,12 @@ def profile(ckpt: str, n: int, which: str = "val") -> dict:
             )
             stuck = ds.manifest["bit_stuck_fraction"].to_numpy()[ids]
             out["omega_error_vs_stuck_corr"] = float(np.corrcoef(per, stuck)[0, 1])
+            out["omega_error_vs_length_corr"] = float(np.corrcoef(per, length)[0, 1])
+            # per-well ω error by quarter of the wells ranked by the bit's stuck fraction
+            # (ranks, not quantile edges: a quarter of the wells or more never stick)
+            quarters = np.array_split(np.argsort(stuck, kind="stable"), 4)
+            out["omega_error_by_stuck_quarter"] = [round(float(per[q].mean()), 4) for q in quarters]
+            out["stuck_fraction_by_quarter"] = [round(float(stuck[q].mean()), 3) for q in quarters]
     return out
 
 
