@@ -5,11 +5,11 @@
 For each well of each DATA set (default: data/suites/unseen_shapes, data/test and
 data/suites/paper), the survey warnings `drillpinn estimate --well` would give for that well's
 own survey and L with MODEL (default the shipped estimator): T₁ outside the training wells'
-range, or a shape outside theirs (`plausibility.physics_survey_check`). Then the μk and μs mean
-relative errors of the warned and the unwarned wells, each with its 95 % bootstrap interval, and
-which shape numbers fired. Prints a markdown table and writes
-experiments/results/shape_warnings.json. Reads evaluation sets: a report of the shipped model,
-nothing is chosen on it.
+range, or a shape outside theirs (`plausibility.physics_survey_check`). Then the μk and μs
+mean relative errors of the warned and the unwarned wells, each with its 95 % bootstrap
+interval, their difference (each group resampled on its own, 2000 times), and which shape
+numbers fired. Prints a markdown table and writes experiments/results/shape_warnings.json.
+Reads evaluation sets: a report of the shipped model, nothing is chosen on it.
 """
 
 from __future__ import annotations
@@ -63,6 +63,24 @@ def one_set(estimator, data: str) -> dict:
             elif mask.sum() == 1:
                 block[key] = [round(float(rel[mask, c][0]), 5), None, None]
         out[label] = block
+    if 2 <= warned.sum() <= len(ids) - 2:  # warned − unwarned, resampling each group
+        rng = np.random.default_rng(0)
+        a, b = rel[warned], rel[~warned]
+        boot = np.array(
+            [
+                a[rng.integers(0, len(a), len(a))].mean(0)
+                - b[rng.integers(0, len(b), len(b))].mean(0)
+                for _ in range(2000)
+            ]
+        )
+        for c, key in enumerate(("mu_k_rel_err", "mu_s_rel_err")):
+            low, high = np.percentile(boot[:, c], [2.5, 97.5])
+            diff = float(a[:, c].mean() - b[:, c].mean())
+            out.setdefault("warned_minus_unwarned", {})[key] = [
+                round(diff, 5),
+                round(float(low), 5),
+                round(float(high), 5),
+            ]
     return out
 
 
@@ -73,6 +91,13 @@ def _cell(block: dict, key: str) -> str:
     return f"{100 * mean:.2f} %" + ("" if low is None else f" [{100 * low:.2f}, {100 * high:.2f}]")
 
 
+def _diff(result: dict, key: str) -> str:
+    if "warned_minus_unwarned" not in result:
+        return "–"
+    mean, low, high = result["warned_minus_unwarned"][key]
+    return f"{100 * mean:+.2f} pp [{100 * low:+.2f}, {100 * high:+.2f}]"
+
+
 def main(argv: list[str]) -> None:
     from drillpinn.estimator import Estimator
 
@@ -80,8 +105,8 @@ def main(argv: list[str]) -> None:
     sets = argv[1:] or list(DEFAULT_DATA)
     estimator = Estimator.load(model)
     results = {"model": str(model.relative_to(ROOT) if model.is_absolute() else model)}
-    print("| set | warned / n | warned μk / μs | unwarned μk / μs | what fired |")
-    print("|---|---|---|---|---|")
+    print("| set | warned / n | warned μk / μs | unwarned μk / μs | warned − unwarned | fired |")
+    print("|---|---|---|---|---|---|")
     for data in sets:
         r = one_set(estimator, data)
         results[data] = r
@@ -90,7 +115,7 @@ def main(argv: list[str]) -> None:
             f"| {data} | {r['n_warned']} / {r['n_wells']} | "
             f"{_cell(r['warned'], 'mu_k_rel_err')} / {_cell(r['warned'], 'mu_s_rel_err')} | "
             f"{_cell(r['unwarned'], 'mu_k_rel_err')} / {_cell(r['unwarned'], 'mu_s_rel_err')} | "
-            f"{fired} |"
+            f"{_diff(r, 'mu_k_rel_err')} / {_diff(r, 'mu_s_rel_err')} | {fired} |"
         )
     out = ROOT / "experiments/results/shape_warnings.json"
     out.write_text(json.dumps(results, indent=1) + "\n")
