@@ -338,6 +338,18 @@ class TrainConfig(Section):
         description="both estimators also get τ_m/T₁, (τ_m − J_TD·dω_TD/dt)/T₁ and log T₁ "
         "(T₁: friction torque per unit μ of this L and survey; models/inputs.py)"
     )
+    trunk_geometry: bool = Field(
+        default=False,
+        description="local head: the depth trunk is conditioned on the geometry scalars too "
+        "(log T₁ and the profile), not only L̂ and μ̂",
+    )
+    geometry_profile: int = Field(
+        default=0,
+        ge=0,
+        le=64,
+        description="physics inputs: the inclination profile 2·sin θ − 1 at this many even "
+        "depths along the string, after log T₁ among the scalars (0: none)",
+    )
     cnn_channels: list[Annotated[int, Field(ge=1)]] = Field(min_length=1)
     cnn_kernel: int = Field(ge=1)
     # hardware / scale-out (design.md decision 11)

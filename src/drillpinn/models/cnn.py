@@ -110,6 +110,8 @@ class CNNBaseline(nn.Module):
         """
         if surface.ndim != 3 or surface.shape[-1] != N_SURFACE_CHANNELS:
             raise ValueError(f"surface must be (batch, time, 2), got {tuple(surface.shape)}")
+        if scalars.ndim == 2 and scalars.shape[1] > self.config.n_scalars:
+            scalars = scalars[:, : self.config.n_scalars]  # the state network's profile
         if scalars.shape != (surface.shape[0], self.config.n_scalars):
             raise ValueError(
                 f"scalars must be ({surface.shape[0]}, {self.config.n_scalars}), "

@@ -41,7 +41,10 @@ def model_configs(
     if train.physics_inputs and inputs is None:
         raise ValueError("train.physics_inputs needs the inputs' constants (models.inputs)")
     inputs = inputs if train.physics_inputs else None
+    # network 1 and the CNN: L̂ (and log T₁); network 2 also the inclination profile, which
+    # follows in the scalars and which the μ estimators do not read
     n_scalars = 1 + (N_GEOMETRY_SCALARS if inputs is not None else 0)
+    n_state_scalars = 1 + (inputs.n_geometry if inputs is not None else 0)
     enc = dict(
         seq_len=seq_len,
         patch_len=train.patch_len,
@@ -53,12 +56,13 @@ def model_configs(
         inputs=inputs,
     )
     state = StateTransformerConfig(
-        **enc,
+        **{**enc, "n_scalars": n_state_scalars},
         n_modes=train.n_modes,
         head=train.state_head,
         n_basis=train.n_basis,
         knots_per_patch=train.knots_per_patch,
         lift=lift if train.state_head == "local" else None,
+        trunk_geometry=train.trunk_geometry,
     )
     dual = DualPINNConfig(
         parameter=ParameterTransformerConfig(**enc),

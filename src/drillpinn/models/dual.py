@@ -35,13 +35,17 @@ class DualPINNConfig:
     detach_mu: bool = False
 
     def __post_init__(self) -> None:
-        for name in ("seq_len", "n_scalars"):
-            a, b = getattr(self.parameter, name), getattr(self.state, name)
-            if a != b:
-                raise ValueError(
-                    f"DualPINNConfig.state.{name} {b} must equal "
-                    f"DualPINNConfig.parameter.{name} {a}"
-                )
+        a, b = self.parameter.seq_len, self.state.seq_len
+        if a != b:
+            raise ValueError(
+                f"DualPINNConfig.state.seq_len {b} must equal DualPINNConfig.parameter.seq_len {a}"
+            )
+        a, b = self.parameter.n_scalars, self.state.n_scalars
+        if b < a:
+            raise ValueError(
+                f"DualPINNConfig.state.n_scalars {b} must be at least "
+                f"DualPINNConfig.parameter.n_scalars {a} (network 2 reads network 1's and more)"
+            )
         if not isinstance(self.detach_mu, bool):
             raise ValueError(f"DualPINNConfig.detach_mu must be a bool, got {self.detach_mu!r}")
 

@@ -29,7 +29,7 @@ import torch
 from torch import Tensor
 
 from drillpinn.models.boundary import SMOOTHING, boundary_signals
-from drillpinn.models.validation import require_float
+from drillpinn.models.validation import require_float, require_int
 from drillpinn.sim.well import WellProfile
 
 N_EXTRA_CHANNELS = 2  # τ_m/T₁, (τ_m − J_TD·dω_TD/dt)/T₁
@@ -67,6 +67,12 @@ class PhysicsInputs:
     ratio_std: tuple[float, float]
     smoothing: str = "central"
     log_t1_range: tuple[float, float] = (-math.inf, math.inf)
+    n_profile: int = 0
+
+    @property
+    def n_geometry(self) -> int:
+        """Geometry scalars after L̂: log T₁, then the sampled inclination profile."""
+        return N_GEOMETRY_SCALARS + self.n_profile
 
     def __post_init__(self) -> None:
         low, high = (float(v) for v in self.log_t1_range)
@@ -88,6 +94,7 @@ class PhysicsInputs:
         for name in ("w_pipe", "w_collar", "bha_length", "top_inertia", "duration", "log_t1_std"):
             require_float(self, name, getattr(self, name), 0.0, math.inf, open_low=True)
         require_float(self, "log_t1_mean", self.log_t1_mean, -math.inf, math.inf)
+        require_int(self, "n_profile", self.n_profile, 0)
 
     def t1(self, lengths: Sequence[float], wells: Sequence[WellProfile]) -> np.ndarray:
         """(well,) T₁ [N m] of strings of `lengths` [m] in `wells` (one profile each)."""
@@ -103,7 +110,20 @@ class PhysicsInputs:
         survey); the floor only keeps its input finite.
         """
         log_t1 = floored_log_t1(self.w_pipe, self.w_collar, self.bha_length, lengths, wells)
-        return ((log_t1 - self.log_t1_mean) / self.log_t1_std)[:, None]
+        out = ((log_t1 - self.log_t1_mean) / self.log_t1_std)[:, None]
+        if self.n_profile:
+            out = np.concatenate([out, self.profile(lengths, wells)], axis=1)
+        return out
+
+    def profile(self, lengths: Sequence[float], wells: Sequence[WellProfile]) -> np.ndarray:
+        """(well, n_profile) 2·sin θ − 1 at the depths x̂ = (j + ½)/n_profile of each string:
+        where along it the friction sits."""
+        x_hat = (np.arange(self.n_profile) + 0.5) / self.n_profile
+        rows = [
+            2 * np.sin(w.inclination(np.minimum(x_hat * float(n), w.max_depth))) - 1
+            for n, w in zip(lengths, wells, strict=True)
+        ]
+        return np.asarray(rows, dtype=np.float64).reshape(len(rows), self.n_profile)
 
     def channels(self, surface: Tensor, scalars: Tensor) -> Tensor:
         """(batch, time, 2 + N_EXTRA_CHANNELS): the normalised surface (batch, time, 2) and its

@@ -16,7 +16,10 @@ so c is C² in time, its time derivative is exact, and the state at t depends on
 whose controls cover t (attention has already mixed in the rest of the window and M̂).
 
 Trunk (depth). φ_k(x̂; L, M̂) (K per channel) is a tanh MLP of (x̂, b(x̂)) conditioned on the
-well through a shift of its first pre-activation computed from (L̂, M̂). b = relu(x̂ − x̂_b)·L/L_bha
+well through a shift of its first pre-activation computed from (L̂, M̂) — and, with
+``StateTransformerConfig.trunk_geometry``, from the geometry scalars too: log T₁ and the
+inclination profile sampled along the string (``inputs.PhysicsInputs.n_profile``), so the
+depth basis can follow where along this well the friction sits. b = relu(x̂ − x̂_b)·L/L_bha
 is the depth into the BHA (x̂_b = 1 − L_bha/L): the collars are ~4× stiffer and carry ~4× the
 friction per metre of the pipe, so ω_x and τ_x jump at the interface; the trunk sees the kink as
 an input instead of smoothing it over.
@@ -128,6 +131,9 @@ class LocalHead(nn.Module):
         d_model: token width. n_basis: K, basis functions per channel. knots_per_patch:
         control points per token. patch_len, seq_len: the encoder's tokenisation.
         trunk_hidden, trunk_layers: the depth MLP. lift: the physical constants.
+        n_condition: inputs of the trunk's well conditioning: the first n_condition − 2
+            scalars (L̂ alone by default; with ``trunk_geometry`` every geometry scalar, the
+            inclination profile included) and the normalised (μk, μs).
     """
 
     def __init__(
@@ -140,6 +146,7 @@ class LocalHead(nn.Module):
         trunk_hidden: int,
         trunk_layers: int,
         lift: SurfaceLift,
+        n_condition: int = 3,
     ) -> None:
         super().__init__()
         self.n_basis, self.knots_per_patch, self.lift = n_basis, knots_per_patch, lift
@@ -152,7 +159,10 @@ class LocalHead(nn.Module):
         nn.init.normal_(self.controls.weight, std=0.01)
         nn.init.zeros_(self.controls.bias)
         self.trunk = CoordinateBranch(trunk_hidden, trunk_layers, N_STATE * n_basis)
-        self.condition = nn.Linear(_N_CONDITION, trunk_hidden)
+        # the trunk's well conditioning: L̂ (and, with trunk_geometry, every geometry scalar)
+        # and the normalised (μk, μs)
+        self.n_condition = n_condition
+        self.condition = nn.Linear(n_condition, trunk_hidden)
         for name, value in (
             ("surface_mean", lift.surface_mean),
             ("surface_std", lift.surface_std),
@@ -179,7 +189,8 @@ class LocalHead(nn.Module):
         q = (tau_m - lift.top_inertia * d_omega) / lift.tau_ref
         length = scalars[:, 0] * lift.length_std + lift.length_mean  # (batch,) [m]
         x_bha = 1 - lift.bha_length / length
-        shift = self.condition(torch.cat([scalars[:, :1], mu_hat], dim=1))
+        known = scalars[:, : self.n_condition - 2]
+        shift = self.condition(torch.cat([known, mu_hat], dim=1))
         return LocalField(self, controls, torch.stack([w, q], dim=-1), shift, x_bha)
 
 

@@ -41,5 +41,6 @@ class ParameterTransformer(nn.Module):
         Returns:
             (batch, 2) normalised (μk, μs).
         """
-        latent = self.encoder(surface, scalars)[:, 0]  # CLS token, (batch, d_model)
+        # scalars beyond network 1's (the state network's inclination profile) are not read
+        latent = self.encoder(surface, scalars[:, : self.encoder.n_scalars])[:, 0]
         return self.head(latent)

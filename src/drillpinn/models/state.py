@@ -59,6 +59,7 @@ class StateTransformerConfig(EncoderConfig):
     trunk_hidden: int = 64
     trunk_layers: int = 2
     lift: SurfaceLift | None = None
+    trunk_geometry: bool = False
 
     def __post_init__(self) -> None:
         super().__post_init__()
@@ -74,6 +75,10 @@ class StateTransformerConfig(EncoderConfig):
             self, self.n_basis, self.knots_per_patch, self.trunk_hidden, self.trunk_layers
         )
         require_int(self, "n_modes", self.n_modes, 1)
+        if not isinstance(self.trunk_geometry, bool):
+            raise ValueError(
+                f"StateTransformerConfig.trunk_geometry must be a bool, got {self.trunk_geometry!r}"
+            )
         require_int(self, "coord_hidden", self.coord_hidden, 1)
         require_int(self, "coord_layers", self.coord_layers, 1)
         require_float(self, "max_freq_t", self.max_freq_t, 0.0, float("inf"), open_low=True)
@@ -98,6 +103,7 @@ class StateTransformer(nn.Module):
                 trunk_hidden=config.trunk_hidden,
                 trunk_layers=config.trunk_layers,
                 lift=config.lift,
+                n_condition=(config.n_scalars if config.trunk_geometry else 1) + 2,
             )
             return
         self.head = FourierHead(

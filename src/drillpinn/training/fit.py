@@ -261,7 +261,7 @@ def section_coefficients(params) -> tuple[float, float]:
     return w_pipe, w_collar
 
 
-def physics_inputs(dm, params, smoothing: str = "central"):
+def physics_inputs(dm, params, smoothing: str = "central", n_profile: int = 0):
     """The physics-normalised inputs' constants (`models.inputs.PhysicsInputs`), fitted on the
     data module's training wells (each on its own survey): log T₁ (floored as the networks get
     it) and the two friction ratios standardised."""
@@ -288,6 +288,7 @@ def physics_inputs(dm, params, smoothing: str = "central"):
         log_t1_std=float(log_t1.std()) if log_t1.std() > 1e-9 else 1.0,
         smoothing=smoothing,
         log_t1_range=(float(log_t1.min()), float(log_t1.max())),
+        n_profile=n_profile,
     )
     raw = PhysicsInputs(**base, ratio_mean=(0.0, 0.0), ratio_std=(1.0, 1.0))
     scalars = torch.as_tensor(
@@ -325,7 +326,7 @@ def build_module(name: str, cfg: TrainConfig, dm, sim_cfg: SimulateConfig):
     lift = surface_lift(dm.norm, params, dm.duration, cfg.boundary_smoothing)
     inputs = None
     if cfg.physics_inputs:
-        inputs = physics_inputs(dm, params, cfg.boundary_smoothing)
+        inputs = physics_inputs(dm, params, cfg.boundary_smoothing, cfg.geometry_profile)
         for wells in (dm.train_set, dm.val_set):  # L̂ and log T₁
             wells.set_geometry(inputs.geometry_scalars(wells.length_m, wells.surveys))
     dual_cfg, cnn_cfg = model_configs(cfg, seq_len, lift, inputs)
