@@ -107,6 +107,10 @@ train:
                         # (docs/state_head.md: trained central, read adaptive is best)
   physics_inputs: true  # both estimators also get τ_m/T₁, (τ_m − J_TD·dω_TD/dt)/T₁ and log T₁,
                         # T₁ the friction torque per unit μ of the well (models/inputs.py)
+  geometry_profile: 16  # network 2 also gets the inclination profile, 2·sin θ − 1 at 16 even
+                        # depths (0: none; network 1 and the CNN never read it)
+  trunk_geometry: true  # local head: the depth trunk conditioned on the geometry scalars too
+                        # (docs/state_head.md: τ −1.9 / −2.3 pp on validation, two seeds)
   cnn_channels: [32, 64, 64, 128]
   cnn_kernel: 7
   accelerator: cpu      # cpu | gpu | auto
