@@ -88,7 +88,7 @@ def test_network_1_and_the_cnn_read_l_and_log_t1_only_network_2_the_profile():
 
 
 def test_without_trunk_geometry_the_trunk_reads_l_only_and_old_configs_load():
-    dual_cfg, _ = _configs({"geometry_profile": 0})
+    dual_cfg, _ = _configs({"geometry_profile": 0, "trunk_geometry": False})
     assert dual_cfg.state.n_scalars == dual_cfg.parameter.n_scalars == 2
     assert DualPINN(dual_cfg).state.head.condition.in_features == 3  # L̂, μ̂k, μ̂s
     from dataclasses import asdict

@@ -75,9 +75,14 @@ def test_cnn_channels_from_a_yaml_list_become_a_tuple():
 
 @pytest.mark.parametrize("name", ["seq_len", "n_scalars"])
 def test_dual_config_requires_matching_inputs(name):
-    state = StateTransformerConfig(**{name: 1000 if name == "seq_len" else 2})
+    """The same window; network 2 reads at least network 1's scalars (more: the profile)."""
+    if name == "seq_len":
+        state, parameter = StateTransformerConfig(seq_len=1000), ParameterTransformerConfig()
+    else:
+        state, parameter = StateTransformerConfig(), ParameterTransformerConfig(n_scalars=2)
     with pytest.raises(ValueError, match=rf"DualPINNConfig\.state\.{name}"):
-        DualPINNConfig(state=state)
+        DualPINNConfig(parameter=parameter, state=state)
+    DualPINNConfig(state=StateTransformerConfig(n_scalars=3))  # wider state: allowed
 
 
 def test_dual_config_detach_mu_must_be_a_bool():

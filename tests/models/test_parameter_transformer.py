@@ -39,9 +39,11 @@ def test_without_scalars(inputs):
 
 @pytest.mark.parametrize(
     ("surface_shape", "scalars_shape"),
-    [((2, 49, 2), (2, 1)), ((2, 50, 3), (2, 1)), ((2, 50, 2), (2, 2)), ((2, 50, 2), (3, 1))],
+    [((2, 49, 2), (2, 1)), ((2, 50, 3), (2, 1)), ((2, 50, 2), (2, 0)), ((2, 50, 2), (3, 1))],
 )
 def test_wrong_input_shapes_raise(parameter_config, surface_shape, scalars_shape):
+    """Too few scalars raise; more are allowed (network 2's inclination profile follows network
+    1's scalars in the batch and is not read: test_geometry_profile)."""
     model = ParameterTransformer(parameter_config)
     with pytest.raises(ValueError, match="must be"):
         model(torch.zeros(surface_shape), torch.zeros(scalars_shape))

@@ -103,7 +103,8 @@ class CNNBaseline(nn.Module):
         )
 
     def forward(self, surface: Tensor, scalars: Tensor) -> Tensor:
-        """Args: surface (batch, time, 2); scalars (batch, n_scalars).
+        """Args: surface (batch, time, 2); scalars (batch, ≥ n_scalars): columns beyond
+        n_scalars (the state network's inclination profile) are not read.
 
         Returns:
             (batch, 2) normalised (μk, μs).

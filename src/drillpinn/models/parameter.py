@@ -36,7 +36,8 @@ class ParameterTransformer(nn.Module):
         )
 
     def forward(self, surface: Tensor, scalars: Tensor) -> Tensor:
-        """Args: surface (batch, seq_len, 2); scalars (batch, n_scalars).
+        """Args: surface (batch, seq_len, 2); scalars (batch, ≥ n_scalars): columns beyond
+        n_scalars (network 2's inclination profile) are not read.
 
         Returns:
             (batch, 2) normalised (μk, μs).
