@@ -36,10 +36,12 @@ class ParameterTransformer(nn.Module):
         )
 
     def forward(self, surface: Tensor, scalars: Tensor) -> Tensor:
-        """Args: surface (batch, seq_len, 2); scalars (batch, n_scalars).
+        """Args: surface (batch, seq_len, 2); scalars (batch, ≥ n_scalars): columns beyond
+        n_scalars (network 2's inclination profile) are not read.
 
         Returns:
             (batch, 2) normalised (μk, μs).
         """
-        latent = self.encoder(surface, scalars)[:, 0]  # CLS token, (batch, d_model)
+        # scalars beyond network 1's (the state network's inclination profile) are not read
+        latent = self.encoder(surface, scalars[:, : self.encoder.n_scalars])[:, 0]
         return self.head(latent)
