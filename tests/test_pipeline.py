@@ -137,15 +137,20 @@ def test_dvc_repro_on_shrunk_params(shrunk_project, shrunk_mapping, dvc):
     assert _ran(dvc(proj, env, "repro", "evaluate")) == {"validate"}
     shown = dvc(proj, env, "metrics", "show")
     assert "test.dual_pinn.mu_k_rel_err" in shown and "val.cnn.mu_s_rel_err" in shown
-    # a training fingerprint includes the split: another split seed retrains, not reuses
+    # another split reaches train and the suites (the noise scale is the training wells'),
+    # not the test wells; that train then retrains rather than reusing its checkpoint is
+    # tests/training/test_fingerprint.py's (a second full repro here cost a minute of CI)
     raw = yaml.safe_load((proj / "params.yaml").read_text())
     raw["split"]["seed"] = 321
     (proj / "params.yaml").write_text(yaml.safe_dump(raw, sort_keys=False))
-    again = dvc(proj, env, "repro", "evaluate")
-    assert "Running stage 'train'" in again and "Running stage 'simulate_test'" not in again
-    assert "Running stage 'simulate_suites'" in again  # the noise scale is the training wells'
-    state = json.loads((proj / "models" / "cnn" / "state.json").read_text())
-    assert state["complete"]
+    dvc(proj, env, "repro", "split")
+    status = dvc(proj, env, "status")
+    stale = {line.strip().rstrip(":") for line in status.splitlines() if line.endswith(":")}
+    assert {"train", "simulate_suites"} <= stale and "simulate_test" not in stale, status
+    raw["split"]["seed"] = 123  # back to the split everything was built on
+    (proj / "params.yaml").write_text(yaml.safe_dump(raw, sort_keys=False))
+    dvc(proj, env, "repro", "split")
+    assert _ran(dvc(proj, env, "repro", "evaluate")) == {"validate"}
 
     # a refused value stops dvc repro at the validate stage, before any output is removed
     kept_paths = (
