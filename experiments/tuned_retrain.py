@@ -1,0 +1,94 @@
+"""Issue 18 item 2: the sweep's best trials retrained at the full budget, against the default,
+on validation wells only.
+
+    python experiments/tuned_retrain.py train RANK [SEED]
+        trains the dual PINN with the `train` values of the RANK-th best completed trial of
+        reports/tuning/trials.csv (1 = best) on top of params.yaml, at the default's full
+        budget (train.epochs, every training well, all 200 validation wells), seed SEED (the
+        params.yaml seed if left out), one thread; the run lands in
+        experiments/runs/tuned_rank<RANK>_s<SEED>/ (git-ignored).
+    python experiments/tuned_retrain.py compare RUN [DEFAULT_CKPT] [N_WELLS]
+        RUN's final checkpoint against DEFAULT_CKPT (models/dual_pinn.ckpt, the default's full
+        run) on the first N_WELLS (200) validation wells, paired per well (as
+        `reduced_protocol.py compare`), plus each side's validation score; written to
+        experiments/results/tuned_vs_default_<RUN>.json.
+
+Needs the sweep (`dvc repro tune`) and the main run (`dvc repro train`) first. Not part of the
+pipeline: the record of whether a tuned model is promoted.
+"""
+
+from __future__ import annotations
+
+import json
+import sys
+from pathlib import Path
+
+import pandas as pd
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT / "experiments"))
+
+import reduced_protocol  # noqa: E402
+
+
+def ranked_trials() -> pd.DataFrame:
+    trials = pd.read_csv(ROOT / "reports" / "tuning" / "trials.csv")
+    return trials[trials.state == "COMPLETE"].sort_values("value").reset_index(drop=True)
+
+
+def trial_values(rank: int) -> tuple[int, dict]:
+    ranked = ranked_trials()
+    if not 1 <= rank <= len(ranked):
+        raise SystemExit(f"rank = {rank}: the study has {len(ranked)} completed trials (1..)")
+    row = ranked.iloc[rank - 1]
+    return int(row.number), json.loads(row.params)
+
+
+def train(rank: int, seed: int | None) -> dict:
+    from drillpinn.config import load_params
+
+    params = load_params(ROOT / "params.yaml")
+    number, values = trial_values(rank)
+    seed = params.train.seed if seed is None else seed
+    name = f"tuned_rank{rank}_s{seed}"
+    n_train = len(json.loads((ROOT / "data" / "split" / "indices.json").read_text())["train"])
+    result = reduced_protocol.train(name, {**values, "seed": seed}, params.train.epochs, n_train)
+    result.update(trial=number, rank=rank, seed=seed, values=values)
+    (ROOT / "experiments" / "runs" / name / "result.json").write_text(json.dumps(result, indent=1))
+    return result
+
+
+def compare(run: str, default: str, n: int) -> dict:
+    ckpt = ROOT / "experiments" / "runs" / run / "models" / "dual_pinn" / "latest.ckpt"
+    if not ckpt.is_file():
+        raise SystemExit(f"run = {run!r}: no {ckpt.relative_to(ROOT)}; train it first")
+    meta = json.loads((ROOT / "experiments" / "runs" / run / "result.json").read_text())
+    paired = reduced_protocol.compare(str(ckpt), default, "data/sim", n, 0.0)
+    out = {
+        "command": f"python experiments/tuned_retrain.py compare {run} {default} {n}",
+        "trial": meta.get("trial"),
+        "seed": meta.get("seed"),
+        "values": meta.get("values"),
+        "minutes": meta.get("minutes"),
+        "tuned_val_score": meta.get("val/score"),
+        "paired_tuned_minus_default": paired,
+    }
+    dest = ROOT / "experiments" / "results" / f"tuned_vs_default_{run}.json"
+    dest.write_text(json.dumps(out, indent=1) + "\n")
+    return out
+
+
+def main(argv: list[str]) -> None:
+    what, rest = (argv[0], argv[1:]) if argv else ("", [])
+    if what == "train":
+        result = train(int(rest[0]), int(rest[1]) if len(rest) > 1 else None)
+    elif what == "compare":
+        default = rest[1] if len(rest) > 1 else "models/dual_pinn.ckpt"
+        result = compare(rest[0], default, int(rest[2]) if len(rest) > 2 else 200)
+    else:
+        raise SystemExit(f"unknown experiment {what!r}; allowed: train, compare")
+    print(json.dumps(result, indent=1))
+
+
+if __name__ == "__main__":
+    main(sys.argv[1:])
