@@ -1,5 +1,6 @@
 """Tiny configs and shared checks for the model tests (each test well under a second on a CPU)."""
 
+import math
 from collections.abc import Callable
 
 import pytest
@@ -12,6 +13,7 @@ from drillpinn.models import (
     ParameterTransformerConfig,
     StateTransformerConfig,
 )
+from drillpinn.models.inputs import PhysicsInputs
 
 # 50 samples in patches of 8: 7 tokens, the last one edge-padded with 6 copies.
 TINY_ENCODER = dict(
@@ -104,3 +106,27 @@ def _fit(module: nn.Module, loss_fn: Callable[[], torch.Tensor], steps: int, lr:
 def fit() -> Callable[..., tuple[float, float]]:
     """fit(module, loss_fn, steps, lr): Adam on one fixed batch -> (first loss, last loss)."""
     return _fit
+
+
+@pytest.fixture
+def physics_inputs() -> Callable[..., PhysicsInputs]:
+    """`physics_inputs(**overrides)`: the scaling of the geometry inputs of a wellB-like string
+    (a 10-s window, T₁ ≈ 5e5 N m per unit μ), any field overridden."""
+
+    def make(**kw) -> PhysicsInputs:
+        base = dict(
+            w_pipe=300.0,
+            w_collar=900.0,
+            bha_length=230.0,
+            top_inertia=2900.0,
+            duration=10.0,
+            surface_mean=(6.0, 20_000.0),
+            surface_std=(1.0, 5_000.0),
+            log_t1_mean=math.log(5e5),
+            log_t1_std=0.3,
+            ratio_mean=(0.0, 0.0),
+            ratio_std=(1.0, 1.0),
+        )
+        return PhysicsInputs(**{**base, **kw})
+
+    return make

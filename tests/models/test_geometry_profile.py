@@ -4,8 +4,6 @@ depth trunk does, and that the boundary conditions stay exact whatever it holds.
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 import pytest
 import torch
@@ -18,7 +16,6 @@ from drillpinn.models import (
 )
 from drillpinn.models.cnn import CNNBaseline
 from drillpinn.models.configs import dual_config_from_dict, model_configs
-from drillpinn.models.inputs import PhysicsInputs
 from drillpinn.models.local import SurfaceLift
 from drillpinn.sim.well import wellB
 
@@ -26,34 +23,18 @@ SEQ_LEN = 41
 LIFT = SurfaceLift((5.0, 8000.0), (2.0, 4000.0), 6.0, 9000.0, 3250.0, 430.0, 2900.0, 230.0, 4.0)
 
 
-def _inputs(n_profile: int) -> PhysicsInputs:
-    return PhysicsInputs(
-        w_pipe=300.0,
-        w_collar=900.0,
-        bha_length=230.0,
-        top_inertia=2900.0,
-        duration=4.0,
-        surface_mean=(5.0, 8000.0),
-        surface_std=(2.0, 4000.0),
-        log_t1_mean=math.log(5e5),
-        log_t1_std=0.3,
-        ratio_mean=(0.0, 0.0),
-        ratio_std=(1.0, 1.0),
-        n_profile=n_profile,
-    )
-
-
-def test_the_profile_is_two_sin_theta_minus_one_at_even_depths():
+def test_the_profile_is_two_sin_theta_minus_one_at_even_depths(physics_inputs):
     """wellB, L = 3000 m, 4 samples at 375, 1125, 1875, 2625 m: 0°, 60·625/1100°, 60°, 60°."""
-    got = _inputs(4).geometry_scalars([3000.0], [wellB()])
+    got = physics_inputs(n_profile=4).geometry_scalars([3000.0], [wellB()])
     incs = np.radians([0.0, 60.0 * 625.0 / 1100.0, 60.0, 60.0])
     np.testing.assert_allclose(got[0, 1:], 2 * np.sin(incs) - 1, rtol=1e-12, atol=1e-12)
-    np.testing.assert_array_equal(got[:, :1], _inputs(0).geometry_scalars([3000.0], [wellB()]))
+    none = physics_inputs(n_profile=0).geometry_scalars([3000.0], [wellB()])
+    np.testing.assert_array_equal(got[:, :1], none)
     with pytest.raises(ValueError, match="n_profile"):
-        _inputs(-1)
+        physics_inputs(n_profile=-1)
 
 
-def _configs(train_overrides: dict):
+def _configs(physics_inputs, train_overrides: dict):
     from drillpinn.config import TrainConfig, load_params
 
     params = load_params()
@@ -61,11 +42,11 @@ def _configs(train_overrides: dict):
     base.update(d_model=16, n_heads=2, n_layers=1, dim_ff=32, patch_len=8, n_basis=4)
     base.update(train_overrides)
     cfg = TrainConfig.model_validate(base)
-    return model_configs(cfg, SEQ_LEN, LIFT, _inputs(cfg.geometry_profile))
+    return model_configs(cfg, SEQ_LEN, LIFT, physics_inputs(n_profile=cfg.geometry_profile))
 
 
-def test_network_1_and_the_cnn_read_l_and_log_t1_only_network_2_the_profile():
-    dual_cfg, cnn_cfg = _configs({"geometry_profile": 8, "trunk_geometry": True})
+def test_network_1_and_the_cnn_read_l_and_log_t1_only_network_2_the_profile(physics_inputs):
+    dual_cfg, cnn_cfg = _configs(physics_inputs, {"geometry_profile": 8, "trunk_geometry": True})
     assert dual_cfg.parameter.n_scalars == cnn_cfg.n_scalars == 2
     assert dual_cfg.state.n_scalars == 10 and dual_cfg.state.trunk_geometry
     torch.manual_seed(0)
@@ -87,8 +68,8 @@ def test_network_1_and_the_cnn_read_l_and_log_t1_only_network_2_the_profile():
     assert float(ga[:, :, -1, 1].abs().max()) == float(gb[:, :, -1, 1].abs().max()) == 0.0
 
 
-def test_without_trunk_geometry_the_trunk_reads_l_only_and_old_configs_load():
-    dual_cfg, _ = _configs({"geometry_profile": 0, "trunk_geometry": False})
+def test_without_trunk_geometry_the_trunk_reads_l_only_and_old_configs_load(physics_inputs):
+    dual_cfg, _ = _configs(physics_inputs, {"geometry_profile": 0, "trunk_geometry": False})
     assert dual_cfg.state.n_scalars == dual_cfg.parameter.n_scalars == 2
     assert DualPINN(dual_cfg).state.head.condition.in_features == 3  # L̂, μ̂k, μ̂s
     from dataclasses import asdict

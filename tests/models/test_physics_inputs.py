@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 import torch
 
-from drillpinn.models.inputs import PhysicsInputs, unit_friction_torque
+from drillpinn.models.inputs import unit_friction_torque
 from drillpinn.sim.params import StringParams
 from drillpinn.sim.well import WellProfile, wellB
 from drillpinn.training.fit import section_coefficients
@@ -44,27 +44,10 @@ def test_t1_matches_the_simulators_friction_on_its_grid():
     np.testing.assert_allclose(mine, grid, rtol=2e-3)
 
 
-def _inputs(**kw) -> PhysicsInputs:
-    base = dict(
-        w_pipe=300.0,
-        w_collar=900.0,
-        bha_length=230.0,
-        top_inertia=2900.0,
-        duration=10.0,
-        surface_mean=(6.0, 20_000.0),
-        surface_std=(1.0, 5_000.0),
-        log_t1_mean=np.log(5e5),
-        log_t1_std=0.3,
-        ratio_mean=(0.0, 0.0),
-        ratio_std=(1.0, 1.0),
-    )
-    return PhysicsInputs(**{**base, **kw})
-
-
-def test_the_ratio_channels_are_the_apparent_friction():
+def test_the_ratio_channels_are_the_apparent_friction(physics_inputs):
     """A steady window: both channels read τ_m / T₁; a top drive speeding up at a constant rate
     shows J_TD·dω/dt less in the second."""
-    inp = _inputs()
+    inp = physics_inputs()
     well, length = _flat("h", 90.0), 3000.0
     t1 = float(inp.t1([length], [well])[0])
     scalars = torch.tensor(
@@ -82,11 +65,11 @@ def test_the_ratio_channels_are_the_apparent_friction():
     np.testing.assert_allclose(out[:, 3], 0.3 - 2900.0 * 0.5 / t1, rtol=1e-4)
 
 
-def test_a_vertical_string_gets_the_floored_finite_geometry():
+def test_a_vertical_string_gets_the_floored_finite_geometry(physics_inputs):
     """T₁ = 0 (no Coulomb friction) is held at T1_FLOOR of a horizontal string's T₁."""
     from drillpinn.models.inputs import T1_FLOOR
 
-    inp = _inputs()
+    inp = physics_inputs()
     lengths = np.array([3000.0, 3000.0])
     g = inp.geometry_scalars(lengths, [_flat("v", 0.0), _flat("h", 90.0)])[:, 0]
     assert np.all(np.isfinite(g))
@@ -144,14 +127,14 @@ def test_estimators_train_with_physics_inputs_and_read_the_survey(
         assert not np.allclose(other, default), name
 
 
-def test_the_survey_check_of_geometry_networks_uses_the_trained_t1_range():
+def test_the_survey_check_of_geometry_networks_uses_the_trained_t1_range(physics_inputs):
     """With physics inputs `estimate --well` compares T₁ with the training wells' range (not
     with one trained survey): inside it no warning, a horizontal or vertical string outside."""
     from drillpinn.plausibility import survey_check
 
-    base = _inputs()
+    base = physics_inputs()
     t1_b = float(base.t1([3000.0], [wellB()])[0])
-    inp = _inputs(log_t1_range=(np.log(0.8 * t1_b), np.log(1.2 * t1_b)))
+    inp = physics_inputs(log_t1_range=(np.log(0.8 * t1_b), np.log(1.2 * t1_b)))
     info, notes = survey_check(wellB(), None, 3000.0, inp)
     assert notes == [] and info["given_to_networks"] is True
     assert info["unit_torque_Nm"] == pytest.approx(t1_b)
@@ -161,16 +144,16 @@ def test_the_survey_check_of_geometry_networks_uses_the_trained_t1_range():
     assert len(notes) == 1 and "near-vertical" in notes[0]
 
 
-def test_a_survey_shaped_unlike_the_training_wells_is_warned_feature_by_feature():
+def test_a_survey_shaped_unlike_the_training_wells_is_warned_feature_by_feature(physics_inputs):
     """Inside the training wells' T₁ range a survey can still have a shape they never had: a
     kick-off at 50 m and a build of 8°/30 m get one warning naming both (not the inclination,
     which is inside); wellB inside every range, or ranges not stored (older files), none."""
     from drillpinn.estimator import Envelope
     from drillpinn.plausibility import survey_check
 
-    base = _inputs()
+    base = physics_inputs()
     t1_b = float(base.t1([3000.0], [wellB()])[0])
-    inp = _inputs(log_t1_range=(np.log(0.5 * t1_b), np.log(2.0 * t1_b)))
+    inp = physics_inputs(log_t1_range=(np.log(0.5 * t1_b), np.log(2.0 * t1_b)))
     ranges = {
         "max_inclination_deg": (10.0, 90.0),
         "kickoff_m": (200.0, 1300.0),
