@@ -153,6 +153,23 @@ def profile(ckpt: str, n: int, which: str = "val") -> dict:
             quarters = np.array_split(np.argsort(stuck, kind="stable"), 4)
             out["omega_error_by_stuck_quarter"] = [round(float(per[q].mean()), 4) for q in quarters]
             out["stuck_fraction_by_quarter"] = [round(float(stuck[q].mean()), 3) for q in quarters]
+            # where the error sits: the share of the squared ω error at points whose true speed
+            # is below 0.1 rad/s (≈ 1 rpm: the string stands there), and how much of it a
+            # per-well time shift of the prediction (up to ±2 s) would remove: an error of
+            # timing (slip events drawn early or late) rather than of shape
+            sq = (pred - true) ** 2
+            still = np.abs(true) < 0.1
+            out["omega_still_point_share"] = round(float(still.mean()), 4)
+            out["omega_error_share_at_still_points"] = round(float(sq[still].sum() / sq.sum()), 4)
+            dt = float(ds.t_label[1] - ds.t_label[0])
+            best = np.full(n, np.inf)
+            for shift in range(-round(2.0 / dt), round(2.0 / dt) + 1):
+                a = pred[:, max(0, shift) : pred.shape[1] + min(0, shift)]
+                b = true[:, max(0, -shift) : true.shape[1] + min(0, -shift)]
+                err = np.linalg.norm((a - b).reshape(n, -1), axis=1)
+                best = np.minimum(best, err / np.linalg.norm(b.reshape(n, -1), axis=1))
+            out["omega_per_well_mean"] = round(float(per.mean()), 4)
+            out["omega_per_well_mean_best_shift_2s"] = round(float(best.mean()), 4)
     return out
 
 
