@@ -259,6 +259,10 @@ def _per_well(ckpt: str, data: str, n: int, noise: float) -> dict[str, np.ndarra
         true = np.asarray(getattr(ds, name)[ids], dtype=np.float64)
         err = np.linalg.norm((pred - true).reshape(len(ids), -1), axis=1)
         out[f"{name}_rel_l2_per_well"] = err / np.linalg.norm(true.reshape(len(ids), -1), axis=1)
+    # the sweep's objective (metrics.score), per well: ½ (δμk + δμs) + ¼ (ω + τ relative L2)
+    out["score_per_well"] = 0.5 * (out["mu_k_rel_err"] + out["mu_s_rel_err"]) + 0.25 * (
+        out["omega_rel_l2_per_well"] + out["tau_rel_l2_per_well"]
+    )
     return out
 
 
