@@ -13,6 +13,13 @@ on validation wells only.
         `reduced_protocol.py compare`), plus each side's validation score; written to
         experiments/results/tuned_vs_default_<RUN>.json.
 
+    python experiments/tuned_retrain.py seeds RUN_A,RUN_A2 CKPT_B,CKPT_B2 [N_WELLS] [DATA]
+        the two-seed verdict: per well, the mean over the seeds of each side's errors (RUN_*
+        runs of this script or of `reduced_protocol.py train`, CKPT_* checkpoints), a − b paired
+        per well with its 95 % bootstrap interval; on the first N_WELLS (200) validation wells
+        of data/sim, or of DATA (data/test) once the choice is made; written to
+        experiments/results/tuned_seeds_<DATA name>.json.
+
 Needs the sweep (`dvc repro tune`) and the main run (`dvc repro train`) first. Not part of the
 pipeline: the record of whether a tuned model is promoted.
 """
@@ -58,6 +65,37 @@ def train(rank: int, seed: int | None) -> dict:
     return result
 
 
+def _checkpoint(name: str) -> str:
+    """A run name (experiments/runs/NAME) or a checkpoint path, as a checkpoint path."""
+    run = ROOT / "experiments" / "runs" / name / "models" / "dual_pinn" / "latest.ckpt"
+    return str(run) if run.is_file() else name
+
+
+def seeds(a: list[str], b: list[str], n: int, data: str) -> dict:
+    from drillpinn.evaluation.uncertainty import paired_difference
+
+    def mean_over_seeds(names: list[str]) -> dict:
+        per = [reduced_protocol._per_well(_checkpoint(x), data, n, 0.0) for x in names]
+        return {k: sum(p[k] for p in per) / len(per) for k in per[0]}
+
+    pa, pb = mean_over_seeds(a), mean_over_seeds(b)
+    out: dict = {
+        "command": f"python experiments/tuned_retrain.py seeds {','.join(a)} {','.join(b)} "
+        f"{n} {data}",
+        "n_wells": len(pa["mu_k_rel_err"]),
+    }
+    for key in pa:
+        d = paired_difference(pa[key], pb[key], n_boot=2000, seed=0)
+        out[key] = {
+            "a": round(float(pa[key].mean()), 5),
+            "b": round(float(pb[key].mean()), 5),
+            "a_minus_b": [round(d.estimate, 5), round(d.low, 5), round(d.high, 5)],
+        }
+    dest = ROOT / "experiments" / "results" / f"tuned_seeds_{Path(data).name}.json"
+    dest.write_text(json.dumps(out, indent=1) + "\n")
+    return out
+
+
 def compare(run: str, default: str, n: int) -> dict:
     ckpt = ROOT / "experiments" / "runs" / run / "models" / "dual_pinn" / "latest.ckpt"
     if not ckpt.is_file():
@@ -85,8 +123,13 @@ def main(argv: list[str]) -> None:
     elif what == "compare":
         default = rest[1] if len(rest) > 1 else "models/dual_pinn.ckpt"
         result = compare(rest[0], default, int(rest[2]) if len(rest) > 2 else 200)
+    elif what == "seeds":
+        n = int(rest[2]) if len(rest) > 2 else 200
+        result = seeds(
+            rest[0].split(","), rest[1].split(","), n, rest[3] if len(rest) > 3 else "data/sim"
+        )
     else:
-        raise SystemExit(f"unknown experiment {what!r}; allowed: train, compare")
+        raise SystemExit(f"unknown experiment {what!r}; allowed: train, compare, seeds")
     print(json.dumps(result, indent=1))
 
 
