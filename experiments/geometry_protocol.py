@@ -96,18 +96,10 @@ def _per_well(ckpt: str, project: str, where: str, n: int) -> dict[str, np.ndarr
 
 
 def compare(project: str, a: str, b: str, where: str, n: int) -> dict:
-    from drillpinn.evaluation.uncertainty import paired_difference
+    from reduced_protocol import paired  # this folder is on sys.path when run as a script
 
     pa, pb = _per_well(a, project, where, n), _per_well(b, project, where, n)
-    out: dict = {"where": where, "n_wells": len(pa["mu_k_rel_err"])}
-    for key in pa:
-        d = paired_difference(pa[key], pb[key], n_boot=2000, seed=0)
-        out[key] = {
-            "a": round(float(pa[key].mean()), 5),
-            "b": round(float(pb[key].mean()), 5),
-            "a_minus_b": [round(d.estimate, 5), round(d.low, 5), round(d.high, 5)],
-        }
-    return out
+    return {"where": where, "n_wells": len(pa["mu_k_rel_err"]), **paired(pa, pb)}
 
 
 def main(argv: list[str]) -> None:

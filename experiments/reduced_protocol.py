@@ -253,24 +253,38 @@ def score(ckpt: str, data: str, n: int, noise: float = 0.0) -> dict:
 
 def _per_well(ckpt: str, data: str, n: int, noise: float) -> dict[str, np.ndarray]:
     """Per-well μ relative errors and ω, τ relative L2 of a checkpoint (`score`'s wells)."""
+    from drillpinn.metrics import score as score_metrics
+
     ds, ids, rel, f = _predict(ckpt, data, n, noise)
     out = {"mu_k_rel_err": rel[:, 0], "mu_s_rel_err": rel[:, 1]}
     for name, pred in (("omega", f.omega), ("tau", f.tau)):
         true = np.asarray(getattr(ds, name)[ids], dtype=np.float64)
         err = np.linalg.norm((pred - true).reshape(len(ids), -1), axis=1)
         out[f"{name}_rel_l2_per_well"] = err / np.linalg.norm(true.reshape(len(ids), -1), axis=1)
-    # the sweep's objective (metrics.score), per well: ½ (δμk + δμs) + ¼ (ω + τ relative L2)
-    out["score_per_well"] = 0.5 * (out["mu_k_rel_err"] + out["mu_s_rel_err"]) + 0.25 * (
-        out["omega_rel_l2_per_well"] + out["tau_rel_l2_per_well"]
+    # the sweep's objective per well: metrics.score of each well's errors
+    out["score_per_well"] = score_metrics(
+        {
+            "mu_k_rel_err": out["mu_k_rel_err"],
+            "mu_s_rel_err": out["mu_s_rel_err"],
+            "omega_rel_l2": out["omega_rel_l2_per_well"],
+            "tau_rel_l2": out["tau_rel_l2_per_well"],
+        },
+        prefix="",
     )
     return out
 
 
 def compare(a: str, b: str, data: str, n: int, noise: float = 0.0) -> dict:
+    pa, pb = _per_well(a, data, n, noise), _per_well(b, data, n, noise)
+    return {"n_wells": len(pa["mu_k_rel_err"]), "noise": noise, **paired(pa, pb)}
+
+
+def paired(pa: dict[str, np.ndarray], pb: dict[str, np.ndarray]) -> dict:
+    """Per key of two sides' per-well errors on the same wells: each side's mean and the mean
+    of a − b with its 95 % paired bootstrap interval (2000 resamples, seed 0)."""
     from drillpinn.evaluation.uncertainty import paired_difference
 
-    pa, pb = _per_well(a, data, n, noise), _per_well(b, data, n, noise)
-    out: dict = {"n_wells": len(pa["mu_k_rel_err"]), "noise": noise}
+    out: dict = {}
     for key in pa:
         d = paired_difference(pa[key], pb[key], n_boot=2000, seed=0)
         out[key] = {

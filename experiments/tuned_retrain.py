@@ -53,27 +53,31 @@ def trial_values(rank: int) -> tuple[int, dict]:
 
 def train(rank: int, seed: int | None) -> dict:
     from drillpinn.config import load_params
+    from drillpinn.data.split import read_split
 
     params = load_params(ROOT / "params.yaml")
     number, values = trial_values(rank)
     seed = params.train.seed if seed is None else seed
     name = f"tuned_rank{rank}_s{seed}"
-    n_train = len(json.loads((ROOT / "data" / "split" / "indices.json").read_text())["train"])
+    n_train = len(read_split(ROOT / "data" / "split")[0].train)
     result = reduced_protocol.train(name, {**values, "seed": seed}, params.train.epochs, n_train)
     result.update(trial=number, rank=rank, seed=seed, values=values)
     (ROOT / "experiments" / "runs" / name / "result.json").write_text(json.dumps(result, indent=1))
     return result
 
 
+def _run_checkpoint(run: str) -> Path:
+    """The final dual-PINN checkpoint of experiments/runs/RUN (which need not exist)."""
+    return ROOT / "experiments" / "runs" / run / "models" / "dual_pinn" / "latest.ckpt"
+
+
 def _checkpoint(name: str) -> str:
     """A run name (experiments/runs/NAME) or a checkpoint path, as a checkpoint path."""
-    run = ROOT / "experiments" / "runs" / name / "models" / "dual_pinn" / "latest.ckpt"
+    run = _run_checkpoint(name)
     return str(run) if run.is_file() else name
 
 
 def seeds(a: list[str], b: list[str], n: int, data: str) -> dict:
-    from drillpinn.evaluation.uncertainty import paired_difference
-
     def mean_over_seeds(names: list[str]) -> dict:
         per = [reduced_protocol._per_well(_checkpoint(x), data, n, 0.0) for x in names]
         return {k: sum(p[k] for p in per) / len(per) for k in per[0]}
@@ -83,21 +87,15 @@ def seeds(a: list[str], b: list[str], n: int, data: str) -> dict:
         "command": f"python experiments/tuned_retrain.py seeds {','.join(a)} {','.join(b)} "
         f"{n} {data}",
         "n_wells": len(pa["mu_k_rel_err"]),
+        **reduced_protocol.paired(pa, pb),
     }
-    for key in pa:
-        d = paired_difference(pa[key], pb[key], n_boot=2000, seed=0)
-        out[key] = {
-            "a": round(float(pa[key].mean()), 5),
-            "b": round(float(pb[key].mean()), 5),
-            "a_minus_b": [round(d.estimate, 5), round(d.low, 5), round(d.high, 5)],
-        }
     dest = ROOT / "experiments" / "results" / f"tuned_seeds_{Path(data).name}.json"
     dest.write_text(json.dumps(out, indent=1) + "\n")
     return out
 
 
 def compare(run: str, default: str, n: int) -> dict:
-    ckpt = ROOT / "experiments" / "runs" / run / "models" / "dual_pinn" / "latest.ckpt"
+    ckpt = _run_checkpoint(run)
     if not ckpt.is_file():
         raise SystemExit(f"run = {run!r}: no {ckpt.relative_to(ROOT)}; train it first")
     meta = json.loads((ROOT / "experiments" / "runs" / run / "result.json").read_text())
