@@ -69,37 +69,39 @@ suites:                 # out-of-distribution test suites (data/suites/<suite>/,
 split:
   seed: 7
   val_fraction: 0.2
-train:
+train:                  # (tuned): Optuna trial 14 of study drillpinn-drawn-1, promoted on validation
+                        # (two seeds; docs/tuning.md, README "Tuning and estimation")
   seed: 42
   num_threads: 1        # torch threads in train/evaluate (bit-exact reruns need the same count)
   epochs: 100           # paper: 100 epochs, batch 16, AdamW, lr 1e-3
   batch_size: 16
-  lr: 0.001
-  lr_state: 0.005       # network 2 (the state field; chosen on validation, docs/state_head.md);
-                        # network 1 keeps lr
+  lr: 0.000595218781395449  # (tuned; 1e-3 before)
+  lr_state: 0.0013358566721904989  # (tuned; 5e-3 before) network 2, the state field; network 1
+                        # keeps lr
   weight_decay: 0.01
   optimizer: adamw      # adamw | adam
   lr_schedule: cosine   # constant | cosine (decay to lr/100; the paper gives an initial lr)
   grad_clip: 1.0        # max gradient norm, 0 = off
-  w_l2: 1.0             # L = w_l2 L_L2 + w_data L_D + w_pde L_PDE + w_bc L_BC
-  w_data: 1.0
-  w_pde: 0.001         # the raw PDE residual of an untrained field is O(1e3-1e4) (wave fronts
-  w_bc: 0.01           # in a 100-s window): small weights keep it from drowning L_L2 and L_D
+  w_l2: 0.9336302692964722  # (tuned) L = w_l2 L_L2 + w_data L_D + w_pde L_PDE + w_bc L_BC
+  w_data: 4.527738582015316  # (tuned)
+  w_pde: 0.000115344079310465  # (tuned) the raw PDE residual of an untrained field is O(1e3-1e4)
+  w_bc: 0.8746743006025193  # (tuned) (wave fronts in a 100-s window): a small w_pde keeps it
+                        # from drowning L_L2 and L_D
   balancing: none       # none | relobralo (adaptive weights on top of w_*)
   physics_to_param_net: false # state/physics losses reach network 1? false since the ablation
                               # (reports/ablation: coupled training cost μ accuracy; paper: true)
   n_data_points: 1024   # label points per well per step
-  n_collocation: 1024   # residual points per well per step
+  n_collocation: 512    # (tuned) residual points per well per step
   patch_len: 20         # 1 s at 20 Hz -> 101 tokens
-  d_model: 64
-  n_heads: 4
-  n_layers: 2
+  d_model: 128          # (tuned; 64, 4 heads, 2 layers before)
+  n_heads: 2            # (tuned)
+  n_layers: 3           # (tuned)
   dim_ff: 128
   state_head: local     # local: time-local decoder over a depth basis, exact surface/bit BCs
                         # (models/local.py); fourier: the paper's global Fourier head
   n_modes: 32           # fourier head: modes
-  n_basis: 16           # local head: depth basis functions per channel (ω, τ)
-  knots_per_patch: 5    # local head: B-spline time controls per token (1 s / 5 = 0.2 s)
+  n_basis: 8            # (tuned) local head: depth basis functions per channel (ω, τ)
+  knots_per_patch: 10   # (tuned) local head: B-spline time controls per token (1 s / 10 = 0.1 s)
   boundary_smoothing: central  # local head, in training: the measured ω_TD, τ_m, dω_TD/dt
                         # from the raw samples, central differences (models/boundary.py)
   inference_smoothing: adaptive  # local head, in the exported estimator: through a
