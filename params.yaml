@@ -154,9 +154,10 @@ evaluate:
     seed: 0
 tune:                   # Optuna sweep over train keys (docs/tuning.md); writes reports/tuning/
   seed: 2025
-  study_name: drillpinn-drawn-1 # change it when you change the space, budget or data (old
-                                # trials stay comparable); -drawn-1: the local head with the
-                                # geometry inputs on drawn surveys (the defaults of 2026-12-18)
+  study_name: drillpinn-drawn-2 # change it when you change the space, budget or data (old
+                                # trials stay comparable); -drawn-2: trial 14 of -drawn-1
+                                # promoted into train (2026-12-22); -drawn-1 tuned the defaults
+                                # of 2026-12-18 (its trials are reports/tuning/trials.csv)
   n_trials: 40          # trials each worker (each `dvc repro tune`) adds to the study
   max_epochs: 10        # per-trial budget: epochs ...
   max_wells: 400        # ... on the first max_wells train wells (max_wells/4 val wells); null = all
