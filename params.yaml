@@ -138,9 +138,10 @@ evaluate:
   latency_repeats: 20   # latency = median of this many single-well runs
   bootstrap_resamples: 2000  # 95 % percentile intervals over wells
   bootstrap_seed: 0
-  references: [fourier_head, paper_scenario]  # frozen estimators of reports/reference/
-                        # evaluated beside the default: the paper's Fourier head and the
-                        # paper-scenario-trained network (reports/reference/README.md)
+  references: [fourier_head, paper_scenario, untuned]  # frozen estimators of
+                        # reports/reference/ evaluated beside the default: the paper's Fourier
+                        # head, the paper-scenario-trained network and the default before
+                        # tuning (reports/reference/README.md)
   assimilation:         # the ensemble Kalman filter rows (model_based, hybrid; issue 17,
                         # docs/assimilation.md); settings chosen on validation wells there
     n_wells: 50         # the first 50 test wells (every estimator also reported on them)

@@ -51,7 +51,7 @@ def test_real_params_load():
         ("train", "lr", -0.001, "train.lr = -0.001"),
         ("train", "batch_size", 0, "train.batch_size = 0"),
         ("train", "optimizer", "sgd2", "train.optimizer = 'sgd2'"),
-        ("train", "n_heads", 3, "n_heads = 3 must divide d_model = 64"),
+        ("train", "n_heads", 3, "n_heads = 3 must divide d_model = 128"),
         ("train", "patch_len", 5000, "train.patch_len = 5000 is longer than the surface"),
         ("train", "balancing", "gradnorm", "train.balancing = 'gradnorm'"),
         ("train", "cnn_kernel", 4, "cnn_kernel = 4 must be odd"),

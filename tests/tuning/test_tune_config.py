@@ -77,7 +77,7 @@ def test_bad_tune_values_name_the_key(raw, path, value, expected):
 def test_head_counts_must_divide_the_fixed_width(raw):
     bad = copy.deepcopy(raw)
     del bad["tune"]["choices"]["d_model"]
-    bad["tune"]["choices"]["n_heads"] = [4, 6]  # train.d_model = 64
+    bad["tune"]["choices"]["n_heads"] = [4, 6]  # train.d_model = 128
     with pytest.raises(
         ConfigError, match=r"tune.choices.n_heads = 6 does not divide train.d_model"
     ):

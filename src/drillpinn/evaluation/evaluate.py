@@ -78,11 +78,14 @@ HEADLINE = ("mu_k_rel_err", "mu_s_rel_err", "omega_rel_l2", "tau_rel_l2", *drill
 SUITE_HEADLINE = ("mu_k_rel_err", "mu_s_rel_err", "omega_rel_l2", "tau_rel_l2")
 # frozen dual PINNs of `reference_dir` evaluated beside the default (name = file stem), with
 # their label in the figures: the paper's head (the pipeline of commit b3db0ab) and the local
-# head trained on the paper scenario (the pipeline of commit fd2adb4)
+# head trained on the paper scenario (the pipeline of commit fd2adb4), and the default before
+# Optuna's trial 14 was promoted into `train` (the pipeline of commit b94091b; issue 18)
 REFERENCES = {
     "fourier_head": "dual PINN, Fourier head (paper)",
     "paper_scenario": "dual PINN trained on the paper scenario",
+    "untuned": "dual PINN with the defaults before tuning",
 }
+UNMAPPED = {"untuned"}  # same head as the default: no map column of its own
 # estimator -> whether its μ is its own (the replay rows borrow another estimator's μ; the
 # filters estimate their own)
 OWN_MU = {
@@ -105,7 +108,10 @@ REPLAY = {
 SUBSET = "test_subset"  # the first evaluate.assimilation.n_wells test wells
 FILTERS = ("model_based", "hybrid")
 # label in the space-time maps -> dual-PINN estimator drawn (one column pair each)
-STATE_MAPS = {"dual PINN (local head)": "dual_pinn", **{v: k for k, v in REFERENCES.items()}}
+STATE_MAPS = {
+    "dual PINN (local head)": "dual_pinn",
+    **{v: k for k, v in REFERENCES.items() if k not in UNMAPPED},
+}
 # (a, b, keys): per-well paired differences a − b reported for each split
 COMPARISONS = (
     ("dual_pinn", "cnn", ("mu_k_rel_err", "mu_s_rel_err")),

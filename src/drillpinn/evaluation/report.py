@@ -49,6 +49,7 @@ ESTIMATORS = (
     "dual_pinn",
     "fourier_head",
     "paper_scenario",
+    "untuned",
     "cnn",
     "torque_drag",
     "replay",
@@ -327,6 +328,9 @@ def write_report(
         "errors are pooled over each well's label grid. Brackets: 95 % percentile bootstrap "
         "interval over wells. `torque_drag` is the engineer's soft-string back-calculation "
         "(Johancsik et al. 1984) with one linear calibration fitted on the training wells; "
+        "`untuned` is the dual PINN with the defaults before Optuna's best trial was promoted "
+        "into `train` (frozen in reports/reference/): `dual_pinn − untuned` below is the tuned "
+        "versus default comparison, one training seed each. "
         "`replay` is an open-loop replay from rest: it re-simulates each well from rest with "
         "the dual PINN's μ and the measured motor torque, `replay_cnn` with the CNN's μ, "
         "`replay_torque_drag` with the torque-and-drag μ (the cnn and torque_drag rows estimate "
