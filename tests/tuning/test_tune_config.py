@@ -77,13 +77,15 @@ def test_bad_tune_values_name_the_key(raw, path, value, expected):
 def test_head_counts_must_divide_the_fixed_width(raw):
     bad = copy.deepcopy(raw)
     del bad["tune"]["choices"]["d_model"]
-    bad["tune"]["choices"]["n_heads"] = [4, 6]  # train.d_model = 128
+    bad["train"]["d_model"] = 128  # fixed here, so the test does not follow the defaults
+    bad["tune"]["choices"]["n_heads"] = [4, 6]
     with pytest.raises(
         ConfigError, match=r"tune.choices.n_heads = 6 does not divide train.d_model"
     ):
         parse_params(bad)
     del bad["tune"]["choices"]["n_heads"]
-    bad["tune"]["choices"]["d_model"] = [64, 66]  # train.n_heads = 4
+    bad["train"]["n_heads"] = 4
+    bad["tune"]["choices"]["d_model"] = [64, 66]
     with pytest.raises(
         ConfigError, match=r"train.n_heads = 4 does not divide tune.choices.d_model"
     ):
