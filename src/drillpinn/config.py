@@ -313,6 +313,11 @@ class TrainConfig(Section):
     balancing: Literal["none", "relobralo"]
     physics_to_param_net: bool
     n_data_points: int = Field(ge=1, description="label points per well per step")
+    label_depth_weight: float = Field(
+        default=0.0,
+        ge=0,
+        description="label points drawn with depth density ∝ 1 + a·x/L (0: uniform)",
+    )
     n_collocation: int = Field(ge=1, description="interior residual points per well per step")
     # architecture (both transformers share the encoder sizes)
     patch_len: int = Field(ge=1)

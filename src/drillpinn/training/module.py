@@ -57,6 +57,19 @@ def _augment_generator(seed: int, step: int) -> torch.Generator:
     return torch.Generator().manual_seed(int(state))
 
 
+def label_indices(
+    rows: int, n: int, n_t: int, n_x: int, depth_weight: float, g: torch.Generator
+) -> Tensor:
+    """Flat indices it·n_x + ix of `n` label points per row of an (n_t, n_x) label grid: time
+    uniform, depth with density ∝ 1 + depth_weight·x/L (0: uniform over the grid, the draws of
+    one `randint`, so a zero weight trains exactly as before the option existed)."""
+    if depth_weight == 0:
+        return torch.randint(0, n_t * n_x, (rows, n), generator=g)
+    depth = 1.0 + depth_weight * torch.linspace(0.0, 1.0, n_x, dtype=torch.float64)
+    ix = torch.multinomial(depth.expand(rows, n_x), n, replacement=True, generator=g)
+    return torch.randint(0, n_t, (rows, n), generator=g) * n_x + ix
+
+
 def _own_rows(draw: Tensor, rank: int, world: int) -> Tensor:
     """This rank's rows of a draw made for the global batch (the first dimension)."""
     return draw if world == 1 else draw[rank::world]
@@ -291,7 +304,7 @@ class DualPINNModule(_EstimatorModule):
         """Random label points: coords (batch, n, 2) and targets (batch, n, 2)."""
         b, n_t, n_x, _ = state.shape
         rank, world = self.ranks()
-        flat = torch.randint(0, n_t * n_x, (b * world, n), generator=g)
+        flat = label_indices(b * world, n, n_t, n_x, self.train_cfg.label_depth_weight, g)
         flat = _own_rows(flat, rank, world).to(state.device)
         it, ix = flat // n_x, flat % n_x
         coords = torch.stack([self.t_label[it], ix.to(state.dtype) / (n_x - 1)], dim=-1)
