@@ -139,6 +139,59 @@ stages:
       - test.n_wells
     outs:
       - data/test
+  simulate_calibration:
+    # the μ intervals' calibration wells: the same scenario, their own seed and count; only
+    # calibrate reads them, so no choice made on validation wells makes the intervals optimistic
+    cmd: python stages/simulate_calibration.py
+    deps:
+      - stages/simulate_calibration.py
+      - src/drillpinn/__init__.py
+      - src/drillpinn/argtypes.py
+      - src/drillpinn/config.py
+      - src/drillpinn/data/__init__.py
+      - src/drillpinn/data/dataset.py
+      - src/drillpinn/distributed.py
+      - src/drillpinn/errors.py
+      - src/drillpinn/files.py
+      - src/drillpinn/paths.py
+      - src/drillpinn/pipeline/__init__.py
+      - src/drillpinn/pipeline/simulate.py
+      - src/drillpinn/pipeline/stage.py
+      - src/drillpinn/sim/__init__.py
+      - src/drillpinn/sim/grid.py
+      - src/drillpinn/sim/kernel.py
+      - src/drillpinn/sim/params.py
+      - src/drillpinn/sim/simulate.py
+      - src/drillpinn/sim/surveys.py
+      - src/drillpinn/sim/well.py
+      - src/drillpinn/startup.py
+      - src/drillpinn/tracking.py
+      - src/drillpinn/tracking_check.py
+      - data/params_ok.json
+    params:
+      - simulate.scenario
+      - simulate.field
+      - simulate.length_min
+      - simulate.length_max
+      - simulate.paper_length
+      - simulate.mu_s_min
+      - simulate.mu_s_max
+      - simulate.ratio_min
+      - simulate.ratio_max
+      - simulate.omega_c
+      - simulate.rpm
+      - simulate.duration
+      - simulate.surface_rate_hz
+      - simulate.well
+      - simulate.survey
+      - simulate.variant
+      - simulate.n_cells
+      - simulate.label_dt
+      - simulate.label_depths
+      - calibration.seed
+      - calibration.n_wells
+    outs:
+      - data/calibration
   split:
     cmd: python stages/split.py
     deps:
@@ -334,7 +387,7 @@ stages:
           cache: false
           persist: true
   calibrate:
-    # split-conformal μ intervals of the dual PINN on the validation wells (drillpinn.intervals)
+    # split-conformal μ intervals of the dual PINN on the calibration wells (drillpinn.intervals)
     cmd: python stages/calibrate.py
     deps:
       - stages/calibrate.py
@@ -343,7 +396,6 @@ stages:
       - src/drillpinn/config.py
       - src/drillpinn/data/__init__.py
       - src/drillpinn/data/dataset.py
-      - src/drillpinn/data/split.py
       - src/drillpinn/distributed.py
       - src/drillpinn/driller.py
       - src/drillpinn/errors.py
@@ -370,8 +422,7 @@ stages:
       - src/drillpinn/tracking.py
       - src/drillpinn/tracking_check.py
       - data/params_ok.json
-      - data/sim
-      - data/split
+      - data/calibration
       - models/dual_pinn.estimator
     params:
       - train.num_threads

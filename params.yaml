@@ -48,6 +48,9 @@ simulate:
 test:                   # held-out test wells (data/test/): the simulate scenario, their own seed;
   seed: 90210           # read by the evaluate stage only, never by training, tuning or development
   n_wells: 200
+calibration:            # the μ intervals' calibration wells (data/calibration/): the simulate
+  seed: 27182           # scenario, their own seed; read by the calibrate stage only, so no
+  n_wells: 200          # choice made on validation wells makes the intervals optimistic
 suites:                 # out-of-distribution test suites (data/suites/<suite>/, evaluate only;
   seed: 31415           # config.SuitesConfig): the simulate scenario with one condition changed
   n_wells: 100          # wells per suite

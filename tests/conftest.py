@@ -44,6 +44,7 @@ SHRINK = {
         },
     },
     "test": {"n_wells": 4},
+    "calibration": {"n_wells": 4},
     "suites": {"n_wells": 2, "mid_operation_s": 8.0},
     # the frozen references read 100-s windows; the shrunk pipeline's are 4 s
     # and the filters run on 2 test wells with 4 members
@@ -228,6 +229,16 @@ def shrunk_test_set(shrunk_params, tmp_path_factory) -> Path:
 
 
 @pytest.fixture(scope="session")
+def shrunk_calibration_set(shrunk_params, tmp_path_factory) -> Path:
+    """The shrunk calibration wells (the `simulate_calibration` stage's output), built once."""
+    from drillpinn.pipeline.simulate import held_out_scenario, run_simulate
+
+    out = tmp_path_factory.mktemp("calibration_set") / "data" / "calibration"
+    run_simulate(held_out_scenario(shrunk_params, "calibration"), out, progress=False)
+    return out
+
+
+@pytest.fixture(scope="session")
 def shrunk_suites(shrunk_params, shrunk_data, tmp_path_factory) -> Path:
     """The shrunk out-of-distribution suites (the `simulate_suites` stage's output), built once."""
     from drillpinn.pipeline.suites import run_suites
@@ -238,11 +249,13 @@ def shrunk_suites(shrunk_params, shrunk_data, tmp_path_factory) -> Path:
 
 
 @pytest.fixture(scope="session")
-def shrunk_models(shrunk_params, shrunk_data, tmp_path_factory) -> tuple[Path, str]:
+def shrunk_models(
+    shrunk_params, shrunk_data, shrunk_calibration_set, tmp_path_factory
+) -> tuple[Path, str]:
     """Both estimators trained 1 epoch on the shrunk data and exported as the train stage does
     (models/<name>.ckpt and models/<name>.estimator, with the training windows' input
     statistics), the dual PINN registered in MLflow and its μ intervals calibrated as the
-    calibrate stage does (on the 2 validation wells: unbounded at the reported level):
+    calibrate stage does (on the 4 calibration wells: unbounded at the reported level):
     (models_dir, tracking_uri)."""
     from drillpinn import tracking
     from drillpinn.pipeline.calibrate import run_calibrate
@@ -269,7 +282,7 @@ def shrunk_models(shrunk_params, shrunk_data, tmp_path_factory) -> tuple[Path, s
             trained,
             stats=dataset_input_stats(data, split, shrunk_params.train.augment.noise_max),
         )
-    run_calibrate(data, split, base / "models" / "dual_pinn.estimator")
+    run_calibrate(shrunk_calibration_set, base / "models" / "dual_pinn.estimator")
     return base / "models", uri
 
 

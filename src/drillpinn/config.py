@@ -226,6 +226,18 @@ class SplitConfig(Section):
     val_fraction: Fraction
 
 
+class CalibrationConfig(Section):
+    """The calibration wells of the μ intervals: the `simulate` scenario with their own seed and
+    count, simulated into data/calibration/ by the `simulate_calibration` stage. Only the
+    calibrate stage reads them: no training, early stopping, tuning or promotion has seen
+    them, so a model chosen for its validation score (Optuna, the promotion rule) does not make
+    its intervals optimistic, as a calibration on the validation wells did (README, 2026-12-22:
+    μs test coverage 83 % at 90 %)."""
+
+    seed: int = Field(ge=0)
+    n_wells: int = Field(ge=1)
+
+
 class TestConfig(Section):
     """The held-out test wells (design.md decision 13): the `simulate` scenario with their own
     seed and count, simulated into data/test/ by the `simulate_test` stage. Nothing but the
@@ -507,6 +519,7 @@ class Params(BaseModel):
 
     simulate: SimulateConfig
     test: TestConfig
+    calibration: CalibrationConfig
     suites: SuitesConfig
     split: SplitConfig
     train: TrainConfig
@@ -529,16 +542,27 @@ class Params(BaseModel):
                     f"train.augment.rates_hz contains {r:g}, which does not divide "
                     f"simulate.surface_rate_hz = {rate}; allowed: the divisors of {rate} Hz"
                 )
-        for name, seed in (("test.seed", self.test.seed), ("suites.seed", self.suites.seed)):
+        held_out = (
+            ("test.seed", self.test.seed),
+            ("suites.seed", self.suites.seed),
+            ("calibration.seed", self.calibration.seed),
+        )
+        for name, seed in held_out:
             if seed == self.simulate.seed:
                 raise ValueError(
                     f"{name} = {seed} equals simulate.seed: those wells would repeat the "
                     "training and validation wells; choose another seed"
                 )
-        if self.suites.seed == self.test.seed:
+        for name, seed in held_out[1:]:
+            if seed == self.test.seed:
+                raise ValueError(
+                    f"{name} = {seed} equals test.seed: those wells would repeat the test "
+                    "wells; choose another seed"
+                )
+        if self.calibration.seed == self.suites.seed:
             raise ValueError(
-                f"suites.seed = {self.suites.seed} equals test.seed: the suites would repeat "
-                "the test wells; choose another seed"
+                f"calibration.seed = {self.calibration.seed} equals suites.seed: the "
+                "calibration wells would share the suites' draws; choose another seed"
             )
         if self.suites.mid_operation_s <= self.simulate.duration:
             raise ValueError(

@@ -11,6 +11,7 @@ from pathlib import Path
 PARAMS_FILE = Path("params.yaml")
 DATA_DIR = Path("data/sim")  # train + validation wells (simulate)
 TEST_DIR = Path("data/test")  # held-out test wells (simulate_test): read by evaluate only
+CALIBRATION_DIR = Path("data/calibration")  # μ-interval calibration wells: calibrate only
 SUITES_DIR = Path("data/suites")  # out-of-distribution suites (simulate_suites): evaluate only
 SPLIT_DIR = Path("data/split")
 MODELS_DIR = Path("models")

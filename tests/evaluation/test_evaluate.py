@@ -202,7 +202,9 @@ def test_evaluate_writes_every_key_and_figure(
         assert cov["low"] <= cov["covered"] <= cov["high"] and cov["mean_width_rel"] is None
         assert sum(r["n"] for r in block["by_regime"].values()) == cov["n"], where
     assert full["coverage"]["test"]["levels"]["0.9"]["mu_k"]["n"] == n["test"]
-    assert sum(full["coverage_calibration"]["n_wells"].values()) == n["val"]
+    # calibrated on the calibration wells, not on the validation wells
+    n_cal = shrunk_params.calibration.n_wells
+    assert n_cal != n["val"] and sum(full["coverage_calibration"]["n_wells"].values()) == n_cal
     for name in FILTERS:
         for key in ("mu_k_rel_err", "mu_s_rel_err", "omega_rel_l2", *driller.ERROR_KEYS):
             iv = full["test_subset"][name]["intervals"][key]

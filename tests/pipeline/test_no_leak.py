@@ -36,6 +36,24 @@ def test_test_seed_equal_to_the_development_seed_is_refused(shrunk_mapping):
         parse_params(shrunk_mapping)
 
 
+@pytest.mark.parametrize("other", ["simulate", "test", "suites"])
+def test_calibration_seed_equal_to_another_sets_seed_is_refused(shrunk_mapping, other):
+    shrunk_mapping["calibration"]["seed"] = shrunk_mapping[other]["seed"]
+    with pytest.raises(ConfigError, match=r"calibration\.seed"):
+        parse_params(shrunk_mapping)
+
+
+def test_default_calibration_wells_are_neither_development_nor_test_wells(repo_root):
+    params = parse_params(yaml.safe_load((repo_root / "params.yaml").read_text()))
+    draws = {}
+    for section in ("simulate", "test", "calibration"):
+        cfg = params.simulate if section == "simulate" else held_out_scenario(params, section)
+        s = sample_scenarios(cfg, np.random.default_rng(cfg.seed))
+        draws[section] = set(zip(s.length, s.mu_s, s.ratio, strict=True))
+    assert len(draws["calibration"]) == params.calibration.n_wells >= 200
+    assert not draws["calibration"] & (draws["simulate"] | draws["test"])
+
+
 def test_default_test_wells_are_not_development_wells(repo_root):
     params = parse_params(yaml.safe_load((repo_root / "params.yaml").read_text()))
     assert params.test.n_wells >= 200

@@ -23,7 +23,7 @@ def test_seed_aggregate_by_hand():
 
 @pytest.mark.slow
 def test_evaluate_two_seeds_on_shrunk_pipeline(
-    shrunk_params, shrunk_data, shrunk_test_set, tmp_path, monkeypatch
+    shrunk_params, shrunk_data, shrunk_test_set, shrunk_calibration_set, tmp_path, monkeypatch
 ):
     from drillpinn.pipeline.seeds import evaluate_seeds, format_summary
 
@@ -32,7 +32,15 @@ def test_evaluate_two_seeds_on_shrunk_pipeline(
     tracking.configure(uri, tmp_path)
     with tracking.tracked_run("seeds"):
         summary = evaluate_seeds(
-            shrunk_params, 2, data, shrunk_test_set, split, tmp_path / "seeds", uri, progress=False
+            shrunk_params,
+            2,
+            data,
+            shrunk_test_set,
+            split,
+            tmp_path / "seeds",
+            uri,
+            progress=False,
+            calibration_dir=shrunk_calibration_set,
         )
     assert summary["seeds"] == [shrunk_params.train.seed, shrunk_params.train.seed + 1]
     stat = summary["metrics"]["dual_pinn"]["mu_k_rel_err"]
@@ -59,7 +67,15 @@ def test_evaluate_two_seeds_on_shrunk_pipeline(
     monkeypatch.setattr(fit_module, "fit", no_training)
     with tracking.tracked_run("seeds again"):
         again = evaluate_seeds(
-            shrunk_params, 2, data, shrunk_test_set, split, tmp_path / "seeds", uri, progress=False
+            shrunk_params,
+            2,
+            data,
+            shrunk_test_set,
+            split,
+            tmp_path / "seeds",
+            uri,
+            progress=False,
+            calibration_dir=shrunk_calibration_set,
         )
     assert again == summary
     seed_dir = tmp_path / "seeds" / f"seed_{shrunk_params.train.seed}" / "models"

@@ -1,11 +1,13 @@
-"""Stage `calibrate`: models/dual_pinn.estimator + the validation wells → the μ intervals.
+"""Stage `calibrate`: models/dual_pinn.estimator + the calibration wells → the μ intervals.
 
-Split conformal calibration of the dual PINN's (μk, μs) on the validation wells of data/sim
-(`drillpinn.intervals`): models/dual_pinn.intervals.json beside the model, and the same file
-beside the estimator that ships (src/drillpinn/shipped/), so `drillpinn estimate` reports
-intervals on a fresh clone. The validation wells have been seen by model selection (the
-epoch whose validation loss was lowest), not by the weights; the test wells, which the
-evaluate stage scores the intervals on, by nothing.
+Split conformal calibration of the dual PINN's (μk, μs) on every well of data/calibration
+(`drillpinn.intervals`; the `calibration` section of params.yaml, simulated by the
+`simulate_calibration` stage): models/dual_pinn.intervals.json beside the model, and the same
+file beside the estimator that ships (src/drillpinn/shipped/), so `drillpinn estimate` reports
+intervals on a fresh clone. No training, model selection, tuning or promotion has seen those
+wells (the validation wells have: a model picked for its validation score has optimistic
+validation errors, and intervals calibrated there under-cover); the test wells, which the
+evaluate stage scores the intervals on, have been seen by nothing either.
 """
 
 from __future__ import annotations
@@ -14,22 +16,21 @@ import time
 from pathlib import Path
 
 from drillpinn.config import Params
-from drillpinn.paths import DATA_DIR, MODELS_DIR, SPLIT_DIR
+from drillpinn.paths import CALIBRATION_DIR, MODELS_DIR
 from drillpinn.pipeline.stage import set_threads, stage_main
 from drillpinn.shipped import PROJECT_PATH as SHIPPED_FILE
 
 
 def run_calibrate(
-    data_dir: Path, split_dir: Path, model_file: Path, shipped_file: Path | None = None
+    data_dir: Path, model_file: Path, shipped_file: Path | None = None
 ) -> dict[str, float]:
-    """Calibrate `model_file` on the validation wells; write its sidecar (and the shipped
-    estimator's, when that file is the same model). Returns the stage's figures."""
+    """Calibrate `model_file` on every well of the dataset `data_dir`; write its sidecar (and
+    the shipped estimator's, when that file is the same model). Returns the stage's figures."""
     import numpy as np
 
     from drillpinn import files
     from drillpinn import intervals as iv
     from drillpinn.data.dataset import read_dataset
-    from drillpinn.data.split import read_split
     from drillpinn.errors import InputError
     from drillpinn.estimator import Estimator
 
@@ -38,8 +39,7 @@ def run_calibrate(
         raise InputError(f"model file {str(model_file)!r} does not exist; run `dvc repro train`")
     estimator = Estimator.load(model_file)
     ds = read_dataset(data_dir)
-    split, _ = read_split(split_dir)
-    ids = list(split.val)
+    ids = list(range(len(ds.manifest)))
     surface, length = np.asarray(ds.surface[ids]), ds.manifest["length_m"].to_numpy()[ids]
     # μ, and ω at the top drive and the bit on the label times, 16 wells at a time
     wells = ds.wells(ids)  # each well's own survey
@@ -62,7 +62,7 @@ def run_calibrate(
         ds.manifest[["mu_k", "mu_s"]].to_numpy()[ids],
         regimes,
         sha,
-        source=f"{len(ids)} validation wells of {data_dir.name}/ (the split's val ids)",
+        source=f"{len(ids)} calibration wells of {data_dir.name}/ (seen by no training or choice)",
     )
     doc = cal.to_json()
     files.write_json(iv.sidecar(model_file), doc)
@@ -80,12 +80,11 @@ def run_calibrate(
 def run(params: Params, work: Path, uri: str, resume: bool = True) -> dict[str, float]:
     set_threads(params.train.num_threads)
     return run_calibrate(
-        work / DATA_DIR,
-        work / SPLIT_DIR,
+        work / CALIBRATION_DIR,
         work / MODELS_DIR / "dual_pinn.estimator",
         work / SHIPPED_FILE,
     )
 
 
 def main(argv: list[str] | None = None) -> int:
-    return stage_main("calibrate", run, argv, section="split", data_dir=DATA_DIR)
+    return stage_main("calibrate", run, argv, section="calibration", data_dir=CALIBRATION_DIR)

@@ -66,8 +66,11 @@ def evaluate_seeds(
     work_dir: Path,
     uri: str,
     progress: bool = True,
+    *,
+    calibration_dir: Path,
 ) -> dict[str, Any]:
-    """Train and evaluate `n_seeds` times; returns and writes the aggregate."""
+    """Train and evaluate `n_seeds` times (each seed's μ intervals calibrated on the wells of
+    `calibration_dir`, as the calibrate stage does); returns and writes the aggregate."""
     from drillpinn.evaluation.evaluate import evaluate
     from drillpinn.pipeline.calibrate import run_calibrate
     from drillpinn.pipeline.train import export_estimator
@@ -107,7 +110,7 @@ def evaluate_seeds(
             for name in ESTIMATORS:  # the files evaluate reads, as the train stage writes them
                 export_estimator(out / "models", name)
             # … and the μ-interval calibration, as the calibrate stage writes it
-            run_calibrate(data_dir, split_dir, out / "models" / "dual_pinn.estimator")
+            run_calibrate(calibration_dir, out / "models" / "dual_pinn.estimator")
             evaluate(p, data_dir, test_dir, split_dir, out / "models", out / "reports")
             # the claims are test-set figures (design.md decision 13)
             full = json.loads((out / "reports" / "metrics_full.json").read_text())

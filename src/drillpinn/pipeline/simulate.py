@@ -1,5 +1,6 @@
-"""Stages `simulate` (train + validation wells → data/sim/) and `simulate_test` (the held-out
-test wells → data/test/): the same scenario, each with its own seed and count."""
+"""Stages `simulate` (train + validation wells → data/sim/), `simulate_test` (the held-out
+test wells → data/test/) and `simulate_calibration` (the μ intervals' calibration wells →
+data/calibration/): the same scenario, each with its own seed and count."""
 
 from __future__ import annotations
 
@@ -8,15 +9,15 @@ from pathlib import Path
 
 from drillpinn.config import Params, SimulateConfig
 from drillpinn.files import atomic_dir
-from drillpinn.paths import DATA_DIR, TEST_DIR
+from drillpinn.paths import CALIBRATION_DIR, DATA_DIR, TEST_DIR
 from drillpinn.pipeline.stage import stage_main
 
 
-def held_out_scenario(params: Params) -> SimulateConfig:
-    """The `simulate` scenario with the test set's own seed and number of wells."""
-    return params.simulate.model_copy(
-        update={"seed": params.test.seed, "n_wells": params.test.n_wells}
-    )
+def held_out_scenario(params: Params, section: str = "test") -> SimulateConfig:
+    """The `simulate` scenario with the own seed and number of wells of a held-out section
+    (`test` or `calibration`)."""
+    cfg = getattr(params, section)
+    return params.simulate.model_copy(update={"seed": cfg.seed, "n_wells": cfg.n_wells})
 
 
 def run_simulate(cfg: SimulateConfig, out_dir: Path, progress: bool = True) -> dict[str, float]:
@@ -49,9 +50,23 @@ def run_test(params: Params, work: Path, uri: str, resume: bool = True) -> dict[
     return run_simulate(held_out_scenario(params), work / TEST_DIR)
 
 
+def run_calibration(params: Params, work: Path, uri: str, resume: bool = True) -> dict[str, float]:
+    return run_simulate(held_out_scenario(params, "calibration"), work / CALIBRATION_DIR)
+
+
 def main(argv: list[str] | None = None) -> int:
     return stage_main("simulate", run_dev, argv, data_dir=DATA_DIR)
 
 
 def main_test(argv: list[str] | None = None) -> int:
     return stage_main("simulate_test", run_test, argv, section="test", data_dir=TEST_DIR)
+
+
+def main_calibration(argv: list[str] | None = None) -> int:
+    return stage_main(
+        "simulate_calibration",
+        run_calibration,
+        argv,
+        section="calibration",
+        data_dir=CALIBRATION_DIR,
+    )
