@@ -118,6 +118,7 @@ train:                  # (tuned): Optuna trial 14 of study drillpinn-drawn-1, p
                         # (docs/state_head.md: τ −1.9 / −2.3 pp on validation, two seeds)
   cnn_channels: [32, 64, 64, 128]
   cnn_kernel: 7
+  cnn_lr: 0.001         # the CNN baseline's own rate (paper 1e-3); train.lr is the dual PINN's
   accelerator: cpu      # cpu | gpu | auto
   devices: 1
   num_nodes: 1

@@ -369,6 +369,11 @@ class TrainConfig(Section):
     )
     cnn_channels: list[Annotated[int, Field(ge=1)]] = Field(min_length=1)
     cnn_kernel: int = Field(ge=1)
+    cnn_lr: PositiveFloat = Field(
+        default=1e-3,
+        description="learning rate of the CNN baseline: its own key, so that tuning the dual "
+        "PINN's lr leaves the baseline's protocol (paper §3.2: 1e-3) where it was",
+    )
     # hardware / scale-out (design.md decision 11)
     accelerator: Literal["cpu", "gpu", "auto"]
     devices: int = Field(ge=1)

@@ -99,6 +99,16 @@ def test_fit_logs_metrics_and_exports_a_servable_model(shrunk_params, shrunk_dat
         "lr-AdamW/state_net",
     ):
         assert client.get_metric_history(dual.info.run_id, key), key
+    # each estimator starts at its own rate: the CNN baseline's is train.cnn_lr, not train.lr
+    first = {
+        (run, key): client.get_metric_history(runs[run].info.run_id, key)[0].value
+        for run, key in (("train/dual_pinn", "lr-AdamW/parameter_net"), ("train/cnn", "lr-AdamW"))
+    }
+    assert shrunk_params.train.cnn_lr != shrunk_params.train.lr
+    assert first["train/dual_pinn", "lr-AdamW/parameter_net"] == pytest.approx(
+        shrunk_params.train.lr
+    )
+    assert first["train/cnn", "lr-AdamW"] == pytest.approx(shrunk_params.train.cnn_lr)
     steps = client.get_metric_history(dual.info.run_id, "train/loss")
     assert len(steps) == 2  # 6 train wells / batch 3, logged every step
 

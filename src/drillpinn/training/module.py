@@ -408,6 +408,10 @@ class CNNModule(_EstimatorModule):
 
     kind = "cnn"
 
+    def param_groups(self) -> list[dict[str, Any]]:
+        """One group at `cnn_lr`: the baseline keeps its own rate when the dual PINN's is tuned."""
+        return [{"params": list(self.parameters()), "lr": self.train_cfg.cnn_lr}]
+
     def predict_mu(self, surface: Tensor, scalars: Tensor) -> Tensor:
         return self.norm.mu_inverse(self.model(surface, scalars))
 
