@@ -13,12 +13,12 @@ on validation wells only.
         `reduced_protocol.py compare`), plus each side's validation score; written to
         experiments/results/tuned_vs_default_<RUN>.json.
 
-    python experiments/tuned_retrain.py seeds RUN_A,RUN_A2 CKPT_B,CKPT_B2 [N_WELLS] [DATA]
+    python experiments/tuned_retrain.py seeds RUN_A,RUN_A2 CKPT_B,CKPT_B2 [N_WELLS] [DATA] [NAME]
         the two-seed verdict: per well, the mean over the seeds of each side's errors (RUN_*
         runs of this script or of `reduced_protocol.py train`, CKPT_* checkpoints), a − b paired
         per well with its 95 % bootstrap interval; on the first N_WELLS (200) validation wells
         of data/sim, or of DATA (data/test) once the choice is made; written to
-        experiments/results/tuned_seeds_<DATA name>.json.
+        experiments/results/NAME.json (default tuned_seeds_<DATA name>.json).
 
 Needs the sweep (`dvc repro tune`) and the main run (`dvc repro train`) first. Not part of the
 pipeline: the record of whether a tuned model is promoted.
@@ -77,7 +77,10 @@ def _checkpoint(name: str) -> str:
     return str(run) if run.is_file() else name
 
 
-def seeds(a: list[str], b: list[str], n: int, data: str) -> dict:
+def seeds(a: list[str], b: list[str], n: int, data: str, name: str = "") -> dict:
+    """Paired mean-over-seeds comparison of runs `a` and `b` on `n` wells of `data`, written to
+    experiments/results/`name`.json (default tuned_seeds_<data dir>.json)."""
+
     def mean_over_seeds(names: list[str]) -> dict:
         per = [reduced_protocol._per_well(_checkpoint(x), data, n, 0.0) for x in names]
         return {k: sum(p[k] for p in per) / len(per) for k in per[0]}
@@ -85,11 +88,11 @@ def seeds(a: list[str], b: list[str], n: int, data: str) -> dict:
     pa, pb = mean_over_seeds(a), mean_over_seeds(b)
     out: dict = {
         "command": f"python experiments/tuned_retrain.py seeds {','.join(a)} {','.join(b)} "
-        f"{n} {data}",
+        f"{n} {data}" + (f" {name}" if name else ""),
         "n_wells": len(pa["mu_k_rel_err"]),
         **reduced_protocol.paired(pa, pb),
     }
-    dest = ROOT / "experiments" / "results" / f"tuned_seeds_{Path(data).name}.json"
+    dest = ROOT / "experiments" / "results" / f"{name or f'tuned_seeds_{Path(data).name}'}.json"
     dest.write_text(json.dumps(out, indent=1) + "\n")
     return out
 
@@ -124,7 +127,11 @@ def main(argv: list[str]) -> None:
     elif what == "seeds":
         n = int(rest[2]) if len(rest) > 2 else 200
         result = seeds(
-            rest[0].split(","), rest[1].split(","), n, rest[3] if len(rest) > 3 else "data/sim"
+            rest[0].split(","),
+            rest[1].split(","),
+            n,
+            rest[3] if len(rest) > 3 else "data/sim",
+            rest[4] if len(rest) > 4 else "",
         )
     else:
         raise SystemExit(f"unknown experiment {what!r}; allowed: train, compare, seeds")

@@ -51,7 +51,6 @@ def test_real_params_load():
         ("train", "lr", -0.001, "train.lr = -0.001"),
         ("train", "batch_size", 0, "train.batch_size = 0"),
         ("train", "optimizer", "sgd2", "train.optimizer = 'sgd2'"),
-        ("train", "n_heads", 3, "n_heads = 3 must divide d_model = 128"),
         ("train", "patch_len", 5000, "train.patch_len = 5000 is longer than the surface"),
         ("train", "balancing", "gradnorm", "train.balancing = 'gradnorm'"),
         ("train", "cnn_kernel", 4, "cnn_kernel = 4 must be odd"),
@@ -76,6 +75,15 @@ def test_bad_values_name_the_key(raw, section, key, value, expected):
     with pytest.raises(ConfigError) as err:
         parse_params(bad)
     assert expected in str(err.value)
+
+
+def test_heads_must_divide_the_width(raw):
+    bad = copy.deepcopy(raw)
+    width = bad["train"]["d_model"]  # whatever width the defaults hold (tuning moves it)
+    heads = next(h for h in range(2, width + 2) if width % h)
+    bad["train"]["n_heads"] = heads
+    with pytest.raises(ConfigError, match=f"n_heads = {heads} must divide d_model = {width}"):
+        parse_params(bad)
 
 
 @pytest.mark.parametrize(
