@@ -465,6 +465,7 @@ stages:
       - src/drillpinn/physics/profile.py
       - src/drillpinn/physics/residuals.py
       - src/drillpinn/physics/scaling.py
+      - src/drillpinn/physics/sideways.py
       - src/drillpinn/pipeline/__init__.py
       - src/drillpinn/pipeline/evaluate.py
       - src/drillpinn/pipeline/stage.py

@@ -38,8 +38,9 @@ FULL_KEYS = {
     "cnn": ("mu_k_rel_err", "mu_s_rel_err", "mu_k_err_std", "mu_s_err_std"),
     "torque_drag": ("mu_k_rel_err", "mu_s_rel_err"),
     "replay": ("omega_mae", "tau_mae", "omega_rel_l2", "tau_rel_l2", "pde_residual"),
+    "sideways": ("omega_rel_l2", "tau_rel_l2", "omega_rel_l2_bit", "bc_residual"),
 }
-FIELD_ESTIMATORS = ("dual_pinn", "replay", "replay_cnn", "replay_torque_drag")
+FIELD_ESTIMATORS = ("dual_pinn", "replay", "replay_cnn", "replay_torque_drag", "sideways")
 ESTIMATORS = {"dual_pinn", "cnn", "torque_drag", *FIELD_ESTIMATORS}
 FILTERS = ("model_based", "hybrid")
 
@@ -148,6 +149,10 @@ def test_evaluate_writes_every_key_and_figure(
     assert "omega_rel_l2" not in metrics["test"]["cnn"]
     assert "bit_rpm_mae" not in metrics["test"]["torque_drag"]
     assert "mu_k_rel_err" not in metrics["test"]["replay"]
+    assert "mu_k_rel_err" not in metrics["test"]["sideways"]  # its μk is the dual PINN's
+    for suite, block in metrics["suites"].items():  # the march's field on every suite
+        assert np.isfinite(block["sideways"]["omega_rel_l2"]), suite
+        assert "mu_k_rel_err" not in block["sideways"], suite
     # the filters: on the first n_wells test wells, beside every other estimator there
     n_sub = shrunk_params.evaluate.assimilation.n_wells
     assert n_sub < shrunk_params.test.n_wells  # a subset: its n is not the test set's
@@ -222,10 +227,17 @@ def test_evaluate_writes_every_key_and_figure(
     members = shrunk_params.evaluate.assimilation.n_members
     assert proto["cost"]["model_based"]["simulations"] == members
     assert proto["cost"]["replay"]["simulations"] == 1
+    assert proto["cost"]["sideways"]["simulations"] == 0  # no simulator run: a march
+    for split_name in ("val", "test"):
+        diff = full["paired"][split_name]["sideways_vs_dual_pinn"]["omega_rel_l2"]
+        assert diff["low"] <= diff["estimate"] <= diff["high"], split_name
 
     timings = json.loads((reports / "timings.json").read_text())
     assert timings["stage_wall_s"] == {"simulate": 1.0}
     assert timings["latency_ms"]["test"]["dual_pinn"]["latency_field_ms"] > 0
+    lat = timings["latency_ms"]["test"]
+    # the march's latency holds the μ estimate it borrows
+    assert lat["sideways"]["latency_field_ms"] > lat["dual_pinn"]["latency_ms"]
     wall = timings["subset_wall_s_per_well_window"]
     assert wall["model_based"] > 0 and wall["hybrid"] > 0 and wall["dual_pinn"] > 0
 
@@ -264,7 +276,8 @@ def test_evaluate_writes_every_key_and_figure(
     assert set(metrics["suites"]) == set(suites)  # JSON keys are sorted
     for name in suites:
         block = metrics["suites"][name]
-        assert set(block) == {"dual_pinn", "cnn", "torque_drag"}
+        assert set(block) == {"dual_pinn", "cnn", "torque_drag", "sideways"}
+        assert set(block["sideways"]) == {"omega_rel_l2", "tau_rel_l2", "n_wells"}
         assert set(block["dual_pinn"]) == {
             "mu_k_rel_err",
             "mu_s_rel_err",

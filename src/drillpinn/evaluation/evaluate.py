@@ -53,6 +53,7 @@ from drillpinn.evaluation.predict import (
     predict_cnn,
     predict_dual,
     predict_replay,
+    predict_sideways,
 )
 from drillpinn.evaluation.regimes import regime_markdown, regime_plot, regime_table
 from drillpinn.evaluation.report import write_report
@@ -95,6 +96,7 @@ OWN_MU = {
     "replay": False,
     "replay_cnn": False,
     "replay_torque_drag": False,
+    "sideways": False,
     "model_based": True,
     "hybrid": True,
     **dict.fromkeys(REFERENCES, True),
@@ -105,11 +107,16 @@ REPLAY = {
     "replay_cnn": "cnn",
     "replay_torque_drag": "torque_drag",
 }
+# the state marched sideways from the surface -> the estimator whose μk gives its steady torque
+SIDEWAYS = {"sideways": "dual_pinn"}
+# μ borrowed from another estimator: its μ latency is part of theirs
+BORROWED = {**REPLAY, **SIDEWAYS}
 SUBSET = "test_subset"  # the first evaluate.assimilation.n_wells test wells
 FILTERS = ("model_based", "hybrid")
 # label in the space-time maps -> dual-PINN estimator drawn (one column pair each)
 STATE_MAPS = {
     "dual PINN (local head)": "dual_pinn",
+    "sideways march (physics)": "sideways",
     **{v: k for k, v in REFERENCES.items() if k not in UNMAPPED},
 }
 # (a, b, keys): per-well paired differences a − b reported for each split
@@ -118,6 +125,7 @@ COMPARISONS = (
     ("dual_pinn", "torque_drag", ("mu_k_rel_err", "mu_s_rel_err")),
     ("cnn", "torque_drag", ("mu_k_rel_err", "mu_s_rel_err")),
     ("dual_pinn", "replay", ("omega_rel_l2", "tau_rel_l2")),
+    ("sideways", "dual_pinn", ("omega_rel_l2", "tau_rel_l2", *driller.ERROR_KEYS)),
     *(
         ("dual_pinn", r, ("mu_k_rel_err", "mu_s_rel_err", "omega_rel_l2", "tau_rel_l2"))
         for r in REFERENCES
@@ -273,7 +281,22 @@ def run_estimators(
     est["torque_drag"] = _torque_drag(params, wells, engineer)
     for name, source in REPLAY.items():
         est[name] = predict_replay(params.simulate, wells.ds, wells.ids, est[source].mu)
+    _add_sideways(params, wells, dual, est, repeats)
     return est
+
+
+def _add_sideways(params: Params, wells: Wells, dual, est: dict, repeats: int) -> None:
+    """The sideways march with the μ of its `SIDEWAYS` source, the surface read on the dual
+    PINN's ω_TD scale."""
+    for name, source in SIDEWAYS.items():
+        est[name] = predict_sideways(
+            params.simulate,
+            wells.ds,
+            wells.ids,
+            est[source].mu,
+            float(dual.norm.surface_std[0]),
+            repeats,
+        )
 
 
 def _torque_drag(params: Params, wells: Wells, engineer) -> Prediction:
@@ -286,9 +309,9 @@ def _torque_drag(params: Params, wells: Wells, engineer) -> Prediction:
 def run_suite_estimators(
     params: Params, wells: Wells, dual, cnn, engineer, references: dict | None = None
 ) -> dict[str, Prediction]:
-    """The dual PINN, the CNN, the frozen references and torque-and-drag on a suite's wells
-    (latency is not a suite's question: one timed repeat). The engineer's calibration and
-    turning threshold are the training scenario's: nothing tells an estimator which suite a
+    """The dual PINN, the CNN, the frozen references, torque-and-drag and the sideways march on
+    a suite's wells (latency is not a suite's question: one timed repeat). The engineer's
+    calibration and turning threshold are the training scenario's: nothing tells an estimator which suite a
     record comes from."""
     est = {
         "dual_pinn": predict_dual(dual, wells.ds, wells.ids, repeats=1),
@@ -297,6 +320,7 @@ def run_suite_estimators(
     for name, reference in (references or {}).items():
         est[name] = predict_dual(reference, wells.ds, wells.ids, repeats=1)
     est["torque_drag"] = _torque_drag(params, wells, engineer)
+    _add_sideways(params, wells, dual, est, repeats=1)
     return est
 
 
@@ -348,9 +372,9 @@ def _latencies(estimates: dict[str, Prediction]) -> dict[str, dict[str, float]]:
         if e.latency_field_ms is not None:
             block["latency_field_ms"] = e.latency_field_ms
         out[name] = block
-    for name, source in REPLAY.items():
-        # μ comes from the network: its latency is part of the replay's (the
-        # torque-and-drag formula is not timed)
+    for name, source in BORROWED.items():
+        # μ comes from the network: its latency is part of the replay's and the march's
+        # (the torque-and-drag formula is not timed)
         out[name]["latency_field_ms"] += out[source].get("latency_ms", 0.0)
     return out
 
@@ -405,7 +429,7 @@ def _subset_cost(params: Params, est: dict[str, Prediction]) -> dict[str, Any]:
         ms = p.latency_field_ms if p.latency_field_ms is not None else p.latency_ms
         if np.isfinite(ms):
             # the replays' μ comes from another estimator: its time is part of theirs
-            source = REPLAY.get(e)
+            source = BORROWED.get(e)
             wall[e] = 1e-3 * (ms + (est[source].latency_ms if source else 0.0))
     return {
         "window_s": params.simulate.duration,

@@ -6,6 +6,10 @@ Estimators (design.md decision 7):
     replay       the simulator re-run from rest with the dual PINN's μ and the measured motor
                  torque (every 0.01-s controller sample, replayed open loop), a non-learned state
                  estimate; `replay_cnn` does the same with the CNN's μ;
+    sideways     the state marched from the measured surface down the string
+                 (`drillpinn.physics.sideways`: d'Alembert through each section, the steady
+                 torque profile with the dual PINN's μk), a physics state estimate that needs
+                 no initial state and no training;
     model_based  the ensemble Kalman filter (`drillpinn.assimilation`) from its own prior;
     hybrid       the same filter started from the dual PINN's μ.
 The simulator needs 0 < μk ≤ μs: estimates are clipped into that cone first (documented in the
@@ -129,6 +133,57 @@ def predict_replay(cfg: SimulateConfig, ds: Dataset, ids: list[int], mu: np.ndar
     # real-time latency: one well alone (the batch amortises nothing a rig would have)
     lat = _median_ms(lambda: run(slice(0, 1)), repeats=1)
     return Prediction(mu, res.omega, res.tau, float("nan"), lat)
+
+
+def predict_sideways(
+    cfg: SimulateConfig,
+    ds: Dataset,
+    ids: list[int],
+    mu: np.ndarray,
+    omega_std: float,
+    repeats: int = 5,
+    chunk: int = 32,
+) -> Prediction:
+    """The field of every well `ids` marched sideways from its surface record (on the label
+    grid), the steady torque profile from `mu`'s μk; the surface read through the adaptive
+    filter on the scale `omega_std` (the training wells' ω_TD std, as the dual PINN reads it)."""
+    import torch
+
+    from drillpinn.physics.profile import StringProfile
+    from drillpinn.physics.sideways import sideways_field
+
+    mu = feasible_mu(mu)
+    man = ds.manifest.iloc[ids]
+    params = cfg.string_params()
+    surface = np.asarray(ds.surface[ids])
+    t_surface = np.asarray(ds.t_surface)
+    dt = float(t_surface[1] - t_surface[0])
+    t_label = torch.as_tensor(np.asarray(ds.t_label, dtype=np.float64))
+    x_label = np.asarray(ds.x_label[ids], dtype=np.float64)
+    lengths, omega_c = man["length_m"].to_numpy(), man["omega_c"].to_numpy()
+    wells = ds.wells(ids)
+
+    def run(sel: slice) -> tuple[np.ndarray, np.ndarray]:
+        profile = StringProfile.from_params(params, lengths[sel], wells[sel], omega_c=omega_c[sel])
+        s = torch.as_tensor(surface[sel])
+        out = sideways_field(
+            s[..., 0],
+            s[..., 1],
+            dt,
+            profile,
+            torch.as_tensor(mu[sel, 0]),
+            t_label,
+            torch.as_tensor(x_label[sel]),
+            smoothing="adaptive",
+            omega_std=omega_std,
+        )
+        return out.omega.numpy().astype(np.float32), out.tau.numpy().astype(np.float32)
+
+    parts = [run(slice(i, i + chunk)) for i in range(0, len(ids), chunk)]
+    omega = np.concatenate([p[0] for p in parts])
+    tau = np.concatenate([p[1] for p in parts])
+    lat = _median_ms(lambda: run(slice(0, 1)), repeats)
+    return Prediction(mu, omega, tau, float("nan"), lat)
 
 
 def filter_settings(cfg: AssimilationConfig) -> EnKFSettings:

@@ -50,6 +50,7 @@ ESTIMATORS = (
     "fourier_head",
     "paper_scenario",
     "untuned",
+    "sideways",
     "cnn",
     "torque_drag",
     "replay",
@@ -334,7 +335,10 @@ def write_report(
         "`replay` is an open-loop replay from rest: it re-simulates each well from rest with "
         "the dual PINN's μ and the measured motor torque, `replay_cnn` with the CNN's μ, "
         "`replay_torque_drag` with the torque-and-drag μ (the cnn and torque_drag rows estimate "
-        "μ only: their fields are those replays). `model_based` (the ensemble Kalman filter) "
+        "μ only: their fields are those replays). `sideways` is no network: the state marched "
+        "from the measured surface speed and torque down the string through the wave "
+        "equation's characteristics, with the steady torque profile of the dual PINN's μk "
+        "(docs/sideways.md). `model_based` (the ensemble Kalman filter) "
         "and `hybrid` (the filter started from the dual PINN's μ) run on a subset of the test "
         "wells: their own section below. Latencies and wall times are in timings.json (not "
         "hashed).",

@@ -1,0 +1,160 @@
+r"""The state along the string marched sideways from the surface: ω(t, x), τ(t, x) from ω_TD, τ_m.
+
+The torsional model is a wave equation in each section (``profile.py``):
+
+    ∂τ/∂t + J G ∂ω/∂x = 0,    J ρ ∂ω/∂t + κ ∂τ/∂x = −J ρ k ω − F.
+
+At the surface both boundary values are measured: ω(t, 0) = ω_TD and τ(t, 0) = τ_m − J_TD·dω_TD/dt
+(the top drive's equation of motion). With the Riemann invariants α = ω + c τ/(JG) (travels down)
+and β = ω − c τ/(JG) (travels up), a section without sources carries them unchanged along its
+characteristics, so read *sideways* — with depth as the marching direction — the surface values
+give the state at every depth (d'Alembert):
+
+    ω(t, x) = ½ [α₀(t − x/c) + β₀(t + x/c)],    τ(t, x) = JG/(2c) · [α₀(t − x/c) − β₀(t + x/c)].
+
+The state at depth x and time t is the surface record over [t − x/c, t + x/c] (≈ ±2 s for a
+6-km string). At the pipe–collar interface ω and τ are continuous, which gives the collar's
+invariants from the pipe's (the transmission and reflection of the impedance step); the collar
+is then marched the same way. No initial state and no forward simulation enter, which is why
+this does not drift the way an open-loop replay from rest does.
+
+The sources. Friction F and damping J ρ k ω act on the torque gradient. A source constant in
+time shifts α and β by opposite amounts and leaves ω unchanged (the steady torque-and-drag
+profile), so ω is the lossless march; the torque then gets the steady part back,
+
+    τ(t, x) = τ_lossless(t, x) − ∫₀ˣ [μk F_k(x′) + J ρ k ω(t, x′)] / κ dx′,
+
+with F_k = fs_unit (the kinetic friction of a rotating string per unit μk) and the damping of
+the marched ω. What this leaves out is the time-varying part of the sources: a section that
+sticks holds a static reaction in [−μs F_s, μs F_s] instead of μk F_k, so the error sits where
+and when the string sticks. The window's edges lose the part of the record they would need
+(the first and last x/c seconds are read from the edge samples).
+
+Method: the sideways (non-characteristic) Cauchy problem of the wave equation is well posed,
+unlike the heat equation's (e.g. Engl, Hanke & Neubauer 1996 on sideways problems); its use to
+infer downhole drill-string motion from surface torque and speed goes back to the transfer-
+function view of torsional waves (Tucker & Wang 1999, "On the effective control of torsional
+vibrations in drilling systems"). Written for this project from the model's equations.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import torch
+from torch import Tensor
+
+from drillpinn.models.boundary import SMOOTHING, boundary_signals
+from drillpinn.physics.profile import StringProfile
+
+_INTEGRATION_POINTS = 129  # depths per well on which the source integral is taken
+
+
+@dataclass(frozen=True)
+class SidewaysField:
+    """ω, τ (well, time, depth) [rad/s], [N m] on the requested grid."""
+
+    omega: Tensor
+    tau: Tensor
+
+
+def _read(series: Tensor, dt: float, times: Tensor) -> Tensor:
+    """series (well, n) sampled every dt from t = 0, linearly interpolated at `times`
+    (well, ...) [s]; held at the first / last sample outside the record."""
+    n = series.shape[1]
+    flat = times.reshape(times.shape[0], -1)
+    pos = (flat / dt).clamp(0.0, n - 1.0)
+    i0 = pos.floor().long().clamp(max=n - 2)
+    w = pos - i0
+    out = series.gather(1, i0) * (1 - w) + series.gather(1, i0 + 1) * w
+    return out.reshape(times.shape)
+
+
+def _lossless(
+    alpha0: Tensor, beta0: Tensor, dt: float, profile: StringProfile, t: Tensor, x: Tensor
+) -> tuple[Tensor, Tensor]:
+    """ω, τ of the source-free march at times t (time,) and depths x (well, depth)."""
+    lp = profile.lp[:, None, None]
+    cp, cc = profile.c_pipe[:, None, None], profile.c_collar[:, None, None]
+    zp = profile.j_pipe[:, None, None] * profile.g_pipe[:, None, None] / cp  # JG/c per section
+    zc = profile.j_collar[:, None, None] * profile.g_collar[:, None, None] / cc
+    tt = t[None, :, None]
+    xx = x[:, None, :]
+    collar = xx >= lp
+    # pipe: shifts of x/c; collar: through the interface, (x − Lp)/c_c beyond Lp/c_p
+    s_p = torch.where(collar, lp / cp, xx / cp)
+    s_c = torch.where(collar, (xx - lp) / cc, torch.zeros_like(xx))
+    r = zp / zc  # the collar's invariants from the pipe's at the interface: continuity of ω, τ
+
+    def at(shift: Tensor) -> tuple[Tensor, Tensor]:
+        """The interface-side invariants (α, β) of the section holding x, at t + shift."""
+        a = _read(alpha0, dt, tt + shift - s_p)
+        b = _read(beta0, dt, tt + shift + s_p)
+        a_c = 0.5 * ((1 + r) * a + (1 - r) * b)
+        b_c = 0.5 * ((1 - r) * a + (1 + r) * b)
+        return torch.where(collar, a_c, a), torch.where(collar, b_c, b)
+
+    a_down, _ = at(-s_c)
+    _, b_up = at(s_c)
+    z = torch.where(collar, zc, zp)
+    return 0.5 * (a_down + b_up), 0.5 * z * (a_down - b_up)
+
+
+def sideways_field(
+    omega_td: Tensor,
+    tau_m: Tensor,
+    dt: float,
+    profile: StringProfile,
+    mu_k: Tensor,
+    t: Tensor,
+    x: Tensor,
+    smoothing: str = "adaptive",
+    omega_std: float = 1.0,
+) -> SidewaysField:
+    """The state marched from the measured surface (module docstring).
+
+    Args:
+        omega_td, tau_m: (well, n) surface samples [rad/s], [N m], every `dt` [s] from t = 0.
+        profile: the wells' strings (`StringProfile`, float64).
+        mu_k: (well,) kinetic friction coefficient for the steady torque profile.
+        t: (time,) output times [s]; x: (well, depth) output depths [m] within [0, L].
+        smoothing: how ω_TD, τ_m and dω_TD/dt are read from the samples (``boundary.py``).
+        omega_std: the scale of `smoothing`'s noise table (the training wells' ω_TD std).
+    """
+    if smoothing not in SMOOTHING:
+        raise ValueError(f"smoothing must be one of {', '.join(SMOOTHING)}, got {smoothing!r}")
+    if omega_td.shape != tau_m.shape or omega_td.ndim != 2 or omega_td.shape[1] < 2:
+        raise ValueError(
+            f"omega_td and tau_m must be (well, n ≥ 2) alike, got {tuple(omega_td.shape)} and "
+            f"{tuple(tau_m.shape)}"
+        )
+    dtype = profile.length.dtype
+    w, tau_s, dw = boundary_signals(
+        omega_td.to(dtype), tau_m.to(dtype), dt, smoothing, float(omega_std)
+    )
+    tau0 = tau_s - profile.top_inertia[:, None] * dw  # the torque the top drive transmits
+    zp = (profile.j_pipe * profile.g_pipe / profile.c_pipe)[:, None]
+    alpha0, beta0 = w + tau0 / zp, w - tau0 / zp
+    t = t.to(dtype)
+    x = x.to(dtype)
+    omega, tau = _lossless(alpha0, beta0, dt, profile, t, x)
+
+    # the steady part of the sources, integrated on a depth grid with a node on each side of
+    # the interface (the friction per metre jumps there) and read at x
+    u = torch.linspace(0.0, 1.0, _INTEGRATION_POINTS, dtype=dtype)[None, :]
+    lp, length = profile.lp[:, None], profile.length[:, None]
+    xg = torch.cat([lp * (1 - 1e-12) * u, lp + (length - lp) * u], dim=1)
+    omega_g, _ = _lossless(alpha0, beta0, dt, profile, t, xg)
+    coef = profile.at(xg)
+    rate = (coef.jrho * coef.k_damp / coef.kappa)[:, None, :] * omega_g
+    rate = rate + (mu_k[:, None] * coef.fs_unit / coef.kappa)[:, None, :]
+    step = torch.diff(xg, dim=1)[:, None, :]
+    pieces = torch.cumsum(0.5 * (rate[..., 1:] + rate[..., :-1]) * step, dim=-1)
+    cum = torch.cat([torch.zeros_like(rate[..., :1]), pieces], dim=-1)
+    # linear interpolation of the integral from the grid to x
+    right = torch.searchsorted(xg, x.contiguous()).clamp(1, xg.shape[1] - 1)
+    x0, x1 = xg.gather(1, right - 1), xg.gather(1, right)
+    frac = ((x - x0) / (x1 - x0)).clamp(0.0, 1.0)[:, None, :]
+    lo = (right - 1)[:, None, :].expand(-1, cum.shape[1], -1)
+    integral = cum.gather(2, lo) * (1 - frac) + cum.gather(2, lo + 1) * frac
+    return SidewaysField(omega, tau - integral)
