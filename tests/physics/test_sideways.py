@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import numpy as np
@@ -11,6 +12,7 @@ import torch
 from drillpinn.physics import StringProfile
 from drillpinn.physics.analytic import steady_rotation
 from drillpinn.physics.sideways import sideways_field
+from drillpinn.sim.params import StringParams
 from drillpinn.sim.simulate import simulate
 from drillpinn.sim.well import wellB
 
@@ -54,8 +56,60 @@ def test_dalembert_waves_are_carried_to_depth(free_profile):
     tau = z * (f(tt - xx / c) - g(tt + xx / c))
     np.testing.assert_allclose(out.omega[0].numpy(), omega, atol=2e-3 * np.abs(omega).max())
     np.testing.assert_allclose(out.tau[0].numpy(), tau, atol=2e-3 * np.abs(tau).max())
-    # a delay of the right size, not just a shape: at 1500 m the bump arrives 1500/c s late
-    assert abs(c - 2788.0) < 5.0  # √(G/ρ) of the reference steel, so 1500 m is ≈ 0.54 s
+    assert abs(c - 2788.0) < 5.0  # the delays above are those of √(G/ρ) of the steel
+
+
+@pytest.mark.parametrize("variant", ["reference", "corrected"])
+def test_waves_in_the_collar_are_carried_through_the_interface(variant):
+    """An exact two-section solution: waves A(t − (x − Lp)/c_c) + B(t + (x − Lp)/c_c) in the
+    collar, carried up through the interface (continuity of ω and τ) and the pipe to the
+    surface; the march from that surface returns them in the collar. The corrected variant has
+    its own collar wave speed, so a march that used the pipe's there would fail it."""
+    params = StringParams.for_variant(variant)
+    free = dataclasses.replace(params.options, damping="rate", damping_rate=0.0)
+    profile = StringProfile.from_params(
+        dataclasses.replace(params, options=free), [3000.0], wellB()
+    )
+    cp, cc = float(profile.c_pipe[0]), float(profile.c_collar[0])
+    zp = float(profile.j_pipe[0] * profile.g_pipe[0]) / cp
+    zc = float(profile.j_collar[0] * profile.g_collar[0]) / cc
+    lp = float(profile.lp[0])
+
+    def down(s):
+        return 5.0 + 2.0 * np.sin(2 * np.pi * 0.3 * s) + np.exp(-((s - 8.0) ** 2))
+
+    def up(s):
+        return 0.8 * np.cos(2 * np.pi * 0.5 * s + 1.0) + 0.5 * np.exp(-((s - 11.0) ** 2) / 0.3)
+
+    def at_interface(u):  # ω, τ at x = Lp
+        return 0.5 * (down(u) + up(u)), 0.5 * zc * (down(u) - up(u))
+
+    def pipe_invariants(u):
+        om, ta = at_interface(u)
+        return om + ta / zp, om - ta / zp
+
+    t = np.arange(0.0, 20.0, DT)
+    a0, _ = pipe_invariants(t + lp / cp)  # α reaches Lp a time Lp/c_p after the surface
+    _, b0 = pipe_invariants(t - lp / cp)  # β left Lp a time Lp/c_p before
+    w, tm = _surface_of(profile, 0.5 * (a0 + b0), 0.5 * zp * (a0 - b0))
+    x = np.array([lp, lp + 50.0, lp + 150.0, 3000.0])
+    t_out = np.arange(3.0, 16.0, 0.05)
+    out = sideways_field(
+        w,
+        tm,
+        DT,
+        profile,
+        torch.zeros(1, dtype=torch.float64),
+        torch.as_tensor(t_out),
+        torch.as_tensor(x)[None],
+        smoothing="central",
+    )
+    tt, xx = t_out[:, None], x[None, :]
+    a, b = down(tt - (xx - lp) / cc), up(tt + (xx - lp) / cc)
+    omega, tau = 0.5 * (a + b), 0.5 * zc * (a - b)
+    # measured 1e-5 / 7e-5 of the amplitude (the surface's finite-difference dω/dt)
+    np.testing.assert_allclose(out.omega[0].numpy(), omega, atol=1e-3 * np.abs(omega).max())
+    np.testing.assert_allclose(out.tau[0].numpy(), tau, atol=1e-3 * np.abs(tau).max())
 
 
 def test_the_interface_keeps_speed_and_torque_continuous(free_profile):
@@ -78,8 +132,6 @@ def test_the_interface_keeps_speed_and_torque_continuous(free_profile):
     om, ta = out.omega[0].numpy(), out.tau[0].numpy()
     np.testing.assert_allclose(om[:, 0], om[:, 1], rtol=0, atol=1e-6)
     np.testing.assert_allclose(ta[:, 0], ta[:, 1], rtol=0, atol=1e-3)
-    # and the collar is not a copy of the pipe: 50 m further the fields have moved on
-    assert np.abs(om[:, 2] - om[:, 1]).max() > 1e-3
 
 
 def test_steady_rotation_gives_the_torque_and_drag_profile(profile):
@@ -87,7 +139,9 @@ def test_steady_rotation_gives_the_torque_and_drag_profile(profile):
     that profile (kinetic friction and damping, κ of the collar) and τ(L) = 0 at the bit."""
     mu = torch.tensor([[0.3, 0.5], [0.2, 0.4]], dtype=torch.float64)
     big_omega = 60 * 2 * math.pi / 60
-    x = torch.stack([torch.linspace(0.0, float(L), 60, dtype=torch.float64) for L in profile.length])
+    x = torch.stack(
+        [torch.linspace(0.0, float(L), 60, dtype=torch.float64) for L in profile.length]
+    )
     steady = steady_rotation(x, profile, mu, big_omega)
     n = 2000
     w = torch.full((2, n), big_omega, dtype=torch.float64)
@@ -105,6 +159,17 @@ def test_steady_rotation_gives_the_torque_and_drag_profile(profile):
         w, tm, DT, profile, torch.zeros(2, dtype=torch.float64), torch.tensor([5.0]), x
     )
     assert float(lossless.tau[..., -1].abs().min()) > 0.5 * float(steady.tau[:, 0].min())
+    # the same in single precision: the interface node of the integral stays on the pipe side
+    single = sideways_field(
+        w.float(),
+        tm.float(),
+        DT,
+        profile.to(dtype=torch.float32),
+        mu[:, 0].float(),
+        torch.arange(2.0, 18.0, 1.0),
+        x.float(),
+    )
+    np.testing.assert_allclose(single.tau.numpy(), expected, atol=2e-4 * scale)
 
 
 @pytest.fixture(scope="module")

@@ -311,8 +311,8 @@ def run_suite_estimators(
 ) -> dict[str, Prediction]:
     """The dual PINN, the CNN, the frozen references, torque-and-drag and the sideways march on
     a suite's wells (latency is not a suite's question: one timed repeat). The engineer's
-    calibration and turning threshold are the training scenario's: nothing tells an estimator which suite a
-    record comes from."""
+    calibration and turning threshold are the training scenario's: nothing tells an estimator
+    which suite a record comes from."""
     est = {
         "dual_pinn": predict_dual(dual, wells.ds, wells.ids, repeats=1),
         "cnn": predict_cnn(cnn, wells.ds, wells.ids, repeats=1),

@@ -24,11 +24,13 @@ profile), so ω is the lossless march; the torque then gets the steady part back
 
     τ(t, x) = τ_lossless(t, x) − ∫₀ˣ [μk F_k(x′) + J ρ k ω(t, x′)] / κ dx′,
 
-with F_k = fs_unit (the kinetic friction of a rotating string per unit μk) and the damping of
-the marched ω. What this leaves out is the time-varying part of the sources: a section that
-sticks holds a static reaction in [−μs F_s, μs F_s] instead of μk F_k, so the error sits where
-and when the string sticks. The window's edges lose the part of the record they would need
-(the first and last x/c seconds are read from the edge samples).
+with F_k = fs_unit (the kinetic friction per unit μk of a string turning forwards: its sign is
+taken as +, so a back-spinning section gets the wrong sign) and the damping of the marched ω at
+each instant (its effect on the waves themselves is left out: 0.01 pp of ω on validation
+wells, docs/sideways.md). What this leaves out is the time-varying part of the friction: a
+section that sticks holds a static reaction in [−μs F_s, μs F_s] instead of μk F_k, so the
+error sits where and when the string sticks. The window's edges lose the part of the record
+they would need (the first and last x/c seconds are read from the edge samples).
 
 Method: the sideways (non-characteristic) Cauchy problem of the wave equation is well posed,
 unlike the heat equation's (e.g. Engl, Hanke & Neubauer 1996 on sideways problems); its use to
@@ -141,9 +143,10 @@ def sideways_field(
 
     # the steady part of the sources, integrated on a depth grid with a node on each side of
     # the interface (the friction per metre jumps there) and read at x
-    u = torch.linspace(0.0, 1.0, _INTEGRATION_POINTS, dtype=dtype)[None, :]
+    u = torch.linspace(0.0, 1.0, _INTEGRATION_POINTS, dtype=dtype, device=x.device)[None, :]
     lp, length = profile.lp[:, None], profile.length[:, None]
-    xg = torch.cat([lp * (1 - 1e-12) * u, lp + (length - lp) * u], dim=1)
+    below = torch.nextafter(lp, torch.zeros_like(lp))  # the last pipe node, in any precision
+    xg = torch.cat([below * u, lp + (length - lp) * u], dim=1)
     omega_g, _ = _lossless(alpha0, beta0, dt, profile, t, xg)
     coef = profile.at(xg)
     rate = (coef.jrho * coef.k_damp / coef.kappa)[:, None, :] * omega_g
