@@ -340,6 +340,12 @@ class TrainConfig(Section):
     state_head: Literal["local", "fourier"] = Field(
         description="state network head: local (time-local decoder, exact BCs) | fourier (paper)"
     )
+    state_lift: Literal["surface", "sideways"] = Field(
+        default="surface",
+        description="local head: the field the network corrects: the measured surface carried "
+        "down as a rigid body (surface) or marched down the string along the wave "
+        "equation's characteristics (sideways; physics/sideways.py)",
+    )
     n_modes: int = Field(ge=1, description="Fourier head: modes")
     n_basis: int = Field(ge=1, description="local head: depth basis functions per channel")
     knots_per_patch: int = Field(ge=1, description="local head: time controls per token")

@@ -1,14 +1,28 @@
 """The time-local state head: exact boundary conditions, exact derivatives, the BHA kink."""
 
+from dataclasses import replace
+
 import pytest
 import torch
 
 from drillpinn.models import StateTransformer, StateTransformerConfig
 from drillpinn.models.local import LocalField, SurfaceLift, bspline_weights
+from drillpinn.sim.params import StringParams
 
 SEQ_LEN, PATCH = 50, 8
 MEAN, STD = (5.0, 8000.0), (2.0, 4000.0)
 LIFT = SurfaceLift(MEAN, STD, 6.0, 9000.0, 3250.0, 430.0, 2900.0, 230.0, 4.9)
+_SP = StringParams()
+# the lift marched down the string, the simulator's sections (L/(cT) ≈ 0.24 of the window)
+MARCH = replace(
+    LIFT,
+    march=True,
+    c_pipe=_SP.c_pipe,
+    c_collar=_SP.c_collar,
+    z_pipe=_SP.j_pipe * _SP.material.shear_modulus_pipe / _SP.c_pipe,
+    z_collar=_SP.j_collar * _SP.material.shear_modulus_collar / _SP.c_collar,
+)
+LIFTS = pytest.mark.parametrize("lift", [LIFT, MARCH], ids=["surface", "sideways"])
 CONFIG = dict(
     seq_len=SEQ_LEN, patch_len=PATCH, d_model=16, n_heads=2, n_layers=1, dim_ff=32, n_scalars=1
 )
@@ -42,20 +56,22 @@ def test_bspline_weights_are_a_partition_of_unity_with_exact_derivatives():
         torch.testing.assert_close(g, dw[:, i])
 
 
-def test_surface_speed_is_the_measured_one_and_the_bit_is_free():
-    field, surface = _field()
+@LIFTS
+def test_surface_speed_is_the_measured_one_and_the_bit_is_free(lift):
+    field, surface = _field(lift=lift)
     t = torch.linspace(0, 1, SEQ_LEN, dtype=torch.float64)  # the sample times
     x = torch.linspace(0, 1, 9, dtype=torch.float64)
     grid = field.on_grid(t, x)  # (batch, time, depth, 2)
     omega_td = _physical(surface)[..., 0]
     torch.testing.assert_close(grid[:, :, 0, 0] * LIFT.omega_ref, omega_td)
-    assert float(grid[:, :, -1, 1].abs().max()) == 0.0
+    assert float(grid[:, :, -1, 1].abs().max()) < 1e-12
     assert float(grid[:, :, 1:, 0].sub(grid[:, :, :1, 0]).abs().max()) > 1e-2  # ω varies in x
 
 
-def test_surface_torque_is_what_the_top_drive_transmits():
+@LIFTS
+def test_surface_torque_is_what_the_top_drive_transmits(lift):
     """τ(t, 0) = τ_m − J_TD dω_TD/dt, the top drive's equation of motion solved for τ(t, 0)."""
-    field, surface = _field()
+    field, surface = _field(lift=lift)
     phys = _physical(surface)
     dt = LIFT.duration / (SEQ_LEN - 1)
     expected = phys[..., 1] - LIFT.top_inertia * torch.gradient(phys[..., 0], spacing=dt, dim=1)[0]
@@ -64,15 +80,14 @@ def test_surface_torque_is_what_the_top_drive_transmits():
     torch.testing.assert_close(tau_top, expected)
 
 
-def test_adaptive_boundary_is_imposed_exactly_as_read():
+@LIFTS
+def test_adaptive_boundary_is_imposed_exactly_as_read(lift):
     """With `smoothing="adaptive"` the lift carries the filtered reading of the samples
     (models/boundary.py): ω(t, 0), τ(t, 0) equal it exactly, τ(t, L) = 0 still, and the
     derivatives stay exact."""
-    from dataclasses import replace
-
     from drillpinn.models.boundary import boundary_signals
 
-    lift = replace(LIFT, smoothing="adaptive")
+    lift = replace(lift, smoothing="adaptive")
     field, surface = _field(lift=lift)
     phys = _physical(surface)
     dt = lift.duration / (SEQ_LEN - 1)
@@ -82,7 +97,7 @@ def test_adaptive_boundary_is_imposed_exactly_as_read():
     grid = field.on_grid(t, torch.tensor([0.0, 1.0], dtype=torch.float64))
     torch.testing.assert_close(grid[:, :, 0, 0] * lift.omega_ref, w)
     torch.testing.assert_close(grid[:, :, 0, 1] * lift.tau_ref, tau - lift.top_inertia * dw)
-    assert float(grid[:, :, -1, 1].abs().max()) == 0.0
+    assert float(grid[:, :, -1, 1].abs().max()) < 1e-12
     coords = torch.rand(3, 20, 2, dtype=torch.float64, requires_grad=True)
     values, d_dt, _ = field.with_derivatives(coords)
     (g,) = torch.autograd.grad(values[..., 1].sum(), coords)
@@ -91,8 +106,9 @@ def test_adaptive_boundary_is_imposed_exactly_as_read():
         replace(LIFT, smoothing="median")
 
 
-def test_derivatives_match_autograd():
-    field, _ = _field()
+@LIFTS
+def test_derivatives_match_autograd(lift):
+    field, _ = _field(lift=lift)
     coords = torch.rand(3, 40, 2, dtype=torch.float64, requires_grad=True)
     values, d_dt, d_dx = field.with_derivatives(coords)
     torch.testing.assert_close(field(coords), values)
@@ -102,8 +118,9 @@ def test_derivatives_match_autograd():
         torch.testing.assert_close(g[..., 1], d_dx[..., c])
 
 
-def test_grid_equals_pointwise_evaluation():
-    field, _ = _field(batch=2)
+@LIFTS
+def test_grid_equals_pointwise_evaluation(lift):
+    field, _ = _field(batch=2, lift=lift)
     t = torch.linspace(0, 1, 11, dtype=torch.float64)
     x = torch.linspace(0, 1, 7, dtype=torch.float64)
     tt, xx = torch.meshgrid(t, x, indexing="ij")
@@ -111,8 +128,9 @@ def test_grid_equals_pointwise_evaluation():
     torch.testing.assert_close(field(points).reshape(2, 11, 7, 2), field.on_grid(t, x))
 
 
-def test_depth_derivative_jumps_at_the_bha_but_the_field_is_continuous():
-    field, _ = _field(batch=1)
+@LIFTS
+def test_depth_derivative_jumps_at_the_bha_but_the_field_is_continuous(lift):
+    field, _ = _field(batch=1, lift=lift)
     x_bha = float(field.x_bha[0])
     eps = 1e-7
     coords = torch.tensor([[[0.5, x_bha - eps], [0.5, x_bha + eps]]], dtype=torch.float64)
@@ -149,8 +167,61 @@ def test_local_head_needs_its_lift_and_old_configs_mean_fourier():
     assert again == cfg and isinstance(again.lift, SurfaceLift)
 
 
+def test_the_marched_lift_is_the_sideways_march_and_carries_waves_with_their_delay():
+    """With the network's share switched off, the marched lift's ω is `physics.sideways`' field
+    on the same samples (its τ vanishes at the bit instead of carrying the steady friction
+    profile), and a pulse at the surface shows at depth x̂ a time x̂·L/c later."""
+    from drillpinn.physics import StringProfile
+    from drillpinn.physics.sideways import sideways_field
+    from drillpinn.sim.well import wellB
+
+    field, surface = _field(lift=MARCH, batch=2)
+    field.controls = torch.zeros_like(field.controls)
+    t = torch.linspace(0, 1, SEQ_LEN, dtype=torch.float64)
+    x = torch.linspace(0, 1, 11, dtype=torch.float64)
+    grid = field.on_grid(t, x)
+    length = field.x_bha.new_tensor(MARCH.bha_length) / (1 - field.x_bha)  # (batch,) [m]
+    profile = StringProfile.from_params(_SP, length.tolist(), wellB())
+    phys = _physical(surface)
+    dt = MARCH.duration / (SEQ_LEN - 1)
+    ref = sideways_field(
+        phys[..., 0],
+        phys[..., 1],
+        dt,
+        profile,
+        torch.zeros(2, dtype=torch.float64),
+        t * MARCH.duration,
+        length[:, None] * x[None, :],
+        smoothing="central",
+    )
+    torch.testing.assert_close(grid[..., 0] * MARCH.omega_ref, ref.omega)
+    assert float((grid[..., 1] * MARCH.tau_ref - ref.tau).abs().max()) > 1.0  # not the same τ
+    # a speed pulse in an otherwise still record (no torque: α = β = ω) travels down
+    pulse = torch.zeros(1, SEQ_LEN, 2, dtype=torch.float64)
+    pulse[0, 20, 0] = 1.0
+    field, _ = _field(lift=MARCH, batch=1)
+    field = LocalField(
+        field.head,
+        torch.zeros_like(field.controls),
+        pulse,
+        field.shift,
+        field.x_bha,
+        type(field.march).of(MARCH, pulse[..., 0], pulse[..., 1], length[:1]),
+    )
+    depth = 0.5
+    fine = torch.linspace(0, 1, 2001, dtype=torch.float64)
+    at = field.on_grid(fine, torch.tensor([depth], dtype=torch.float64))[0, :, 0, 0]
+    peaks = fine[at > 0.49]  # the down wave (½) and the up wave (½) at t ± x/c
+    delay = depth * float(length[0]) / (MARCH.c_pipe * MARCH.duration)
+    t0 = 20 / (SEQ_LEN - 1)
+    assert float(peaks.min()) == pytest.approx(t0 - delay, abs=2e-3)
+    assert float(peaks.max()) == pytest.approx(t0 + delay, abs=2e-3)
+
+
 def test_bad_lift_values_name_the_field():
     with pytest.raises(ValueError, match=r"SurfaceLift\.top_inertia"):
         SurfaceLift(MEAN, STD, 6.0, 9000.0, 3250.0, 430.0, -1.0, 230.0, 4.9)
     with pytest.raises(ValueError, match="surface_std"):
         SurfaceLift(MEAN, (0.0, 1.0), 6.0, 9000.0, 3250.0, 430.0, 2900.0, 230.0, 4.9)
+    with pytest.raises(ValueError, match=r"SurfaceLift\.c_collar"):
+        replace(MARCH, c_collar=0.0)

@@ -75,6 +75,11 @@ class SurfaceLift:
         smoothing: how the measured boundary is read from the samples (``boundary.py``):
             "central" (raw samples, central differences; estimators saved before the option
             existed) or "adaptive" (a Savitzky–Golay filter picked per well by its noise).
+        march: the lift is the measured surface marched down the string along the wave
+            equation's characteristics (``physics/sideways.py``; below) instead of the surface
+            carried down as a rigid body (False: estimators saved before the option existed).
+        c_pipe, c_collar: wave speeds of the sections as the simulator uses them [m/s];
+        z_pipe, z_collar: their impedances J G / c [N m s] (the march only).
     """
 
     surface_mean: tuple[float, float]
@@ -87,6 +92,11 @@ class SurfaceLift:
     bha_length: float
     duration: float
     smoothing: str = "central"
+    march: bool = False
+    c_pipe: float = 0.0
+    c_collar: float = 0.0
+    z_pipe: float = 0.0
+    z_collar: float = 0.0
 
     def __post_init__(self) -> None:
         if self.smoothing not in SMOOTHING:
@@ -104,6 +114,9 @@ class SurfaceLift:
         for name in ("omega_ref", "tau_ref", "length_std", "top_inertia", "bha_length", "duration"):
             require_float(self, name, getattr(self, name), 0.0, math.inf, open_low=True)
         require_float(self, "length_mean", self.length_mean, 0.0, math.inf, open_low=True)
+        if self.march:
+            for name in ("c_pipe", "c_collar", "z_pipe", "z_collar"):
+                require_float(self, name, getattr(self, name), 0.0, math.inf, open_low=True)
 
 
 def bspline_weights(u: Tensor) -> tuple[Tensor, Tensor, Tensor]:
@@ -191,7 +204,102 @@ class LocalHead(nn.Module):
         x_bha = 1 - lift.bha_length / length
         known = scalars[:, : self.n_condition - 2]
         shift = self.condition(torch.cat([known, mu_hat], dim=1))
-        return LocalField(self, controls, torch.stack([w, q], dim=-1), shift, x_bha)
+        march = _March.of(lift, w, q, length) if lift.march else None
+        return LocalField(self, controls, torch.stack([w, q], dim=-1), shift, x_bha, march)
+
+
+@dataclass(frozen=True)
+class _March:
+    """The lift marched down the string (``SurfaceLift.march``), per well, normalised.
+
+    With α̂ = ŵ + q̂/ẑ_p and β̂ = ŵ − q̂/ẑ_p the surface invariants (ẑ = Z·ω_ref/τ_ref), the
+    source-free field is ω̂ = ½[down + up], τ̂ = ½ ẑ [down − up]: in the pipe down = α̂(t̂ − s_p),
+    up = β̂(t̂ + s_p) with s_p = x̂·k_p; in the collar, beyond x̂_b, the collar's invariants
+    from the pipe's at the interface (continuity of ω and τ, r = Z_p/Z_c), delayed by
+    s_c = (x̂ − x̂_b)·k_c more (k = L/(c T)). τ̂ is then made to vanish at the bit by
+    subtracting x̂·τ̂(t̂, 1): the friction and damping that carry the torque off along the
+    string, spread evenly, for the network to correct. Derivatives are exact for the linear
+    interpolants of the samples (their slopes).
+    """
+
+    invariants: Tensor  # (batch, seq_len, 2): α̂, β̂ samples
+    k_pipe: Tensor  # (batch,) L/(c_p T)
+    k_collar: Tensor  # (batch,) L/(c_c T)
+    r: float  # Z_p / Z_c
+    z_pipe: float  # ẑ_p
+    z_collar: float  # ẑ_c
+
+    @classmethod
+    def of(cls, lift: SurfaceLift, w: Tensor, q: Tensor, length: Tensor) -> _March:
+        scale = lift.omega_ref / lift.tau_ref
+        z_p, z_c = lift.z_pipe * scale, lift.z_collar * scale
+        invariants = torch.stack([w + q / z_p, w - q / z_p], dim=-1)
+        return cls(
+            invariants,
+            length / (lift.c_pipe * lift.duration),
+            length / (lift.c_collar * lift.duration),
+            lift.z_pipe / lift.z_collar,
+            z_p,
+            z_c,
+        )
+
+    def _read(self, channel: int, u: Tensor) -> tuple[Tensor, Tensor]:
+        """Invariant `channel` and its t̂-slope at t̂ = u (batch, points); held outside [0, 1]."""
+        series = self.invariants[..., channel]
+        n = series.shape[1]
+        pos = u.clamp(0, 1) * (n - 1)
+        index = pos.floor().long().clamp(0, n - 2)
+        frac = pos - index.to(pos.dtype)
+        v0, v1 = torch.gather(series, 1, index), torch.gather(series, 1, index + 1)
+        inside = ((u >= 0) & (u <= 1)).to(u.dtype)
+        return v0 + frac * (v1 - v0), (v1 - v0) * (n - 1) * inside
+
+    def lossless(self, t: Tensor, x: Tensor, x_bha: Tensor) -> tuple[Tensor, Tensor, Tensor]:
+        """(ω̂, τ̂) of the source-free march, with ∂/∂t̂ and ∂/∂x̂: each (batch, points, 2)."""
+        xb = x_bha[:, None]
+        collar = x >= xb
+        kp, kc = self.k_pipe[:, None], self.k_collar[:, None]
+        zero = torch.zeros_like(x)
+        s_p = torch.where(collar, xb * kp, x * kp)
+        ds_p = torch.where(collar, zero, kp.expand_as(x))
+        s_c = torch.where(collar, (x - xb) * kc, zero)
+        ds_c = torch.where(collar, kc.expand_as(x), zero)
+        a1, da1 = self._read(0, t - s_c - s_p)
+        b1, db1 = self._read(1, t - s_c + s_p)
+        a2, da2 = self._read(0, t + s_c - s_p)
+        b2, db2 = self._read(1, t + s_c + s_p)
+        r = torch.where(collar, torch.full_like(x, self.r), torch.ones_like(x))
+        z = torch.where(collar, torch.full_like(x, self.z_collar), torch.full_like(x, self.z_pipe))
+
+        def combine(a1, b1, a2, b2) -> tuple[Tensor, Tensor]:
+            down = 0.5 * ((1 + r) * a1 + (1 - r) * b1)
+            up = 0.5 * ((1 - r) * a2 + (1 + r) * b2)
+            return 0.5 * (down + up), 0.5 * z * (down - up)
+
+        values = torch.stack(combine(a1, b1, a2, b2), dim=-1)
+        d_dt = torch.stack(combine(da1, db1, da2, db2), dim=-1)
+        # ∂/∂x̂ through the shifts: a1 at t − s_c − s_p, b1 at t − s_c + s_p, a2 at t + s_c − s_p,
+        # b2 at t + s_c + s_p
+        d_dx = torch.stack(
+            combine(
+                -(ds_c + ds_p) * da1,
+                (ds_p - ds_c) * db1,
+                (ds_c - ds_p) * da2,
+                (ds_c + ds_p) * db2,
+            ),
+            dim=-1,
+        )
+        return values, d_dt, d_dx
+
+    def lift(self, t: Tensor, x: Tensor, x_bha: Tensor) -> tuple[Tensor, Tensor, Tensor]:
+        """The lift (ω̂, τ̂ − x̂·τ̂(t̂, 1)) with ∂/∂t̂ and ∂/∂x̂: each (batch, points, 2)."""
+        values, d_dt, d_dx = self.lossless(t, x, x_bha)
+        bit, bit_dt, _ = self.lossless(t, torch.ones_like(x), x_bha)
+        zero = torch.zeros_like(x)
+        values = values - torch.stack([zero, x * bit[..., 1]], dim=-1)
+        d_dt = d_dt - torch.stack([zero, x * bit_dt[..., 1]], dim=-1)
+        d_dx = d_dx - torch.stack([zero, bit[..., 1]], dim=-1)
+        return values, d_dt, d_dx
 
 
 class LocalField:
@@ -199,13 +307,20 @@ class LocalField:
     ``StateField`` (call on coordinates, ``with_derivatives``, ``on_grid``)."""
 
     def __init__(
-        self, head: LocalHead, controls: Tensor, boundary: Tensor, shift: Tensor, x_bha: Tensor
+        self,
+        head: LocalHead,
+        controls: Tensor,
+        boundary: Tensor,
+        shift: Tensor,
+        x_bha: Tensor,
+        march: _March | None = None,
     ) -> None:
         self.head = head
         self.controls = controls  # (batch, n_controls, 2K)
         self.boundary = boundary  # (batch, seq_len, 2): w, q samples
         self.shift = shift  # (batch, trunk_hidden)
         self.x_bha = x_bha  # (batch,)
+        self.march = march  # the marched lift, or None (the rigid-body lift)
 
     @property
     def batch_size(self) -> int:
@@ -282,6 +397,8 @@ class LocalField:
         t, x = self._points(coords)
         c, _ = self._coefficients(t)
         basis, _ = self._basis(x, derivative=False)
+        if self.march is not None:
+            return self.march.lift(t, x, self.x_bha)[0] + self._sum(c, basis)
         boundary, _ = self._boundary(t)
         return self._lift(boundary, x) + self._sum(c, basis)
 
@@ -294,10 +411,14 @@ class LocalField:
         t, x = self._points(coords)
         c, dc = self._coefficients(t)
         basis, d_basis = self._basis(x, derivative=True)
-        boundary, d_boundary = self._boundary(t)
-        values = self._lift(boundary, x) + self._sum(c, basis)
-        d_dt = self._lift(d_boundary, x) + self._sum(dc, basis)
-        lift_dx = torch.stack([torch.zeros_like(x), -boundary[..., 1]], dim=-1)
+        if self.march is not None:
+            lift, lift_dt, lift_dx = self.march.lift(t, x, self.x_bha)
+        else:
+            boundary, d_boundary = self._boundary(t)
+            lift, lift_dt = self._lift(boundary, x), self._lift(d_boundary, x)
+            lift_dx = torch.stack([torch.zeros_like(x), -boundary[..., 1]], dim=-1)
+        values = lift + self._sum(c, basis)
+        d_dt = lift_dt + self._sum(dc, basis)
         d_dx = lift_dx + self._sum(c, d_basis)
         return values, d_dt, d_dx
 
@@ -326,6 +447,12 @@ class LocalField:
             part = slice(ch * k, (ch + 1) * k)
             channels.append(torch.bmm(c[..., part], basis[..., part].transpose(1, 2)))
         field = torch.stack(channels, dim=-1)  # (batch, n_t, n_x, 2)
+        if self.march is not None:
+            n_t, n_x = t.numel(), x.numel()
+            tt = t_b[:, :, None].expand(-1, -1, n_x).reshape(b, -1)
+            xx = x_b[:, None, :].expand(-1, n_t, -1).reshape(b, -1)
+            lift = self.march.lift(tt, xx, self.x_bha)[0].reshape(b, n_t, n_x, N_STATE)
+            return field + lift
         omega_lift = boundary[..., 0][:, :, None].expand(-1, -1, x.numel())
         tau_lift = boundary[..., 1][:, :, None] * (1 - x_b)[:, None, :]
         return field + torch.stack([omega_lift, tau_lift], dim=-1)

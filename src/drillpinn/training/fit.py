@@ -223,12 +223,25 @@ def _resume_path(ckpt_dir: Path, fp: str, resume: bool, write: bool = True) -> P
     return None
 
 
-def surface_lift(norm, params, duration: float, smoothing: str = "central"):
+def surface_lift(
+    norm, params, duration: float, smoothing: str = "central", march: bool = False
+):
     """The local state head's physical constants: the normaliser of the training wells, the
-    simulated string's top-drive inertia and BHA length, the window, and how the measured
-    boundary is read (`models.local.SurfaceLift`)."""
+    simulated string's top-drive inertia and BHA length, the window, how the measured
+    boundary is read, and for the marched lift (`march`) the sections' wave speeds and
+    impedances J G / c as the simulator applies them (`models.local.SurfaceLift`)."""
     from drillpinn.models.local import SurfaceLift
 
+    sections = {}
+    if march:
+        mat = params.material
+        sections = {
+            "march": True,
+            "c_pipe": params.c_pipe,
+            "c_collar": params.c_collar,
+            "z_pipe": params.j_pipe * mat.shear_modulus_pipe / params.c_pipe,
+            "z_collar": params.j_collar * mat.shear_modulus_collar / params.c_collar,
+        }
     return SurfaceLift(
         surface_mean=norm.surface_mean,
         surface_std=norm.surface_std,
@@ -240,6 +253,7 @@ def surface_lift(norm, params, duration: float, smoothing: str = "central"):
         bha_length=params.bha.length,
         duration=duration,
         smoothing=smoothing,
+        **sections,
     )
 
 
@@ -323,7 +337,9 @@ def build_module(name: str, cfg: TrainConfig, dm, sim_cfg: SimulateConfig):
     seq_len = int(dm.train_set.surface.shape[1])
     params = sim_cfg.string_params()
     well = resolve_well(sim_cfg.well)  # the envelope's survey; each well's own is in dm
-    lift = surface_lift(dm.norm, params, dm.duration, cfg.boundary_smoothing)
+    lift = surface_lift(
+        dm.norm, params, dm.duration, cfg.boundary_smoothing, cfg.state_lift == "sideways"
+    )
     inputs = None
     if cfg.physics_inputs:
         inputs = physics_inputs(dm, params, cfg.boundary_smoothing, cfg.geometry_profile)
