@@ -340,11 +340,12 @@ class TrainConfig(Section):
     state_head: Literal["local", "fourier"] = Field(
         description="state network head: local (time-local decoder, exact BCs) | fourier (paper)"
     )
-    state_lift: Literal["surface", "sideways"] = Field(
+    state_lift: Literal["surface", "sideways", "sideways_omega"] = Field(
         default="surface",
         description="local head: the field the network corrects: the measured surface carried "
-        "down as a rigid body (surface) or marched down the string along the wave "
-        "equation's characteristics (sideways; physics/sideways.py)",
+        "down as a rigid body (surface), marched down the string along the wave equation's "
+        "characteristics (sideways; physics/sideways.py), or ω marched and τ rigid "
+        "(sideways_omega)",
     )
     n_modes: int = Field(ge=1, description="Fourier head: modes")
     n_basis: int = Field(ge=1, description="local head: depth basis functions per channel")

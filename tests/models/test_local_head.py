@@ -22,7 +22,11 @@ MARCH = replace(
     z_pipe=_SP.j_pipe * _SP.material.shear_modulus_pipe / _SP.c_pipe,
     z_collar=_SP.j_collar * _SP.material.shear_modulus_collar / _SP.c_collar,
 )
-LIFTS = pytest.mark.parametrize("lift", [LIFT, MARCH], ids=["surface", "sideways"])
+LIFTS = pytest.mark.parametrize(
+    "lift",
+    [LIFT, MARCH, replace(MARCH, march_torque=False)],
+    ids=["surface", "sideways", "sideways_omega"],
+)
 CONFIG = dict(
     seq_len=SEQ_LEN, patch_len=PATCH, d_model=16, n_heads=2, n_layers=1, dim_ff=32, n_scalars=1
 )

@@ -78,6 +78,8 @@ class SurfaceLift:
         march: the lift is the measured surface marched down the string along the wave
             equation's characteristics (``physics/sideways.py``; below) instead of the surface
             carried down as a rigid body (False: estimators saved before the option existed).
+        march_torque: with `march`, τ's lift is marched too (else ω alone is, and τ's lift stays
+            (1 − x̂)·τ(t, 0), the rigid-body one).
         c_pipe, c_collar: wave speeds of the sections as the simulator uses them [m/s];
         z_pipe, z_collar: their impedances J G / c [N m s] (the march only).
     """
@@ -93,6 +95,7 @@ class SurfaceLift:
     duration: float
     smoothing: str = "central"
     march: bool = False
+    march_torque: bool = True
     c_pipe: float = 0.0
     c_collar: float = 0.0
     z_pipe: float = 0.0
@@ -373,6 +376,20 @@ class LocalField:
         )
         return mult * phi, d_mult * phi + mult * d_phi
 
+    def _marched(self, t: Tensor, x: Tensor) -> tuple[Tensor, Tensor, Tensor]:
+        """The marched lift and its t̂-, x̂-derivatives (batch, points, 2); with
+        `SurfaceLift.march_torque` off, τ's channel is the rigid-body lift's."""
+        assert self.march is not None
+        values, d_dt, d_dx = self.march.lift(t, x, self.x_bha)
+        if self.head.lift.march_torque:
+            return values, d_dt, d_dx
+        boundary, d_boundary = self._boundary(t)
+        q, dq = boundary[..., 1], d_boundary[..., 1]
+        values = torch.stack([values[..., 0], (1 - x) * q], dim=-1)
+        d_dt = torch.stack([d_dt[..., 0], (1 - x) * dq], dim=-1)
+        d_dx = torch.stack([d_dx[..., 0], -q], dim=-1)
+        return values, d_dt, d_dx
+
     def _lift(self, boundary: Tensor, x: Tensor) -> Tensor:
         """(w, (1 − x̂) q) from boundary (batch, points, 2) and x (batch, points)."""
         return torch.stack([boundary[..., 0], (1 - x) * boundary[..., 1]], dim=-1)
@@ -398,7 +415,7 @@ class LocalField:
         c, _ = self._coefficients(t)
         basis, _ = self._basis(x, derivative=False)
         if self.march is not None:
-            return self.march.lift(t, x, self.x_bha)[0] + self._sum(c, basis)
+            return self._marched(t, x)[0] + self._sum(c, basis)
         boundary, _ = self._boundary(t)
         return self._lift(boundary, x) + self._sum(c, basis)
 
@@ -412,7 +429,7 @@ class LocalField:
         c, dc = self._coefficients(t)
         basis, d_basis = self._basis(x, derivative=True)
         if self.march is not None:
-            lift, lift_dt, lift_dx = self.march.lift(t, x, self.x_bha)
+            lift, lift_dt, lift_dx = self._marched(t, x)
         else:
             boundary, d_boundary = self._boundary(t)
             lift, lift_dt = self._lift(boundary, x), self._lift(d_boundary, x)
@@ -451,7 +468,7 @@ class LocalField:
             n_t, n_x = t.numel(), x.numel()
             tt = t_b[:, :, None].expand(-1, -1, n_x).reshape(b, -1)
             xx = x_b[:, None, :].expand(-1, n_t, -1).reshape(b, -1)
-            lift = self.march.lift(tt, xx, self.x_bha)[0].reshape(b, n_t, n_x, N_STATE)
+            lift = self._marched(tt, xx)[0].reshape(b, n_t, n_x, N_STATE)
             return field + lift
         omega_lift = boundary[..., 0][:, :, None].expand(-1, -1, x.numel())
         tau_lift = boundary[..., 1][:, :, None] * (1 - x_b)[:, None, :]

@@ -224,19 +224,21 @@ def _resume_path(ckpt_dir: Path, fp: str, resume: bool, write: bool = True) -> P
 
 
 def surface_lift(
-    norm, params, duration: float, smoothing: str = "central", march: bool = False
+    norm, params, duration: float, smoothing: str = "central", march: str = "surface"
 ):
     """The local state head's physical constants: the normaliser of the training wells, the
     simulated string's top-drive inertia and BHA length, the window, how the measured
     boundary is read, and for the marched lift (`march`) the sections' wave speeds and
-    impedances J G / c as the simulator applies them (`models.local.SurfaceLift`)."""
+    impedances J G / c as the simulator applies them (`march`: `train.state_lift`;
+    `models.local.SurfaceLift`)."""
     from drillpinn.models.local import SurfaceLift
 
     sections = {}
-    if march:
+    if march != "surface":
         mat = params.material
         sections = {
             "march": True,
+            "march_torque": march == "sideways",
             "c_pipe": params.c_pipe,
             "c_collar": params.c_collar,
             "z_pipe": params.j_pipe * mat.shear_modulus_pipe / params.c_pipe,
@@ -338,7 +340,7 @@ def build_module(name: str, cfg: TrainConfig, dm, sim_cfg: SimulateConfig):
     params = sim_cfg.string_params()
     well = resolve_well(sim_cfg.well)  # the envelope's survey; each well's own is in dm
     lift = surface_lift(
-        dm.norm, params, dm.duration, cfg.boundary_smoothing, cfg.state_lift == "sideways"
+        dm.norm, params, dm.duration, cfg.boundary_smoothing, cfg.state_lift
     )
     inputs = None
     if cfg.physics_inputs:
