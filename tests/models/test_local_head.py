@@ -175,6 +175,8 @@ def test_the_marched_lift_is_the_sideways_march_and_carries_waves_with_their_del
     """With the network's share switched off, the marched lift's ω is `physics.sideways`' field
     on the same samples (its τ vanishes at the bit instead of carrying the steady friction
     profile), and a pulse at the surface shows at depth x̂ a time x̂·L/c later."""
+    import dataclasses
+
     from drillpinn.physics import StringProfile
     from drillpinn.physics.sideways import sideways_field
     from drillpinn.sim.well import wellB
@@ -185,7 +187,11 @@ def test_the_marched_lift_is_the_sideways_march_and_carries_waves_with_their_del
     x = torch.linspace(0, 1, 11, dtype=torch.float64)
     grid = field.on_grid(t, x)
     length = field.x_bha.new_tensor(MARCH.bha_length) / (1 - field.x_bha)  # (batch,) [m]
-    profile = StringProfile.from_params(_SP, length.tolist(), wellB())
+    # no damping and μk = 0: sideways_field's τ is then the source-free march's too
+    free = dataclasses.replace(_SP.options, damping="rate", damping_rate=0.0)
+    profile = StringProfile.from_params(
+        dataclasses.replace(_SP, options=free), length.tolist(), wellB()
+    )
     phys = _physical(surface)
     dt = MARCH.duration / (SEQ_LEN - 1)
     ref = sideways_field(
@@ -199,7 +205,14 @@ def test_the_marched_lift_is_the_sideways_march_and_carries_waves_with_their_del
         smoothing="central",
     )
     torch.testing.assert_close(grid[..., 0] * MARCH.omega_ref, ref.omega)
-    assert float((grid[..., 1] * MARCH.tau_ref - ref.tau).abs().max()) > 1.0  # not the same τ
+    tt = t[None, :, None].expand(2, -1, x.numel()).reshape(2, -1)
+    xx = x[None, None, :].expand(2, SEQ_LEN, -1).reshape(2, -1)
+    lossless, _, _ = field.march.lossless(tt, xx, field.x_bha)
+    tau = lossless[..., 1].reshape(2, SEQ_LEN, -1) * MARCH.tau_ref
+    torch.testing.assert_close(tau, ref.tau, rtol=1e-9, atol=1e-6 * float(ref.tau.abs().max()))
+    # the lift itself takes x̂·τ(t, L) off, so that the bit is free
+    bit = tau[..., -1:]
+    torch.testing.assert_close(grid[..., 1] * MARCH.tau_ref, tau - x * bit)
     # a speed pulse in an otherwise still record (no torque: α = β = ω) travels down
     pulse = torch.zeros(1, SEQ_LEN, 2, dtype=torch.float64)
     pulse[0, 20, 0] = 1.0
