@@ -493,6 +493,8 @@ stages:
       - models/cnn/history.csv
       - reports/reference/fourier_head.estimator
       - reports/reference/paper_scenario.estimator
+      - reports/reference/untuned.estimator
+      - reports/reference/surface_lift.estimator
     params:
       - evaluate
       - simulate

@@ -102,6 +102,9 @@ train:                  # (tuned): Optuna trial 14 of study drillpinn-drawn-1, p
   dim_ff: 128
   state_head: local     # local: time-local decoder over a depth basis, exact surface/bit BCs
                         # (models/local.py); fourier: the paper's global Fourier head
+  state_lift: sideways_omega  # local head: the field network 2 corrects: ω marched down the
+                        # string from the surface (physics/sideways.py), τ the rigid-body lift;
+                        # chosen on validation, two seeds (docs/sideways.md); surface before
   n_modes: 32           # fourier head: modes
   n_basis: 8            # (tuned) local head: depth basis functions per channel (ω, τ)
   knots_per_patch: 10   # (tuned) local head: B-spline time controls per token (1 s / 10 = 0.1 s)
@@ -142,10 +145,10 @@ evaluate:
   latency_repeats: 20   # latency = median of this many single-well runs
   bootstrap_resamples: 2000  # 95 % percentile intervals over wells
   bootstrap_seed: 0
-  references: [fourier_head, paper_scenario, untuned]  # frozen estimators of
-                        # reports/reference/ evaluated beside the default: the paper's Fourier
-                        # head, the paper-scenario-trained network and the default before
-                        # tuning (reports/reference/README.md)
+  references: [fourier_head, paper_scenario, untuned, surface_lift]  # frozen estimators
+                        # of reports/reference/ evaluated beside the default: the paper's Fourier
+                        # head, the paper-scenario-trained network, the default before tuning
+                        # and the default before the marched lift (reports/reference/README.md)
   assimilation:         # the ensemble Kalman filter rows (model_based, hybrid; issue 17,
                         # docs/assimilation.md); settings chosen on validation wells there
     n_wells: 50         # the first 50 test wells (every estimator also reported on them)
@@ -159,8 +162,9 @@ evaluate:
     seed: 0
 tune:                   # Optuna sweep over train keys (docs/tuning.md); writes reports/tuning/
   seed: 2025
-  study_name: drillpinn-drawn-2 # change it when you change the space, budget or data (old
-                                # trials stay comparable); -drawn-2: trial 14 of -drawn-1
+  study_name: drillpinn-drawn-3 # change it when you change the space, budget or data (old
+                                # trials stay comparable); -drawn-3: the marched lift
+                                # (train.state_lift, 2026-12-22); -drawn-2: trial 14 of -drawn-1
                                 # promoted into train (2026-12-22); -drawn-1 tuned the defaults
                                 # of 2026-12-18 (its trials are reports/tuning/trials.csv)
   n_trials: 40          # trials each worker (each `dvc repro tune`) adds to the study

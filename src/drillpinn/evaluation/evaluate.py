@@ -80,13 +80,16 @@ SUITE_HEADLINE = ("mu_k_rel_err", "mu_s_rel_err", "omega_rel_l2", "tau_rel_l2")
 # frozen dual PINNs of `reference_dir` evaluated beside the default (name = file stem), with
 # their label in the figures: the paper's head (the pipeline of commit b3db0ab) and the local
 # head trained on the paper scenario (the pipeline of commit fd2adb4), and the default before
-# Optuna's trial 14 was promoted into `train` (the pipeline of commit b94091b; issue 18)
+# Optuna's trial 14 was promoted into `train` (the pipeline of commit b94091b; issue 18), and
+# the default before the marched lift (`train.state_lift`; the pipeline of commit 27a682b)
 REFERENCES = {
     "fourier_head": "dual PINN, Fourier head (paper)",
     "paper_scenario": "dual PINN trained on the paper scenario",
     "untuned": "dual PINN with the defaults before tuning",
+    "surface_lift": "dual PINN with the rigid-body lift",
 }
-UNMAPPED = {"untuned"}  # same head as the default: no map column of its own
+# same head as the default: no map column of their own
+UNMAPPED = {"untuned", "surface_lift"}
 # estimator -> whether its μ is its own (the replay rows borrow another estimator's μ; the
 # filters estimate their own)
 OWN_MU = {

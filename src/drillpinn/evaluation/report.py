@@ -50,6 +50,7 @@ ESTIMATORS = (
     "fourier_head",
     "paper_scenario",
     "untuned",
+    "surface_lift",
     "sideways",
     "cnn",
     "torque_drag",
