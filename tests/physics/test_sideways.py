@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 import torch
 
+from drillpinn.models.boundary import boundary_signals
 from drillpinn.physics import StringProfile
 from drillpinn.physics.analytic import steady_rotation
 from drillpinn.physics.sideways import sideways_field
@@ -20,10 +21,8 @@ DT = 0.01  # [s] surface sampling of the analytic cases
 
 
 def _surface_of(profile: StringProfile, omega: np.ndarray, tau0: np.ndarray) -> tuple:
-    """(ω_TD, τ_m) tensors (1, n) whose top drive transmits tau0 at speed omega."""
-    d_omega = np.gradient(omega, DT)
-    tau_m = tau0 + float(profile.top_inertia[0]) * d_omega
-    return torch.as_tensor(omega)[None], torch.as_tensor(tau_m)[None]
+    """(ω_TD, τ(t, 0)) tensors (1, n): the surface speed and the torque it transmits."""
+    return torch.as_tensor(omega)[None], torch.as_tensor(tau0)[None]
 
 
 def test_dalembert_waves_are_carried_to_depth(free_profile):
@@ -49,7 +48,6 @@ def test_dalembert_waves_are_carried_to_depth(free_profile):
         torch.zeros(1, dtype=torch.float64),
         torch.as_tensor(t_out),
         torch.as_tensor(depths)[None],
-        smoothing="central",
     )
     tt, xx = t_out[:, None], depths[None, :]
     omega = f(tt - xx / c) + g(tt + xx / c)
@@ -102,7 +100,6 @@ def test_waves_in_the_collar_are_carried_through_the_interface(variant):
         torch.zeros(1, dtype=torch.float64),
         torch.as_tensor(t_out),
         torch.as_tensor(x)[None],
-        smoothing="central",
     )
     tt, xx = t_out[:, None], x[None, :]
     a, b = down(tt - (xx - lp) / cc), up(tt + (xx - lp) / cc)
@@ -127,7 +124,6 @@ def test_the_interface_keeps_speed_and_torque_continuous(free_profile):
         torch.zeros(1, dtype=torch.float64),
         torch.arange(3.0, 15.0, 0.1, dtype=torch.float64),
         depths,
-        smoothing="central",
     )
     om, ta = out.omega[0].numpy(), out.tau[0].numpy()
     np.testing.assert_allclose(om[:, 0], om[:, 1], rtol=0, atol=1e-6)
@@ -191,16 +187,18 @@ def simulated(params):
     )
     profile = StringProfile.from_params(params, [3000.0, 3000.0], wellB())
     k = slice(None, None, 5)  # the surface at 20 Hz, as the datasets store it
+    # read as the evaluate stage reads it: the adaptive filter, τ(t, 0) from the top drive
+    w, tau_m, dw = boundary_signals(
+        torch.as_tensor(res.omega_td[:, k]), torch.as_tensor(res.tau_m[:, k]), 0.05, "adaptive", 3.5
+    )
     out = sideways_field(
-        torch.as_tensor(res.omega_td[:, k]),
-        torch.as_tensor(res.tau_m[:, k]),
+        w,
+        tau_m - params.top_drive.inertia * dw,
         0.05,
         profile,
         torch.tensor([0.27, 0.3], dtype=torch.float64),
         torch.as_tensor(t),
         torch.as_tensor(depths),
-        smoothing="adaptive",
-        omega_std=3.5,
     )
     return res, out, (t >= 10.0) & (t <= 37.0)
 
@@ -238,7 +236,5 @@ def test_bad_arguments_are_refused(profile):
     t = torch.tensor([1.0], dtype=torch.float64)
     x = torch.zeros(2, 3, dtype=torch.float64)
     mu = torch.zeros(2, dtype=torch.float64)
-    with pytest.raises(ValueError, match="smoothing must be one of central, adaptive"):
-        sideways_field(w, w, DT, profile, mu, t, x, smoothing="spline")
-    with pytest.raises(ValueError, match=r"omega_td and tau_m must be \(well, n ≥ 2\) alike"):
+    with pytest.raises(ValueError, match=r"omega_td and tau_top must be \(well, n ≥ 2\) alike"):
         sideways_field(w, w[:, :5], DT, profile, mu, t, x)

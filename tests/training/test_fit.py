@@ -200,9 +200,9 @@ def test_cosine_schedule_decays_the_learning_rate(shrunk_params, shrunk_data, tm
     lrs = [
         m.value for m in mlflow.MlflowClient(uri).get_metric_history(run.info.run_id, "lr-AdamW")
     ]
-    assert lrs[0] == pytest.approx(cfg.lr) and len(lrs) >= 3
+    assert lrs[0] == pytest.approx(cfg.cnn_lr) and len(lrs) >= 3  # the CNN at its own rate
     assert all(b < a for a, b in itertools.pairwise(lrs))
-    assert lrs[-1] >= cfg.lr / 100
+    assert lrs[-1] >= cfg.cnn_lr / 100
 
 
 def test_the_friction_residual_sees_each_well_own_survey(shrunk_params, tmp_path):

@@ -149,6 +149,7 @@ def predict_sideways(
     filter on the scale `omega_std` (the training wells' ω_TD std, as the dual PINN reads it)."""
     import torch
 
+    from drillpinn.models.boundary import boundary_signals
     from drillpinn.physics.profile import StringProfile
     from drillpinn.physics.sideways import sideways_field
 
@@ -166,16 +167,15 @@ def predict_sideways(
     def run(sel: slice) -> tuple[np.ndarray, np.ndarray]:
         profile = StringProfile.from_params(params, lengths[sel], wells[sel], omega_c=omega_c[sel])
         s = torch.as_tensor(surface[sel])
+        w, tau_m, dw = boundary_signals(s[..., 0], s[..., 1], dt, "adaptive", omega_std)
         out = sideways_field(
-            s[..., 0],
-            s[..., 1],
+            w,
+            tau_m - params.top_drive.inertia * dw,  # what the top drive transmits
             dt,
             profile,
             torch.as_tensor(mu[sel, 0]),
             t_label,
             torch.as_tensor(x_label[sel]),
-            smoothing="adaptive",
-            omega_std=omega_std,
         )
         return out.omega.numpy().astype(np.float32), out.tau.numpy().astype(np.float32)
 

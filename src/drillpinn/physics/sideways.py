@@ -46,7 +46,6 @@ from dataclasses import dataclass
 import torch
 from torch import Tensor
 
-from drillpinn.models.boundary import SMOOTHING, boundary_signals
 from drillpinn.physics.profile import StringProfile
 
 _INTEGRATION_POINTS = 129  # depths per well on which the source integral is taken
@@ -104,37 +103,31 @@ def _lossless(
 
 def sideways_field(
     omega_td: Tensor,
-    tau_m: Tensor,
+    tau_top: Tensor,
     dt: float,
     profile: StringProfile,
     mu_k: Tensor,
     t: Tensor,
     x: Tensor,
-    smoothing: str = "adaptive",
-    omega_std: float = 1.0,
 ) -> SidewaysField:
     """The state marched from the measured surface (module docstring).
 
     Args:
-        omega_td, tau_m: (well, n) surface samples [rad/s], [N m], every `dt` [s] from t = 0.
-        profile: the wells' strings (`StringProfile`, float64).
+        omega_td: (well, n) top-drive speed [rad/s], every `dt` [s] from t = 0, as read
+            (e.g. through ``models.boundary.boundary_signals``' filter).
+        tau_top: (well, n) the torque the top drive transmits to the string, τ(t, 0) =
+            τ_m − J_TD·dω_TD/dt [N m], on the same samples.
+        profile: the wells' strings (`StringProfile`).
         mu_k: (well,) kinetic friction coefficient for the steady torque profile.
         t: (time,) output times [s]; x: (well, depth) output depths [m] within [0, L].
-        smoothing: how ω_TD, τ_m and dω_TD/dt are read from the samples (``boundary.py``).
-        omega_std: the scale of `smoothing`'s noise table (the training wells' ω_TD std).
     """
-    if smoothing not in SMOOTHING:
-        raise ValueError(f"smoothing must be one of {', '.join(SMOOTHING)}, got {smoothing!r}")
-    if omega_td.shape != tau_m.shape or omega_td.ndim != 2 or omega_td.shape[1] < 2:
+    if omega_td.shape != tau_top.shape or omega_td.ndim != 2 or omega_td.shape[1] < 2:
         raise ValueError(
-            f"omega_td and tau_m must be (well, n ≥ 2) alike, got {tuple(omega_td.shape)} and "
-            f"{tuple(tau_m.shape)}"
+            f"omega_td and tau_top must be (well, n ≥ 2) alike, got {tuple(omega_td.shape)} and "
+            f"{tuple(tau_top.shape)}"
         )
     dtype = profile.length.dtype
-    w, tau_s, dw = boundary_signals(
-        omega_td.to(dtype), tau_m.to(dtype), dt, smoothing, float(omega_std)
-    )
-    tau0 = tau_s - profile.top_inertia[:, None] * dw  # the torque the top drive transmits
+    w, tau0 = omega_td.to(dtype), tau_top.to(dtype)
     zp = (profile.j_pipe * profile.g_pipe / profile.c_pipe)[:, None]
     alpha0, beta0 = w + tau0 / zp, w - tau0 / zp
     t = t.to(dtype)
