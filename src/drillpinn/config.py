@@ -523,9 +523,7 @@ class EvaluateConfig(Section):
     latency_repeats: int = Field(ge=1, description="timed repeats per latency (median)")
     bootstrap_resamples: int = Field(ge=100, description="resamples of the wells per interval")
     bootstrap_seed: int = Field(ge=0)
-    references: list[
-        Literal["fourier_head", "paper_scenario", "untuned", "surface_lift"]
-    ] = Field(
+    references: list[Literal["fourier_head", "paper_scenario", "untuned", "surface_lift"]] = Field(
         description="frozen estimators of reports/reference/ evaluated beside the default"
     )
     assimilation: AssimilationConfig

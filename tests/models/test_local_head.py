@@ -194,15 +194,15 @@ def test_the_marched_lift_is_the_sideways_march_and_carries_waves_with_their_del
     )
     phys = _physical(surface)
     dt = MARCH.duration / (SEQ_LEN - 1)
+    d_omega = torch.gradient(phys[..., 0], spacing=dt, dim=1)[0]  # the lift's "central" reading
     ref = sideways_field(
         phys[..., 0],
-        phys[..., 1],
+        phys[..., 1] - MARCH.top_inertia * d_omega,
         dt,
         profile,
         torch.zeros(2, dtype=torch.float64),
         t * MARCH.duration,
         length[:, None] * x[None, :],
-        smoothing="central",
     )
     torch.testing.assert_close(grid[..., 0] * MARCH.omega_ref, ref.omega)
     tt = t[None, :, None].expand(2, -1, x.numel()).reshape(2, -1)

@@ -223,9 +223,7 @@ def _resume_path(ckpt_dir: Path, fp: str, resume: bool, write: bool = True) -> P
     return None
 
 
-def surface_lift(
-    norm, params, duration: float, smoothing: str = "central", march: str = "surface"
-):
+def surface_lift(norm, params, duration: float, smoothing: str = "central", march: str = "surface"):
     """The local state head's physical constants: the normaliser of the training wells, the
     simulated string's top-drive inertia and BHA length, the window, how the measured
     boundary is read, and for the marched lift (`march`) the sections' wave speeds and
@@ -339,9 +337,7 @@ def build_module(name: str, cfg: TrainConfig, dm, sim_cfg: SimulateConfig):
     seq_len = int(dm.train_set.surface.shape[1])
     params = sim_cfg.string_params()
     well = resolve_well(sim_cfg.well)  # the envelope's survey; each well's own is in dm
-    lift = surface_lift(
-        dm.norm, params, dm.duration, cfg.boundary_smoothing, cfg.state_lift
-    )
+    lift = surface_lift(dm.norm, params, dm.duration, cfg.boundary_smoothing, cfg.state_lift)
     inputs = None
     if cfg.physics_inputs:
         inputs = physics_inputs(dm, params, cfg.boundary_smoothing, cfg.geometry_profile)
