@@ -25,6 +25,20 @@ def _surface_of(profile: StringProfile, omega: np.ndarray, tau0: np.ndarray) -> 
     return torch.as_tensor(omega)[None], torch.as_tensor(tau0)[None]
 
 
+def _march_without_friction(profile, w, tau0, t_out: np.ndarray, depths: np.ndarray):
+    """ω, τ (time, depth) of the first well marched from (w, tau0) with μk = 0."""
+    out = sideways_field(
+        w,
+        tau0,
+        DT,
+        profile,
+        torch.zeros(len(profile), dtype=torch.float64),
+        torch.as_tensor(t_out),
+        torch.as_tensor(depths)[None],
+    )
+    return out.omega[0].numpy(), out.tau[0].numpy()
+
+
 def test_dalembert_waves_are_carried_to_depth(free_profile):
     """ω = f(t − x/c) + g(t + x/c), τ = (JG/c)(f − g) in the pipe: the march reads it back."""
     c = float(free_profile.c_pipe[0])
@@ -40,20 +54,12 @@ def test_dalembert_waves_are_carried_to_depth(free_profile):
     w, tm = _surface_of(free_profile, f(t) + g(t), z * (f(t) - g(t)))
     depths = np.array([0.0, 600.0, 1500.0, float(free_profile.lp[0]) * 0.99])
     t_out = np.arange(2.0, 17.0, 0.1)  # away from the edges by more than x/c
-    out = sideways_field(
-        w,
-        tm,
-        DT,
-        free_profile,
-        torch.zeros(1, dtype=torch.float64),
-        torch.as_tensor(t_out),
-        torch.as_tensor(depths)[None],
-    )
+    om, ta = _march_without_friction(free_profile, w, tm, t_out, depths)
     tt, xx = t_out[:, None], depths[None, :]
     omega = f(tt - xx / c) + g(tt + xx / c)
     tau = z * (f(tt - xx / c) - g(tt + xx / c))
-    np.testing.assert_allclose(out.omega[0].numpy(), omega, atol=2e-3 * np.abs(omega).max())
-    np.testing.assert_allclose(out.tau[0].numpy(), tau, atol=2e-3 * np.abs(tau).max())
+    np.testing.assert_allclose(om, omega, atol=2e-3 * np.abs(omega).max())
+    np.testing.assert_allclose(ta, tau, atol=2e-3 * np.abs(tau).max())
     assert abs(c - 2788.0) < 5.0  # the delays above are those of √(G/ρ) of the steel
 
 
@@ -92,21 +98,13 @@ def test_waves_in_the_collar_are_carried_through_the_interface(variant):
     w, tm = _surface_of(profile, 0.5 * (a0 + b0), 0.5 * zp * (a0 - b0))
     x = np.array([lp, lp + 50.0, lp + 150.0, 3000.0])
     t_out = np.arange(3.0, 16.0, 0.05)
-    out = sideways_field(
-        w,
-        tm,
-        DT,
-        profile,
-        torch.zeros(1, dtype=torch.float64),
-        torch.as_tensor(t_out),
-        torch.as_tensor(x)[None],
-    )
+    om, ta = _march_without_friction(profile, w, tm, t_out, x)
     tt, xx = t_out[:, None], x[None, :]
     a, b = down(tt - (xx - lp) / cc), up(tt + (xx - lp) / cc)
     omega, tau = 0.5 * (a + b), 0.5 * zc * (a - b)
     # measured 1e-5 / 7e-5 of the amplitude (the surface's finite-difference dω/dt)
-    np.testing.assert_allclose(out.omega[0].numpy(), omega, atol=1e-3 * np.abs(omega).max())
-    np.testing.assert_allclose(out.tau[0].numpy(), tau, atol=1e-3 * np.abs(tau).max())
+    np.testing.assert_allclose(om, omega, atol=1e-3 * np.abs(omega).max())
+    np.testing.assert_allclose(ta, tau, atol=1e-3 * np.abs(tau).max())
 
 
 def test_the_interface_keeps_speed_and_torque_continuous(free_profile):

@@ -30,8 +30,9 @@ def test_evaluate_two_seeds_on_shrunk_pipeline(
     data, split = shrunk_data
     uri = f"sqlite:///{tmp_path / 'mlflow.db'}"
     tracking.configure(uri, tmp_path)
-    with tracking.tracked_run("seeds"):
-        summary = evaluate_seeds(
+
+    def two_seeds():
+        return evaluate_seeds(
             shrunk_params,
             2,
             data,
@@ -42,6 +43,9 @@ def test_evaluate_two_seeds_on_shrunk_pipeline(
             progress=False,
             calibration_dir=shrunk_calibration_set,
         )
+
+    with tracking.tracked_run("seeds"):
+        summary = two_seeds()
     assert summary["seeds"] == [shrunk_params.train.seed, shrunk_params.train.seed + 1]
     stat = summary["metrics"]["dual_pinn"]["mu_k_rel_err"]
     assert stat["n"] == 2 and stat["std"] > 0  # two seeds, two different models
@@ -66,17 +70,7 @@ def test_evaluate_two_seeds_on_shrunk_pipeline(
 
     monkeypatch.setattr(fit_module, "fit", no_training)
     with tracking.tracked_run("seeds again"):
-        again = evaluate_seeds(
-            shrunk_params,
-            2,
-            data,
-            shrunk_test_set,
-            split,
-            tmp_path / "seeds",
-            uri,
-            progress=False,
-            calibration_dir=shrunk_calibration_set,
-        )
+        again = two_seeds()
     assert again == summary
     seed_dir = tmp_path / "seeds" / f"seed_{shrunk_params.train.seed}" / "models"
     changed = shrunk_params.train.model_copy(update={"lr": shrunk_params.train.lr / 2})
