@@ -50,7 +50,9 @@ test:                   # held-out test wells (data/test/): the simulate scenari
   n_wells: 200
 calibration:            # the μ intervals' calibration wells (data/calibration/): the simulate
   seed: 27182           # scenario, their own seed; read by the calibrate stage only, so no
-  n_wells: 200          # choice made on validation wells makes the intervals optimistic
+  n_wells: 1000         # choice made on validation wells makes the intervals optimistic; 1000:
+                        # ~500 per regime, so a calibration's own coverage varies ±1.3 pp, not
+                        # ±3 pp (docs/intervals.md)
 suites:                 # out-of-distribution test suites (data/suites/<suite>/, evaluate only;
   seed: 31415           # config.SuitesConfig): the simulate scenario with one condition changed
   n_wells: 100          # wells per suite

@@ -9,7 +9,7 @@ LAYERS = {
     **dict.fromkeys(("__init__", "errors"), 0),
     **dict.fromkeys(("paths", "provenance", "argtypes", "files", "metrics", "input_stats"), 1),
     **dict.fromkeys(("tracking", "tracking_check", "shipped", "estimator_file", "window"), 1),
-    **dict.fromkeys(("distributed",), 1),
+    **dict.fromkeys(("distributed", "march"), 1),
     **dict.fromkeys(("normaliser", "startup"), 1),
     "sim": 2,
     "config": 3,

@@ -559,28 +559,20 @@ class Params(BaseModel):
                     f"train.augment.rates_hz contains {r:g}, which does not divide "
                     f"simulate.surface_rate_hz = {rate}; allowed: the divisors of {rate} Hz"
                 )
-        held_out = (
-            ("test.seed", self.test.seed),
-            ("suites.seed", self.suites.seed),
-            ("calibration.seed", self.calibration.seed),
+        # every pair of well sets has its own seed, or one set would repeat the other's draws
+        seeds = (
+            ("simulate.seed", self.simulate.seed, "the training and validation wells"),
+            ("test.seed", self.test.seed, "the test wells"),
+            ("suites.seed", self.suites.seed, "the suites' wells"),
+            ("calibration.seed", self.calibration.seed, "the calibration wells"),
         )
-        for name, seed in held_out:
-            if seed == self.simulate.seed:
-                raise ValueError(
-                    f"{name} = {seed} equals simulate.seed: those wells would repeat the "
-                    "training and validation wells; choose another seed"
-                )
-        for name, seed in held_out[1:]:
-            if seed == self.test.seed:
-                raise ValueError(
-                    f"{name} = {seed} equals test.seed: those wells would repeat the test "
-                    "wells; choose another seed"
-                )
-        if self.calibration.seed == self.suites.seed:
-            raise ValueError(
-                f"calibration.seed = {self.calibration.seed} equals suites.seed: the "
-                "calibration wells would share the suites' draws; choose another seed"
-            )
+        for i, (name, seed, _) in enumerate(seeds):
+            for other, other_seed, what in seeds[:i]:
+                if seed == other_seed:
+                    raise ValueError(
+                        f"{name} = {seed} equals {other}: those wells would repeat {what}; "
+                        "choose another seed"
+                    )
         if self.suites.mid_operation_s <= self.simulate.duration:
             raise ValueError(
                 f"suites.mid_operation_s = {self.suites.mid_operation_s} must exceed "

@@ -51,6 +51,8 @@ from dataclasses import dataclass
 import torch
 from torch import Tensor, nn
 
+from drillpinn.march import lossless as march_lossless
+from drillpinn.march import read_linear
 from drillpinn.models.boundary import SMOOTHING, boundary_signals
 from drillpinn.models.fourier import N_STATE, CoordinateBranch
 from drillpinn.models.validation import require_float, require_int
@@ -215,14 +217,11 @@ class LocalHead(nn.Module):
 class _March:
     """The lift marched down the string (``SurfaceLift.march``), per well, normalised.
 
-    With α̂ = ŵ + q̂/ẑ_p and β̂ = ŵ − q̂/ẑ_p the surface invariants (ẑ = Z·ω_ref/τ_ref), the
-    source-free field is ω̂ = ½[down + up], τ̂ = ½ ẑ [down − up]: in the pipe down = α̂(t̂ − s_p),
-    up = β̂(t̂ + s_p) with s_p = x̂·k_p; in the collar, beyond x̂_b, the collar's invariants
-    from the pipe's at the interface (continuity of ω and τ, r = Z_p/Z_c), delayed by
-    s_c = (x̂ − x̂_b)·k_c more (k = L/(c T)). τ̂ is then made to vanish at the bit by
-    subtracting x̂·τ̂(t̂, 1): the friction and damping that carry the torque off along the
-    string, spread evenly, for the network to correct. Derivatives are exact for the linear
-    interpolants of the samples (their slopes).
+    The source-free march of ``drillpinn.march`` on the surface invariants α̂ = ŵ + q̂/ẑ_p,
+    β̂ = ŵ − q̂/ẑ_p (ẑ = Z·ω_ref/τ_ref) in normalised time t̂ and depth x̂ (k = L/(c T)), with its
+    exact derivatives. τ̂ is then made to vanish at the bit by subtracting x̂·τ̂(t̂, 1): the
+    friction and damping that carry the torque off along the string, spread evenly, for the
+    network to correct.
     """
 
     invariants: Tensor  # (batch, seq_len, 2): α̂, β̂ samples
@@ -248,55 +247,34 @@ class _March:
 
     def _read(self, channel: int, u: Tensor) -> tuple[Tensor, Tensor]:
         """Invariant `channel` and its t̂-slope at t̂ = u (batch, points); held outside [0, 1]."""
-        series = self.invariants[..., channel]
-        n = series.shape[1]
-        pos = u.clamp(0, 1) * (n - 1)
-        index = pos.floor().long().clamp(0, n - 2)
-        frac = pos - index.to(pos.dtype)
-        v0, v1 = torch.gather(series, 1, index), torch.gather(series, 1, index + 1)
-        inside = ((u >= 0) & (u <= 1)).to(u.dtype)
-        return v0 + frac * (v1 - v0), (v1 - v0) * (n - 1) * inside
+        return read_linear(self.invariants[..., channel], u)
 
     def lossless(self, t: Tensor, x: Tensor, x_bha: Tensor) -> tuple[Tensor, Tensor, Tensor]:
         """(ω̂, τ̂) of the source-free march, with ∂/∂t̂ and ∂/∂x̂: each (batch, points, 2)."""
-        xb = x_bha[:, None]
-        collar = x >= xb
-        kp, kc = self.k_pipe[:, None], self.k_collar[:, None]
-        zero = torch.zeros_like(x)
-        s_p = torch.where(collar, xb * kp, x * kp)
-        ds_p = torch.where(collar, zero, kp.expand_as(x))
-        s_c = torch.where(collar, (x - xb) * kc, zero)
-        ds_c = torch.where(collar, kc.expand_as(x), zero)
-        a1, da1 = self._read(0, t - s_c - s_p)
-        b1, db1 = self._read(1, t - s_c + s_p)
-        a2, da2 = self._read(0, t + s_c - s_p)
-        b2, db2 = self._read(1, t + s_c + s_p)
-        r = torch.where(collar, torch.full_like(x, self.r), torch.ones_like(x))
-        z = torch.where(collar, torch.full_like(x, self.z_collar), torch.full_like(x, self.z_pipe))
-
-        def combine(a1, b1, a2, b2) -> tuple[Tensor, Tensor]:
-            down = 0.5 * ((1 + r) * a1 + (1 - r) * b1)
-            up = 0.5 * ((1 - r) * a2 + (1 + r) * b2)
-            return 0.5 * (down + up), 0.5 * z * (down - up)
-
-        values = torch.stack(combine(a1, b1, a2, b2), dim=-1)
-        d_dt = torch.stack(combine(da1, db1, da2, db2), dim=-1)
-        # ∂/∂x̂ through the shifts: a1 at t − s_c − s_p, b1 at t − s_c + s_p, a2 at t + s_c − s_p,
-        # b2 at t + s_c + s_p
-        d_dx = torch.stack(
-            combine(
-                -(ds_c + ds_p) * da1,
-                (ds_p - ds_c) * db1,
-                (ds_c - ds_p) * da2,
-                (ds_c + ds_p) * db2,
-            ),
-            dim=-1,
+        values, d_dt, d_dx = march_lossless(
+            self._read,
+            t,
+            x,
+            x_bha[:, None],
+            self.k_pipe[:, None],
+            self.k_collar[:, None],
+            self.r,
+            self.z_pipe,
+            self.z_collar,
+            derivatives=True,
         )
+        assert d_dt is not None and d_dx is not None
         return values, d_dt, d_dx
 
-    def lift(self, t: Tensor, x: Tensor, x_bha: Tensor) -> tuple[Tensor, Tensor, Tensor]:
-        """The lift (ω̂, τ̂ − x̂·τ̂(t̂, 1)) with ∂/∂t̂ and ∂/∂x̂: each (batch, points, 2)."""
+    def lift(
+        self, t: Tensor, x: Tensor, x_bha: Tensor, torque: bool = True
+    ) -> tuple[Tensor, Tensor, Tensor]:
+        """The lift (ω̂, τ̂ − x̂·τ̂(t̂, 1)) with ∂/∂t̂ and ∂/∂x̂: each (batch, points, 2). With
+        `torque` off, τ̂'s channel is the source-free march's as it is (the caller replaces it),
+        and the march to the bit is not done."""
         values, d_dt, d_dx = self.lossless(t, x, x_bha)
+        if not torque:
+            return values, d_dt, d_dx
         bit, bit_dt, _ = self.lossless(t, torch.ones_like(x), x_bha)
         zero = torch.zeros_like(x)
         values = values - torch.stack([zero, x * bit[..., 1]], dim=-1)
@@ -344,22 +322,17 @@ class LocalField:
         return (w.unsqueeze(-1) * picked).sum(2), (dw.unsqueeze(-1) * picked).sum(2)
 
     def _boundary(self, t: Tensor) -> tuple[Tensor, Tensor]:
-        """(w, q) and their t̂-derivatives at t (batch, points): each (batch, points, 2)."""
-        n = self.boundary.shape[1]
-        pos = t.clamp(0, 1) * (n - 1)
-        index = pos.floor().long().clamp(0, n - 2)
-        frac = (pos - index.to(pos.dtype)).unsqueeze(-1)
-        gather = index.unsqueeze(-1).expand(-1, -1, N_STATE)
-        v0 = torch.gather(self.boundary, 1, gather)
-        v1 = torch.gather(self.boundary, 1, gather + 1)
-        return v0 + frac * (v1 - v0), (v1 - v0) * (n - 1)
+        """(w, q) and their t̂-derivatives at t (batch, points): each (batch, points, 2); held
+        outside [0, 1], where the derivatives are zero."""
+        return read_linear(self.boundary, t)
 
     def _trunk_inputs(self, x: Tensor) -> tuple[Tensor, Tensor]:
         """(x̂, depth into the BHA) (batch, points, 2) and ∂b/∂x̂ (batch, points)."""
         x_bha = self.x_bha[:, None]
         scale = 1 / (1 - x_bha)
         into = torch.relu(x - x_bha) * scale
-        return torch.stack([x, into], dim=-1), (x > x_bha).to(x.dtype) * scale
+        # ≥ at x̂_b: the collar starts there, as in the marched lift (`march.lossless`)
+        return torch.stack([x, into], dim=-1), (x >= x_bha).to(x.dtype) * scale
 
     def _basis(self, x: Tensor, derivative: bool) -> tuple[Tensor, Tensor | None]:
         """φ with its boundary multiplier, and ∂/∂x̂ of that product: (batch, points, 2K)."""
@@ -380,8 +353,9 @@ class LocalField:
         """The marched lift and its t̂-, x̂-derivatives (batch, points, 2); with
         `SurfaceLift.march_torque` off, τ's channel is the rigid-body lift's."""
         assert self.march is not None
-        values, d_dt, d_dx = self.march.lift(t, x, self.x_bha)
-        if self.head.lift.march_torque:
+        torque = self.head.lift.march_torque
+        values, d_dt, d_dx = self.march.lift(t, x, self.x_bha, torque=torque)
+        if torque:
             return values, d_dt, d_dx
         boundary, d_boundary = self._boundary(t)
         q, dq = boundary[..., 1], d_boundary[..., 1]

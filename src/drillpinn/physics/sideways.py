@@ -46,6 +46,8 @@ from dataclasses import dataclass
 import torch
 from torch import Tensor
 
+from drillpinn.march import lossless as march_lossless
+from drillpinn.march import read_linear
 from drillpinn.physics.profile import StringProfile
 
 _INTEGRATION_POINTS = 129  # depths per well on which the source integral is taken
@@ -59,46 +61,34 @@ class SidewaysField:
     tau: Tensor
 
 
-def _read(series: Tensor, dt: float, times: Tensor) -> Tensor:
-    """series (well, n) sampled every dt from t = 0, linearly interpolated at `times`
-    (well, ...) [s]; held at the first / last sample outside the record."""
-    n = series.shape[1]
-    flat = times.reshape(times.shape[0], -1)
-    pos = (flat / dt).clamp(0.0, n - 1.0)
-    i0 = pos.floor().long().clamp(max=n - 2)
-    w = pos - i0
-    out = series.gather(1, i0) * (1 - w) + series.gather(1, i0 + 1) * w
-    return out.reshape(times.shape)
-
-
 def _lossless(
     alpha0: Tensor, beta0: Tensor, dt: float, profile: StringProfile, t: Tensor, x: Tensor
-) -> tuple[Tensor, Tensor]:
-    """ω, τ of the source-free march at times t (time,) and depths x (well, depth)."""
-    lp = profile.lp[:, None, None]
-    cp, cc = profile.c_pipe[:, None, None], profile.c_collar[:, None, None]
-    zp = profile.j_pipe[:, None, None] * profile.g_pipe[:, None, None] / cp  # JG/c per section
-    zc = profile.j_collar[:, None, None] * profile.g_collar[:, None, None] / cc
-    tt = t[None, :, None]
-    xx = x[:, None, :]
-    collar = xx >= lp
-    # pipe: shifts of x/c; collar: through the interface, (x − Lp)/c_c beyond Lp/c_p
-    s_p = torch.where(collar, lp / cp, xx / cp)
-    s_c = torch.where(collar, (xx - lp) / cc, torch.zeros_like(xx))
-    r = zp / zc  # the collar's invariants from the pipe's at the interface: continuity of ω, τ
+) -> Tensor:
+    """(ω, τ) (well, time, depth, 2) of the source-free march (``drillpinn.march``) at times t
+    (time,) and depths x (well, depth), in SI units: k = 1/c, read from the samples every dt."""
+    duration = dt * (alpha0.shape[1] - 1)
 
-    def at(shift: Tensor) -> tuple[Tensor, Tensor]:
-        """The interface-side invariants (α, β) of the section holding x, at t + shift."""
-        a = _read(alpha0, dt, tt + shift - s_p)
-        b = _read(beta0, dt, tt + shift + s_p)
-        a_c = 0.5 * ((1 + r) * a + (1 - r) * b)
-        b_c = 0.5 * ((1 - r) * a + (1 + r) * b)
-        return torch.where(collar, a_c, a), torch.where(collar, b_c, b)
+    def read(channel: int, times: Tensor) -> tuple[Tensor, Tensor]:
+        return read_linear(alpha0 if channel == 0 else beta0, times / duration)
 
-    a_down, _ = at(-s_c)
-    _, b_up = at(s_c)
-    z = torch.where(collar, zc, zp)
-    return 0.5 * (a_down + b_up), 0.5 * z * (a_down - b_up)
+    def per_well(v: Tensor) -> Tensor:
+        return v[:, None, None]
+
+    zp = profile.j_pipe * profile.g_pipe / profile.c_pipe  # impedances J G / c per section
+    zc = profile.j_collar * profile.g_collar / profile.c_collar
+
+    values, _, _ = march_lossless(
+        read,
+        t[None, :, None],
+        x[:, None, :],
+        per_well(profile.lp),
+        per_well(1 / profile.c_pipe),
+        per_well(1 / profile.c_collar),
+        per_well(zp / zc),
+        per_well(zp),
+        per_well(zc),
+    )
+    return values
 
 
 def sideways_field(
@@ -132,7 +122,7 @@ def sideways_field(
     alpha0, beta0 = w + tau0 / zp, w - tau0 / zp
     t = t.to(dtype)
     x = x.to(dtype)
-    omega, tau = _lossless(alpha0, beta0, dt, profile, t, x)
+    omega, tau = _lossless(alpha0, beta0, dt, profile, t, x).unbind(-1)
 
     # the steady part of the sources, integrated on a depth grid with a node on each side of
     # the interface (the friction per metre jumps there) and read at x
@@ -140,7 +130,7 @@ def sideways_field(
     lp, length = profile.lp[:, None], profile.length[:, None]
     below = torch.nextafter(lp, torch.zeros_like(lp))  # the last pipe node, in any precision
     xg = torch.cat([below * u, lp + (length - lp) * u], dim=1)
-    omega_g, _ = _lossless(alpha0, beta0, dt, profile, t, xg)
+    omega_g = _lossless(alpha0, beta0, dt, profile, t, xg)[..., 0]
     coef = profile.at(xg)
     rate = (coef.jrho * coef.k_damp / coef.kappa)[:, None, :] * omega_g
     rate = rate + (mu_k[:, None] * coef.fs_unit / coef.kappa)[:, None, :]
