@@ -1,0 +1,155 @@
+"""Issue 16 item 3, a deep ensemble for μ: is it worth building? Validation wells only.
+
+    python experiments/ensemble.py [N_SPLITS]
+
+Members: the pipeline's dual PINN and CNN (models/*.estimator, train.seed 42) and the CNN
+retrained with seeds 43–45 (`python experiments/learning_curve.py run cnn 800 5000 SEED`: the
+default CNN's 5000 optimiser steps on all 800 training wells, runs
+experiments/runs/lc_cnn_800_s<SEED>/). Every member is scored on all 200 validation wells of
+data/sim, each well on its own survey; an ensemble's μ is the geometric mean of its members'
+(the mean of log μ̂: the errors are relative, and the conformal score is a log ratio).
+
+Prints, per estimator, the mean relative μk, μs error with its 95 % bootstrap interval (2000
+resamples, seed 0), and for the ensembles the paired difference per well against the dual
+PINN and against the CNN. Then the intervals: the validation wells split N_SPLITS (200) times
+at random into a calibration half and a scored half (seed 0, as experiments/interval_scores.py
+does), split conformal at 90 % on |log(μ/μ̂)| of the five-member ensemble (a) as the calibrate
+stage scores it and (b) divided by the members' spread (the standard deviation of their log μ̂;
+a normalised score, Lei et al. 2018 section 5.2), with the coverage and the mean relative
+width of each. Written to experiments/results/ensemble_val.json. Not part of the pipeline.
+"""
+
+from __future__ import annotations
+
+import json
+import sys
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+CNN_SEEDS = (43, 44, 45)
+LEVEL = 0.9
+
+
+def _members() -> dict[str, np.ndarray]:
+    """{member: (well, 2) μ̂} on the validation wells, and "true"."""
+    import torch
+
+    from drillpinn.data.dataset import read_dataset
+    from drillpinn.data.split import read_split
+    from drillpinn.estimator import Estimator
+
+    torch.set_num_threads(1)
+    ds = read_dataset(ROOT / "data/sim")
+    split, _ = read_split(ROOT / "data/split")
+    ids = list(split.val)
+    surface = np.asarray(ds.surface[ids])
+    length = ds.manifest["length_m"].to_numpy()[ids]
+    wells = ds.wells(ids)
+    out = {"true": ds.manifest[["mu_k", "mu_s"]].to_numpy()[ids]}
+    files = {"dual_pinn": ROOT / "models/dual_pinn.estimator", "cnn": ROOT / "models/cnn.estimator"}
+    for s in CNN_SEEDS:
+        files[f"cnn_s{s}"] = ROOT / f"experiments/runs/lc_cnn_800_s{s}/models/cnn.ckpt"
+    for name, path in files.items():
+        est = (
+            Estimator.load(path)
+            if path.suffix == ".estimator"
+            else (Estimator.from_lightning_checkpoint(path))
+        )
+        out[name] = est.mu(surface, length, wells)
+    return out
+
+
+def _geomean(preds: list[np.ndarray]) -> np.ndarray:
+    return np.exp(np.mean([np.log(p) for p in preds], axis=0))
+
+
+def _interval(values: np.ndarray) -> list[float]:
+    from drillpinn.evaluation.uncertainty import bootstrap_mean
+
+    iv = bootstrap_mean(values, n_boot=2000, seed=0)
+    return [round(iv.estimate, 5), round(iv.low, 5), round(iv.high, 5)]
+
+
+def _paired(a: np.ndarray, b: np.ndarray) -> list[float]:
+    from drillpinn.evaluation.uncertainty import paired_difference
+
+    d = paired_difference(a, b, n_boot=2000, seed=0)
+    return [round(d.estimate, 5), round(d.low, 5), round(d.high, 5)]
+
+
+def _conformal(score_cal: np.ndarray, n: int) -> float:
+    """The split-conformal quantile of absolute scores at LEVEL (rank ⌈(n + 1) LEVEL⌉)."""
+    k = int(np.ceil((n + 1) * LEVEL))
+    return float(np.sort(score_cal)[min(k, n) - 1])
+
+
+def intervals(mu: np.ndarray, members: list[np.ndarray], n_splits: int) -> dict:
+    logs = np.log(np.stack(members))  # (member, well, 2)
+    centre = logs.mean(0)
+    spread = logs.std(0, ddof=1)
+    r = np.abs(np.log(mu) - centre)  # (well, 2)
+    rng = np.random.default_rng(0)
+    n = len(mu)
+    out: dict = {}
+    for name, score, scale in (
+        ("log_ratio", r, np.ones_like(r)),
+        ("spread_normalised", r / spread, spread),
+    ):
+        cover, width = [], []
+        for _ in range(n_splits):
+            perm = rng.permutation(n)
+            cal, test = perm[: n // 2], perm[n // 2 :]
+            q = np.array([_conformal(score[cal, c], len(cal)) for c in range(2)])
+            half = q * scale[test]  # in log μ
+            cover.append((r[test] <= half).mean(0))
+            width.append(
+                (np.exp(centre[test] + half) - np.exp(centre[test] - half))
+                .__truediv__(mu[test])
+                .mean(0)
+            )
+        cover_a, width_a = np.array(cover), np.array(width)
+        out[name] = {
+            c: {
+                "coverage": round(float(cover_a[:, j].mean()), 4),
+                "coverage_sd_over_splits": round(float(cover_a[:, j].std()), 4),
+                "mean_width_rel": round(float(width_a[:, j].mean()), 4),
+            }
+            for j, c in enumerate(("mu_k", "mu_s"))
+        }
+    return out
+
+
+def main(argv: list[str]) -> None:
+    n_splits = int(argv[0]) if argv else 200
+    p = _members()
+    mu = p.pop("true")
+    cnns = ["cnn", *[f"cnn_s{s}" for s in CNN_SEEDS]]
+    candidates = {name: p[name] for name in p}
+    candidates["ensemble dual_pinn + cnn"] = _geomean([p["dual_pinn"], p["cnn"]])
+    candidates["ensemble 4 cnns"] = _geomean([p[c] for c in cnns])
+    candidates["ensemble dual_pinn + 4 cnns"] = _geomean([p["dual_pinn"], *[p[c] for c in cnns]])
+    rel = {k: np.abs(v - mu) / mu for k, v in candidates.items()}
+    result: dict = {"n_wells": len(mu), "members": list(p), "estimators": {}}
+    for name, e in rel.items():
+        row = {c: _interval(e[:, j]) for j, c in enumerate(("mu_k_rel_err", "mu_s_rel_err"))}
+        if name.startswith("ensemble"):
+            for ref in ("dual_pinn", "cnn"):
+                row[f"minus_{ref}"] = {
+                    c: _paired(e[:, j], rel[ref][:, j])
+                    for j, c in enumerate(("mu_k_rel_err", "mu_s_rel_err"))
+                }
+        result["estimators"][name] = row
+    five = [p["dual_pinn"], *[p[c] for c in cnns]]
+    result["intervals_90_dual_pinn_plus_4_cnns"] = {
+        "n_splits": n_splits,
+        **intervals(mu, five, n_splits),
+    }
+    out = ROOT / "experiments/results/ensemble_val.json"
+    out.write_text(json.dumps(result, indent=1) + "\n")
+    print(json.dumps(result, indent=1))
+
+
+if __name__ == "__main__":
+    main(sys.argv[1:])
