@@ -9,7 +9,8 @@ experiments/runs/lc_cnn_800_s<SEED>/). Every member is scored on all 200 validat
 data/sim, each well on its own survey; an ensemble's μ is the geometric mean of its members'
 (the mean of log μ̂: the errors are relative, and the conformal score is a log ratio).
 
-Prints, per estimator, the mean relative μk, μs error with its 95 % bootstrap interval (2000
+Prints the correlation of the dual PINN's and the CNN's signed log errors per coefficient,
+and per estimator the mean relative μk, μs error with its 95 % bootstrap interval (2000
 resamples, seed 0), and for the ensembles the paired difference per well against the dual
 PINN and against the CNN. Then the intervals: the validation wells split N_SPLITS (200) times
 at random into a calibration half and a scored half (seed 0, as experiments/interval_scores.py
@@ -132,6 +133,18 @@ def main(argv: list[str]) -> None:
     candidates["ensemble dual_pinn + 4 cnns"] = _geomean([p["dual_pinn"], *[p[c] for c in cnns]])
     rel = {k: np.abs(v - mu) / mu for k, v in candidates.items()}
     result: dict = {"n_wells": len(mu), "members": list(p), "estimators": {}}
+    # how alike the two architectures' errors are: correlation of the signed log errors
+    result["corr_log_errors_dual_pinn_cnn"] = {
+        c: round(
+            float(
+                np.corrcoef(
+                    np.log(p["dual_pinn"][:, j] / mu[:, j]), np.log(p["cnn"][:, j] / mu[:, j])
+                )[0, 1]
+            ),
+            3,
+        )
+        for j, c in enumerate(("mu_k", "mu_s"))
+    }
     for name, e in rel.items():
         row = {c: _interval(e[:, j]) for j, c in enumerate(("mu_k_rel_err", "mu_s_rel_err"))}
         if name.startswith("ensemble"):
