@@ -1,6 +1,7 @@
 """Issue 16 item 3, a deep ensemble for μ: is it worth building? Validation wells only.
 
     python experiments/ensemble.py [N_SPLITS]
+    python experiments/ensemble.py seeds DATA [N_WELLS]
 
 Members: the pipeline's dual PINN and CNN (models/*.estimator, train.seed 42) and the CNN
 retrained with seeds 43–45 (`python experiments/learning_curve.py run cnn 800 5000 SEED`: the
@@ -17,7 +18,13 @@ at random into a calibration half and a scored half (seed 0, as experiments/inte
 does), split conformal at 90 % on |log(μ/μ̂)| of the five-member ensemble (a) as the calibrate
 stage scores it and (b) divided by the members' spread (the standard deviation of their log μ̂;
 a normalised score, Lei et al. 2018 section 5.2), with the coverage and the mean relative
-width of each. Written to experiments/results/ensemble_val.json. Not part of the pipeline.
+width of each. Written to experiments/results/ensemble_val.json.
+
+`seeds` scores the pair (dual PINN + CNN) against its members for two training seeds, 42 (the
+pipeline's models) and 43 (the dual PINN run sw_omega_full_s43, the pipeline's config with
+train.seed 43; the CNN lc_cnn_800_s43), on the first N_WELLS (200) wells of DATA (data/test or
+data/suites/paper: the claims, after the choice was made on validation), with the mean over the
+seeds; written to experiments/results/ensemble_seeds_<DATA name>.json. Not part of the pipeline.
 """
 
 from __future__ import annotations
@@ -33,8 +40,16 @@ CNN_SEEDS = (43, 44, 45)
 LEVEL = 0.9
 
 
-def _members() -> dict[str, np.ndarray]:
-    """{member: (well, 2) μ̂} on the validation wells, and "true"."""
+def _files() -> dict[str, Path]:
+    files = {"dual_pinn": ROOT / "models/dual_pinn.estimator", "cnn": ROOT / "models/cnn.estimator"}
+    for s in CNN_SEEDS:
+        files[f"cnn_s{s}"] = ROOT / f"experiments/runs/lc_cnn_800_s{s}/models/cnn.ckpt"
+    return files
+
+
+def _members(files: dict[str, Path], data: str = "data/sim", n: int = 0) -> dict[str, np.ndarray]:
+    """{member: (well, 2) μ̂} and "true": on the validation wells of data/sim, or on the first
+    n wells of another dataset (data/test, a suite)."""
     import torch
 
     from drillpinn.data.dataset import read_dataset
@@ -42,21 +57,21 @@ def _members() -> dict[str, np.ndarray]:
     from drillpinn.estimator import Estimator
 
     torch.set_num_threads(1)
-    ds = read_dataset(ROOT / "data/sim")
-    split, _ = read_split(ROOT / "data/split")
-    ids = list(split.val)
+    ds = read_dataset(ROOT / data)
+    if Path(data).name == "sim":
+        split, _ = read_split(ROOT / "data/split")
+        ids = list(split.val)
+    else:
+        ids = list(range(min(n, ds.n_wells)))
     surface = np.asarray(ds.surface[ids])
     length = ds.manifest["length_m"].to_numpy()[ids]
     wells = ds.wells(ids)
     out = {"true": ds.manifest[["mu_k", "mu_s"]].to_numpy()[ids]}
-    files = {"dual_pinn": ROOT / "models/dual_pinn.estimator", "cnn": ROOT / "models/cnn.estimator"}
-    for s in CNN_SEEDS:
-        files[f"cnn_s{s}"] = ROOT / f"experiments/runs/lc_cnn_800_s{s}/models/cnn.ckpt"
     for name, path in files.items():
         est = (
             Estimator.load(path)
             if path.suffix == ".estimator"
-            else (Estimator.from_lightning_checkpoint(path))
+            else Estimator.from_lightning_checkpoint(path)
         )
         out[name] = est.mu(surface, length, wells)
     return out
@@ -122,9 +137,53 @@ def intervals(mu: np.ndarray, members: list[np.ndarray], n_splits: int) -> dict:
     return out
 
 
+SEED_PAIRS = {  # training seed -> (dual PINN, CNN) of that seed
+    42: ("models/dual_pinn.estimator", "models/cnn.estimator"),
+    43: (
+        "experiments/runs/sw_omega_full_s43/models/dual_pinn.ckpt",
+        "experiments/runs/lc_cnn_800_s43/models/cnn.ckpt",
+    ),
+}
+
+
+def seeds(data: str, n: int) -> None:
+    """The pair against its members for two training seeds, on the first n wells of `data`
+    (the claims: data/test, data/suites/paper; the choice was made on validation)."""
+    result: dict = {"data": data, "seeds": {}}
+    per_seed = []
+    for seed, (dual, cnn) in SEED_PAIRS.items():
+        p = _members({"dual_pinn": ROOT / dual, "cnn": ROOT / cnn}, data, n)
+        mu = p.pop("true")
+        rel = {k: np.abs(v - mu) / mu for k, v in p.items()}
+        rel["pinn_cnn"] = np.abs(_geomean([p["dual_pinn"], p["cnn"]]) - mu) / mu
+        per_seed.append(rel)
+        block: dict = {"n_wells": len(mu)}
+        for name, e in rel.items():
+            block[name] = {c: _interval(e[:, j]) for j, c in enumerate(("mu_k", "mu_s"))}
+        for ref in ("dual_pinn", "cnn"):
+            block[f"pinn_cnn_minus_{ref}"] = {
+                c: _paired(rel["pinn_cnn"][:, j], rel[ref][:, j])
+                for j, c in enumerate(("mu_k", "mu_s"))
+            }
+        result["seeds"][str(seed)] = block
+    result["mean_over_seeds"] = {
+        name: {
+            c: round(float(np.mean([r[name][:, j].mean() for r in per_seed])), 5)
+            for j, c in enumerate(("mu_k", "mu_s"))
+        }
+        for name in ("dual_pinn", "cnn", "pinn_cnn")
+    }
+    out = ROOT / f"experiments/results/ensemble_seeds_{Path(data).name}.json"
+    out.write_text(json.dumps(result, indent=1) + "\n")
+    print(json.dumps(result, indent=1))
+
+
 def main(argv: list[str]) -> None:
+    if argv and argv[0] == "seeds":
+        seeds(argv[1], int(argv[2]) if len(argv) > 2 else 200)
+        return
     n_splits = int(argv[0]) if argv else 200
-    p = _members()
+    p = _members(_files())
     mu = p.pop("true")
     cnns = ["cnn", *[f"cnn_s{s}" for s in CNN_SEEDS]]
     candidates = {name: p[name] for name in p}
