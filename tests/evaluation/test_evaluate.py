@@ -6,6 +6,7 @@ from __future__ import annotations
 import json
 
 import numpy as np
+import pandas as pd
 import pytest
 
 from drillpinn import driller
@@ -37,11 +38,12 @@ FULL_KEYS = {
     ),
     "cnn": ("mu_k_rel_err", "mu_s_rel_err", "mu_k_err_std", "mu_s_err_std"),
     "torque_drag": ("mu_k_rel_err", "mu_s_rel_err"),
+    "pinn_cnn": ("mu_k_rel_err", "mu_s_rel_err", "mu_k_err_std"),
     "replay": ("omega_mae", "tau_mae", "omega_rel_l2", "tau_rel_l2", "pde_residual"),
     "sideways": ("omega_rel_l2", "tau_rel_l2", "omega_rel_l2_bit", "bc_residual"),
 }
 FIELD_ESTIMATORS = ("dual_pinn", "replay", "replay_cnn", "replay_torque_drag", "sideways")
-ESTIMATORS = {"dual_pinn", "cnn", "torque_drag", *FIELD_ESTIMATORS}
+ESTIMATORS = {"dual_pinn", "cnn", "pinn_cnn", "torque_drag", *FIELD_ESTIMATORS}
 FILTERS = ("model_based", "hybrid")
 
 
@@ -178,6 +180,9 @@ def test_evaluate_writes_every_key_and_figure(
         diff = full["paired"][split_name]["dual_pinn_vs_cnn"]["mu_s_rel_err"]
         assert diff["low"] <= diff["estimate"] <= diff["high"]
         assert diff["verdict"] in {"dual_pinn better", "cnn better", "no significant difference"}
+        for member in ("dual_pinn", "cnn"):  # the two networks' μ together, against each
+            diff = full["paired"][split_name][f"pinn_cnn_vs_{member}"]["mu_k_rel_err"]
+            assert diff["low"] <= diff["estimate"] <= diff["high"], member
         assert full["truth"][split_name]["pde_residual"] > 0
         for name in FIELD_ESTIMATORS:
             for key in driller.ERROR_KEYS:
@@ -271,12 +276,17 @@ def test_evaluate_writes_every_key_and_figure(
     rows = (reports / "plots" / "mu_estimates.csv").read_text().splitlines()
     assert rows[0].startswith("well_id,mu_k_true,mu_s_true")
     assert len(rows) == 1 + shrunk_params.test.n_wells  # the test wells
+    table = pd.read_csv(reports / "plots" / "mu_estimates.csv")
+    for c in ("mu_k", "mu_s"):  # the geometric mean of the two networks' μ
+        np.testing.assert_allclose(
+            table[f"{c}_pinn_cnn"], np.sqrt(table[f"{c}_dual_pinn"] * table[f"{c}_cnn"]), rtol=1e-12
+        )
 
     # the out-of-distribution suites: headline keys in metrics.json, the rest in the full table
     assert set(metrics["suites"]) == set(suites)  # JSON keys are sorted
     for name in suites:
         block = metrics["suites"][name]
-        assert set(block) == {"dual_pinn", "cnn", "torque_drag", "sideways"}
+        assert set(block) == {"dual_pinn", "cnn", "pinn_cnn", "torque_drag", "sideways"}
         assert set(block["sideways"]) == {"omega_rel_l2", "tau_rel_l2", "n_wells"}
         assert set(block["dual_pinn"]) == {
             "mu_k_rel_err",
@@ -287,6 +297,7 @@ def test_evaluate_writes_every_key_and_figure(
         }
         assert (
             set(block["cnn"])
+            == set(block["pinn_cnn"])
             == set(block["torque_drag"])
             == {
                 "mu_k_rel_err",
@@ -311,7 +322,7 @@ def test_evaluate_writes_every_key_and_figure(
     assert full["suites"]["paper"]["dual_pinn"]["ratio_to_paper"]["mu_k_rel_err"] == 1.0
     criterion = full["suites_criterion"]
     assert criterion["factor"] == FACTOR and criterion["exempt"] == ["omega_c", "unseen_shapes"]
-    assert set(criterion["estimators"]) == {"dual_pinn", "cnn", "torque_drag"}
+    assert set(criterion["estimators"]) == {"dual_pinn", "cnn", "pinn_cnn", "torque_drag"}
     assert all("omega_c/" not in f for e in criterion["estimators"].values() for f in e["failing"])
     robustness = (reports / "robustness.md").read_text()
     assert "| mid_operation |" in robustness and "## dual_pinn" in robustness

@@ -69,7 +69,7 @@ from drillpinn.evaluation.uncertainty import (
     point,
 )
 from drillpinn.files import directory_hash
-from drillpinn.intervals import Calibration, sha256_of, sidecar
+from drillpinn.intervals import MU_FLOOR, Calibration, sha256_of, sidecar
 from drillpinn.metrics import field_metrics, mu_metrics
 
 SPLITS = ("val", "test")
@@ -95,6 +95,7 @@ UNMAPPED = {"untuned", "surface_lift"}
 OWN_MU = {
     "dual_pinn": True,
     "cnn": True,
+    "pinn_cnn": True,
     "torque_drag": True,
     "replay": False,
     "replay_cnn": False,
@@ -114,6 +115,9 @@ REPLAY = {
 SIDEWAYS = {"sideways": "dual_pinn"}
 # μ borrowed from another estimator: its μ latency is part of theirs
 BORROWED = {**REPLAY, **SIDEWAYS}
+# μ-only rows that combine networks' μ: the geometric mean of the members' (docs/ensemble.md);
+# their latency is the members' together
+MEANS = {"pinn_cnn": ("dual_pinn", "cnn")}
 SUBSET = "test_subset"  # the first evaluate.assimilation.n_wells test wells
 FILTERS = ("model_based", "hybrid")
 # label in the space-time maps -> dual-PINN estimator drawn (one column pair each)
@@ -127,6 +131,8 @@ COMPARISONS = (
     ("dual_pinn", "cnn", ("mu_k_rel_err", "mu_s_rel_err")),
     ("dual_pinn", "torque_drag", ("mu_k_rel_err", "mu_s_rel_err")),
     ("cnn", "torque_drag", ("mu_k_rel_err", "mu_s_rel_err")),
+    ("pinn_cnn", "dual_pinn", ("mu_k_rel_err", "mu_s_rel_err")),
+    ("pinn_cnn", "cnn", ("mu_k_rel_err", "mu_s_rel_err")),
     ("dual_pinn", "replay", ("omega_rel_l2", "tau_rel_l2")),
     ("sideways", "dual_pinn", ("omega_rel_l2", "tau_rel_l2", *driller.ERROR_KEYS)),
     *(
@@ -279,6 +285,7 @@ def run_estimators(
         "dual_pinn": predict_dual(dual, wells.ds, wells.ids, repeats),
         "cnn": predict_cnn(cnn, wells.ds, wells.ids, repeats),
     }
+    _add_means(est)
     for name, reference in (references or {}).items():
         est[name] = predict_dual(reference, wells.ds, wells.ids, repeats)
     est["torque_drag"] = _torque_drag(params, wells, engineer)
@@ -286,6 +293,16 @@ def run_estimators(
         est[name] = predict_replay(params.simulate, wells.ds, wells.ids, est[source].mu)
     _add_sideways(params, wells, dual, est, repeats)
     return est
+
+
+def _add_means(est: dict[str, Prediction]) -> None:
+    """The `MEANS` rows: μ only, the geometric mean of the members' μ (the mean of log μ, each
+    floored at `intervals.MU_FLOOR`: the errors are relative, and the intervals' score is a log
+    ratio), timed as the members one after the other."""
+    for name, members in MEANS.items():
+        mu = np.exp(np.mean([np.log(np.maximum(est[m].mu, MU_FLOOR)) for m in members], axis=0))
+        latency = float(sum(est[m].latency_ms for m in members))
+        est[name] = Prediction(mu, None, None, latency)
 
 
 def _add_sideways(params: Params, wells: Wells, dual, est: dict, repeats: int) -> None:
@@ -320,6 +337,7 @@ def run_suite_estimators(
         "dual_pinn": predict_dual(dual, wells.ds, wells.ids, repeats=1),
         "cnn": predict_cnn(cnn, wells.ds, wells.ids, repeats=1),
     }
+    _add_means(est)
     for name, reference in (references or {}).items():
         est[name] = predict_dual(reference, wells.ds, wells.ids, repeats=1)
     est["torque_drag"] = _torque_drag(params, wells, engineer)
@@ -603,7 +621,7 @@ def _regimes(wells: Wells, errors: dict[str, dict], boot: dict) -> pd.DataFrame:
     man = wells.manifest
     mu_errors = {
         f"{e}/{k}": errors[e][k]
-        for e in ("dual_pinn", "cnn", "torque_drag")
+        for e in ("dual_pinn", "cnn", *MEANS, "torque_drag")
         for k in ("mu_k_rel_err", "mu_s_rel_err")
     }
     field_terms = {f"dual_pinn/{k}": errors["dual_pinn"][k] for k in ("omega_rel_l2", "tau_rel_l2")}
@@ -775,7 +793,7 @@ def _write_estimates_csv(wells: Wells, estimates, reports_dir: Path) -> None:
             "mu_s_true": mu_true[:, 1],
         }
     )
-    for name in ("dual_pinn", "cnn", "torque_drag"):
+    for name in ("dual_pinn", "cnn", *MEANS, "torque_drag"):
         table[f"mu_k_{name}"] = estimates[name].mu[:, 0]
         table[f"mu_s_{name}"] = estimates[name].mu[:, 1]
     (reports_dir / "plots").mkdir(parents=True, exist_ok=True)

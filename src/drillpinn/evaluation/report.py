@@ -53,6 +53,7 @@ ESTIMATORS = (
     "surface_lift",
     "sideways",
     "cnn",
+    "pinn_cnn",
     "torque_drag",
     "replay",
     "replay_cnn",
