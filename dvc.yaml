@@ -283,6 +283,7 @@ stages:
       - src/drillpinn/distributed.py
       - src/drillpinn/errors.py
       - src/drillpinn/files.py
+      - src/drillpinn/march.py
       - src/drillpinn/metrics.py
       - src/drillpinn/models
       - src/drillpinn/normaliser.py
@@ -335,6 +336,7 @@ stages:
       - src/drillpinn/estimator_file.py
       - src/drillpinn/files.py
       - src/drillpinn/input_stats.py
+      - src/drillpinn/march.py
       - src/drillpinn/metrics.py
       - src/drillpinn/models
       - src/drillpinn/normaliser.py
@@ -404,6 +406,7 @@ stages:
       - src/drillpinn/files.py
       - src/drillpinn/input_stats.py
       - src/drillpinn/intervals.py
+      - src/drillpinn/march.py
       - src/drillpinn/models
       - src/drillpinn/normaliser.py
       - src/drillpinn/paths.py
@@ -456,6 +459,7 @@ stages:
       - src/drillpinn/files.py
       - src/drillpinn/input_stats.py
       - src/drillpinn/intervals.py
+      - src/drillpinn/march.py
       - src/drillpinn/metrics.py
       - src/drillpinn/models
       - src/drillpinn/normaliser.py
