@@ -2,6 +2,7 @@
 
     python experiments/ensemble.py [N_SPLITS]
     python experiments/ensemble.py seeds DATA [N_WELLS]
+    python experiments/ensemble.py intervals
 
 Members: the pipeline's dual PINN and CNN (models/*.estimator, train.seed 42) and the CNN
 retrained with seeds 43–45 (`python experiments/learning_curve.py run cnn 800 5000 SEED`: the
@@ -24,7 +25,13 @@ width of each. Written to experiments/results/ensemble_val.json.
 pipeline's models) and 43 (the dual PINN run sw_omega_full_s43, the pipeline's config with
 train.seed 43; the CNN lc_cnn_800_s43), on the first N_WELLS (200) wells of DATA (data/test or
 data/suites/paper: the claims, after the choice was made on validation), with the mean over the
-seeds; written to experiments/results/ensemble_seeds_<DATA name>.json. Not part of the pipeline.
+seeds; written to experiments/results/ensemble_seeds_<DATA name>.json.
+
+`intervals` fits the calibrate stage's intervals (per-regime split conformal, the regime from
+the dual PINN's own bit) on every calibration well (data/calibration) for the pair's μ and for
+the dual PINN's alone, and scores both on the 200 validation wells at every calibrated level:
+coverage with its Wilson interval and mean relative width
+(experiments/results/ensemble_intervals_val.json). Not part of the pipeline.
 """
 
 from __future__ import annotations
@@ -178,7 +185,77 @@ def seeds(data: str, n: int) -> None:
     print(json.dumps(result, indent=1))
 
 
+def _fields(est, ds, ids) -> tuple[np.ndarray, np.ndarray]:
+    """The dual PINN's (μ (well, 2), ω at the top drive and the bit (well, time, 2)) on ids, as
+    the calibrate stage reads them (16 wells at a time)."""
+    surface, length = np.asarray(ds.surface[ids]), ds.manifest["length_m"].to_numpy()[ids]
+    wells = ds.wells(ids)
+    parts = [
+        est.field(surface[i : i + 16], length[i : i + 16], None, 2, wells[i : i + 16])
+        for i in range(0, len(ids), 16)
+    ]
+    return np.concatenate([p.mu for p in parts]), np.concatenate([p.omega for p in parts])
+
+
+def pair_intervals() -> None:
+    """The calibrate stage's method (per-regime split conformal on log(μ/μ̂), the regime from
+    the dual PINN's own bit) fitted on every calibration well for the pair's μ and for the dual
+    PINN's alone; coverage and width at each level on the 200 validation wells."""
+    import torch
+
+    from drillpinn import intervals as iv
+    from drillpinn.data.dataset import read_dataset
+    from drillpinn.data.split import read_split
+    from drillpinn.estimator import Estimator
+
+    torch.set_num_threads(1)
+    dual = Estimator.load(ROOT / "models/dual_pinn.estimator")
+    cnn = Estimator.load(ROOT / "models/cnn.estimator")
+    sets = {}
+    for name, data in (("calibration", "data/calibration"), ("val", "data/sim")):
+        ds = read_dataset(ROOT / data)
+        if name == "val":
+            split, _ = read_split(ROOT / "data/split")
+            ids = list(split.val)
+        else:
+            ids = list(range(ds.n_wells))
+        mu_d, omega = _fields(dual, ds, ids)
+        surface, length = np.asarray(ds.surface[ids]), ds.manifest["length_m"].to_numpy()[ids]
+        mu_c = cnn.mu(surface, length, ds.wells(ids))
+        regimes, _ = iv.regimes_of(omega, np.asarray(ds.t_label))
+        sets[name] = {
+            "dual_pinn": mu_d,
+            "pinn_cnn": _geomean([mu_d, mu_c]),
+            "regimes": regimes,
+            "true": ds.manifest[["mu_k", "mu_s"]].to_numpy()[ids],
+        }
+    result: dict = {"calibration_wells": len(sets["calibration"]["true"]), "val_wells": 200}
+    for name in ("dual_pinn", "pinn_cnn"):
+        c = sets["calibration"]
+        cal = iv.Calibration.fit(c[name], c["true"], c["regimes"], "experiment", "calibration")
+        v = sets["val"]
+        block = {}
+        for level in iv.LEVELS:
+            bounds = cal.interval(v[name], v["regimes"], level)
+            cover = iv.coverage(bounds, v["true"], level)
+            block[f"{level:g}"] = {
+                k: {
+                    "covered": round(c_.covered, 4),
+                    "wilson": [round(c_.low, 4), round(c_.high, 4)],
+                    "mean_width_rel": round(c_.mean_width_rel, 4),
+                }
+                for k, c_ in cover.items()
+            }
+        result[name] = block
+    out = ROOT / "experiments/results/ensemble_intervals_val.json"
+    out.write_text(json.dumps(result, indent=1) + "\n")
+    print(json.dumps(result, indent=1))
+
+
 def main(argv: list[str]) -> None:
+    if argv and argv[0] == "intervals":
+        pair_intervals()
+        return
     if argv and argv[0] == "seeds":
         seeds(argv[1], int(argv[2]) if len(argv) > 2 else 200)
         return
