@@ -161,42 +161,13 @@ def variants(n: int) -> dict:
 
 
 def simulator() -> dict:
-    from drillpinn.models.boundary import boundary_signals
-    from drillpinn.physics import StringProfile
-    from drillpinn.physics.sideways import sideways_field
     from drillpinn.sim.params import StringParams
-    from drillpinn.sim.simulate import simulate
-    from drillpinn.sim.well import wellB
 
-    params = StringParams()
-    depths = np.stack([np.linspace(0.0, 3000.0, 60)] * 2)
-    t = np.round(np.arange(0.0, 40.0, 0.05), 2)
-    res = simulate(
-        params,
-        wellB(),
-        np.array([3000.0, 3000.0]),
-        np.array([0.3, 0.5]),
-        np.array([0.27, 0.3]),
-        np.array([120.0, 60.0]),
-        40.0,
-        t_field=t,
-        depths=depths,
-    )
-    profile = StringProfile.from_params(params, [3000.0, 3000.0], wellB())
-    k = slice(None, None, 5)
-    w, tau_m, dw = boundary_signals(
-        torch.as_tensor(res.omega_td[:, k]), torch.as_tensor(res.tau_m[:, k]), 0.05, "adaptive", 3.5
-    )
-    out = sideways_field(
-        w,
-        tau_m - params.top_drive.inertia * dw,
-        0.05,
-        profile,
-        torch.tensor([0.27, 0.3], dtype=torch.float64),
-        torch.as_tensor(t),
-        torch.as_tensor(depths),
-    )
-    keep = (t >= 10.0) & (t <= 37.0)
+    # the test's own two wells and march: one setup, the test asserts it, this reports it
+    sys.path.insert(0, str(ROOT / "tests" / "physics"))
+    from test_sideways import simulated_pair
+
+    res, out, keep = simulated_pair(StringParams())
     result: dict = {"command": "python experiments/sideways_checks.py simulator"}
     for i, name in enumerate(("slipping", "stick_slip")):
         om, est = res.omega[i][keep], out.omega[i].numpy()[keep]

@@ -166,10 +166,11 @@ def test_steady_rotation_gives_the_torque_and_drag_profile(profile):
     np.testing.assert_allclose(single.tau.numpy(), expected, atol=2e-4 * scale)
 
 
-@pytest.fixture(scope="module")
-def simulated(params):
+def simulated_pair(params):
     """Two wells of the simulator (wellB, 3000 m), recorded every 0.05 s at 60 depths: one that
-    slips throughout (μk/μs = 0.9 at 120 RPM), one in stick-slip (μs 0.5, μk 0.3, 60 RPM)."""
+    slips throughout (μk/μs = 0.9 at 120 RPM), one in stick-slip (μs 0.5, μk 0.3, 60 RPM),
+    and the march of their surface: (simulation, marched field, times kept). Also read by
+    `python experiments/sideways_checks.py simulator`, which reports the figures below."""
     depths = np.stack([np.linspace(0.0, 3000.0, 60)] * 2)
     t = np.round(np.arange(0.0, 40.0, 0.05), 2)
     res = simulate(
@@ -199,6 +200,11 @@ def simulated(params):
         torch.as_tensor(depths),
     )
     return res, out, (t >= 10.0) & (t <= 37.0)
+
+
+@pytest.fixture(scope="module")
+def simulated(params):
+    return simulated_pair(params)
 
 
 def _rel(a, b):
