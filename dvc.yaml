@@ -389,7 +389,9 @@ stages:
           cache: false
           persist: true
   calibrate:
-    # split-conformal μ intervals of the dual PINN on the calibration wells (drillpinn.intervals)
+    # split-conformal μ intervals on the calibration wells (drillpinn.intervals): the dual
+    # PINN's, and the pair's with the CNN (what `drillpinn estimate` returns), whose bytes it
+    # ships beside the dual PINN's
     cmd: python stages/calibrate.py
     deps:
       - stages/calibrate.py
@@ -427,10 +429,15 @@ stages:
       - data/params_ok.json
       - data/calibration
       - models/dual_pinn.estimator
+      - models/cnn.estimator
     params:
       - train.num_threads
     outs:
       - models/dual_pinn.intervals.json:
+          persist: true
+      - src/drillpinn/shipped/cnn.estimator:
+          # the pair's CNN beside the shipped dual PINN (in git, not in the cache)
+          cache: false
           persist: true
       - src/drillpinn/shipped/dual_pinn.intervals.json:
           # beside the estimator that ships (in git, not in the cache)

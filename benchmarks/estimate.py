@@ -6,6 +6,8 @@ label times × `--n-depths` depths (also through the point-wise path, for the ga
 separable grid evaluation) and on a 1-s × `--n-depths` grid; and the model-based state
 estimate of design.md decision 7 (the simulator re-run with the estimated μ and the window's
 motor torque, interpolated to the simulator's 100 Hz, on the label grid), all in the same run.
+With the calibrated CNN beside the model (models/cnn.estimator, named by its calibration), the
+pair's μ, which `drillpinn estimate` returns by default, with its interval and with the field.
 Median and minimum of `--repeats` calls after a warm-up (the numba kernel is compiled or loaded
 first).
 
@@ -154,11 +156,18 @@ def main() -> None:
             out.state(torch.stack(grid, dim=-1).reshape(1, -1, 2))
 
     loaded = _calibrated(args.model, model)
+    own = est.mu_source(loaded, "dual_pinn")
+    pair = est.mu_source(loaded, "pair")  # the default: with the CNN beside the model
 
-    def mu_with_interval() -> None:
+    def mu_with_interval(source: est.MuSource) -> None:
         mu_only = est.estimate_window(model, window, LENGTH, None)
-        interval, _ = est.mu_interval(loaded, window, LENGTH, mu_only)
+        mu_only = est.with_mu_source(source, mu_only, window, LENGTH)
+        interval, _ = est.mu_interval(loaded, source, window, LENGTH, mu_only)
         assert interval is not None
+
+    def pair_field() -> None:
+        full = est.estimate_window(model, window, LENGTH, args.n_depths)
+        est.with_mu_source(pair, full, window, LENGTH)
 
     n = args.repeats
     coarse = round(duration) + 1
@@ -169,7 +178,7 @@ def main() -> None:
             lambda: est.select_window(record, model.seq_len, duration), n
         ),
         "mu only": time_ms(lambda: est.estimate_window(model, window, LENGTH, None), n),
-        "mu + 90 % interval": time_ms(mu_with_interval, n),
+        "mu + 90 % interval": time_ms(lambda: mu_with_interval(own), n),
         f"mu + field ({field.t.size} x {args.n_depths} grid, label times)": time_ms(
             lambda: est.estimate_window(model, window, LENGTH, args.n_depths), n
         ),
@@ -181,6 +190,15 @@ def main() -> None:
         ),
         "model-based baseline (re-simulation)": time_ms(baseline, max(3, n // 5)),
     }
+    if pair.companion is not None:  # what `drillpinn estimate` returns by default
+        lat["pair mu (dual PINN + CNN) + 90 % interval"] = time_ms(
+            lambda: mu_with_interval(pair), n
+        )
+        lat[f"pair mu + field ({field.t.size} x {args.n_depths} grid, label times)"] = time_ms(
+            pair_field, n
+        )
+    else:
+        print(f"no calibrated CNN beside the model ({'; '.join(pair.warnings)}): no pair rows")
     print(f"model: {which}")
     print(
         f"window: {duration:g} s, {model.seq_len} samples; torch threads {threads}; "
@@ -192,7 +210,7 @@ def main() -> None:
         print(f"  {name:<{width}}  {med:9.2f} ms  {low:9.2f} ms  {cpu:9.2f} ms")
     base = lat["model-based baseline (re-simulation)"]
     for name, value in lat.items():
-        if name.startswith("mu + field"):
+        if name.startswith(("mu + field", "pair mu + field")):
             ratios = ", ".join(f"{b / v:.1f}x" for b, v in zip(base, value, strict=True))
             print(f"  baseline / {name}: {ratios} (median, min, CPU)")
     print(f"  load average while measuring: {', '.join(f'{v:.2f}' for v in os.getloadavg())}")

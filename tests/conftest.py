@@ -254,9 +254,9 @@ def shrunk_models(
 ) -> tuple[Path, str]:
     """Both estimators trained 1 epoch on the shrunk data and exported as the train stage does
     (models/<name>.ckpt and models/<name>.estimator, with the training windows' input
-    statistics), the dual PINN registered in MLflow and its μ intervals calibrated as the
-    calibrate stage does (on the 4 calibration wells: unbounded at the reported level):
-    (models_dir, tracking_uri)."""
+    statistics), the dual PINN registered in MLflow and its μ intervals (its own and the pair's
+    with the CNN) calibrated as the calibrate stage does (on the 4 calibration wells:
+    unbounded at the reported level): (models_dir, tracking_uri)."""
     from drillpinn import tracking
     from drillpinn.pipeline.calibrate import run_calibrate
     from drillpinn.pipeline.train import dataset_input_stats, export_trained
@@ -282,7 +282,8 @@ def shrunk_models(
             trained,
             stats=dataset_input_stats(data, split, shrunk_params.train.augment.noise_max),
         )
-    run_calibrate(shrunk_calibration_set, base / "models" / "dual_pinn.estimator")
+    models = base / "models"
+    run_calibrate(shrunk_calibration_set, models / "dual_pinn.estimator", models / "cnn.estimator")
     return base / "models", uri
 
 

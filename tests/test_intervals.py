@@ -107,6 +107,45 @@ def test_the_file_round_trips_and_refuses_what_it_is_not(tmp_path):
         assert "\n" not in str(err.value) and str(path) in str(err.value), name
 
 
+def test_the_pairs_mu_is_the_geometric_mean_and_its_calibration_its_own(tmp_path):
+    """`combine` is the mean of log μ̂ (floored); the pair's calibration holds the combined μ's
+    residuals, round-trips with the companion's name and hash, and leaves the dual PINN's
+    own bounds as they were."""
+    a, b = np.array([[0.2, 0.4], [0.3, 1e-6]]), np.array([[0.8, 0.1], [0.3, 0.4]])
+    np.testing.assert_allclose(iv.combine([a, b]), [[0.4, 0.2], [0.3, np.sqrt(iv.MU_FLOOR * 0.4)]])
+    np.testing.assert_allclose(iv.combine([a]), np.maximum(a, iv.MU_FLOOR), rtol=1e-15)
+    with pytest.raises(ValueError, match="at least one"):
+        iv.combine([])
+    rng = np.random.default_rng(5)
+    mu_hat, mu_true, regimes = _draw(rng, 400)
+    cal = iv.Calibration.fit(mu_hat, mu_true, regimes, SHA, "synthetic")
+    # a second member with independent errors of the same size (the first's, shuffled within
+    # each regime): the mean's residuals narrow by about 1/√2
+    log_err = np.log(mu_hat / mu_true)
+    shuffled = log_err.copy()
+    for name in iv.REGIMES:
+        idx = np.flatnonzero(regimes == name)
+        shuffled[idx] = log_err[rng.permutation(idx)]
+    other = mu_true * np.exp(shuffled)
+    pair = cal.with_pair(iv.combine([mu_hat, other]), mu_true, regimes, iv.COMPANION, "ef" * 32)
+    assert pair.bounds == cal.bounds and pair.for_mu("dual_pinn") is pair
+    own = pair.for_mu(iv.PAIR)
+    assert own.n_wells == cal.n_wells and pair.pair.companion_sha256 == "ef" * 32
+    w_dual = np.diff(cal.bounds["turns"]["0.9"], axis=1)[1, 0]
+    w_pair = np.diff(own.bounds["turns"]["0.9"], axis=1)[1, 0]
+    assert w_pair == pytest.approx(w_dual / np.sqrt(2), rel=0.2)
+    with pytest.raises(ValueError, match="holds no pair"):
+        cal.for_mu(iv.PAIR)
+    path = tmp_path / "dual_pinn.intervals.json"
+    path.write_text(json.dumps(pair.to_json()))
+    assert iv.Calibration.load(path, SHA) == pair
+    doc = pair.to_json()
+    del doc["pair"]["companion_sha256"]
+    path.write_text(json.dumps(doc))
+    with pytest.raises(InputError, match="malformed"):
+        iv.Calibration.load(path, SHA)
+
+
 def test_unknown_level_or_regime_is_refused():
     rng = np.random.default_rng(5)
     cal = iv.Calibration.fit(*_draw(rng, 100), SHA, "synthetic")

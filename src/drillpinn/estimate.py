@@ -432,6 +432,8 @@ class Estimate:
         mu_k, mu_s: friction coefficients.
         t: (time,) [s] on the record's clock; x: (depth,) [m] from the top drive (0) to the bit.
         omega: (time, depth) [rad/s]; tau: (time, depth) [N m]; None when not asked for.
+        mu_source: whose μ it is (`with_mu_source`: "pinn_cnn" or "dual_pinn"; None for the
+            filter methods); members: each network's own μ (the CNN's with its file).
     """
 
     mu_k: float
@@ -440,6 +442,8 @@ class Estimate:
     x: np.ndarray | None = None
     omega: np.ndarray | None = None
     tau: np.ndarray | None = None
+    mu_source: str | None = None
+    members: dict[str, Any] | None = None
 
     def arrays(self) -> dict[str, np.ndarray]:
         """The npz entries: t, x, omega, tau, omega_last, tau_last, mu_k, mu_s."""
@@ -554,43 +558,150 @@ def driller_quantities(
     }
 
 
+MU_FROM = ("pair", "dual_pinn")  # `--mu-from`: the pair's combined μ (default) or the dual PINN's
+
+
+@dataclass(frozen=True)
+class MuSource:
+    """Which μ `drillpinn estimate` returns, and the calibration of that μ.
+
+    Attributes:
+        name: `intervals.PAIR` (the geometric mean of the dual PINN's and the CNN's μ) or
+            "dual_pinn" (its own).
+        calibration: the calibration of that μ, or None (no interval).
+        calibration_path: its file. companion, companion_path: the CNN, for the pair.
+        no_interval: the warning that says why there is no interval (None when there is one).
+        warnings: why the pair was asked for and not given.
+    """
+
+    name: str
+    calibration: Any = None
+    calibration_path: Path | None = None
+    companion: Estimator | None = None
+    companion_path: Path | None = None
+    no_interval: str | None = None
+    warnings: tuple[str, ...] = ()
+
+
+def mu_source(model: LoadedModel, mu_from: str = "pair") -> MuSource:
+    """The μ to return and its calibration (`drillpinn.intervals`, "The pair").
+
+    The calibration is the file beside the estimator (`models/dual_pinn.intervals.json`, the
+    calibrate stage's; the shipped default has its own). The pair needs it, since it names the
+    CNN (`cnn.estimator` beside the estimator) by its SHA-256: a missing or other CNN, or a
+    calibration without the pair, falls back to the dual PINN's own μ and interval, with a
+    warning saying why.
+    """
+    from drillpinn import intervals as iv
+    from drillpinn.estimator import Estimator
+
+    if mu_from not in MU_FROM:
+        raise InputError(f"--mu-from {mu_from!r} is not allowed; allowed: {', '.join(MU_FROM)}")
+    cal, path, why = None, None, None
+    if model.kind != "file":
+        why = (
+            "intervals are calibrated beside estimator files, and the MLflow model carries "
+            "none (pass the .estimator file to get one)"
+        )
+    else:
+        path = iv.sidecar(model.source)
+        if not path.is_file():
+            why = f"{path} (the calibrate stage's output) is missing; run `dvc repro calibrate`"
+        else:
+            try:
+                cal = iv.Calibration.load(path, iv.sha256_of(model.source))
+            except InputError as err:
+                why = str(err)
+    if cal is None:
+        alone = (
+            ""
+            if mu_from == "dual_pinn"
+            else ("; μ is the dual PINN's alone (the calibration names the CNN it is paired with)")
+        )
+        return MuSource("dual_pinn", no_interval=f"no μ interval: {why}{alone}")
+    if mu_from == "dual_pinn":
+        return MuSource("dual_pinn", cal, path)
+
+    def alone(reason: str) -> MuSource:
+        return MuSource("dual_pinn", cal, path, warnings=(f"μ is the dual PINN's alone: {reason}",))
+
+    if cal.pair is None:
+        return alone(
+            f"{path} calibrates no CNN to pair it with (written before the pair); rerun `dvc "
+            "repro calibrate`"
+        )
+    companion = Path(model.source).with_name(cal.pair.companion)
+    if not companion.is_file():
+        return alone(f"its CNN {companion}, which the calibration {path} names, is missing")
+    sha = iv.sha256_of(companion)
+    if sha != cal.pair.companion_sha256:
+        return alone(
+            f"{companion} is not the CNN calibrated with it (sha256 {sha[:12]}…, calibrated "
+            f"{cal.pair.companion_sha256[:12]}…); rerun `dvc repro calibrate`"
+        )
+    try:
+        cnn = Estimator.load(companion)
+    except InputError as err:
+        return alone(str(err))
+    return MuSource(iv.PAIR, cal.pair.calibration, path, cnn, companion)
+
+
+def with_mu_source(
+    source: MuSource,
+    est: Estimate,
+    window: Window,
+    length: float,
+    well: WellProfile | None = None,
+) -> Estimate:
+    """The network's estimate with the μ of `source`: for the pair the geometric mean of the
+    dual PINN's and the CNN's (`intervals.combine`), each member's in `members`. The field is
+    the dual PINN's (its state network is conditioned on its own μ̂)."""
+    from dataclasses import replace
+
+    from drillpinn import intervals as iv
+
+    members: dict[str, Any] = {"dual_pinn": {"mu_k": est.mu_k, "mu_s": est.mu_s}}
+    if source.companion is None:
+        return replace(est, mu_source=source.name, members=members)
+    wells = None if well is None else [well]
+    cnn = source.companion.mu(window.surface[None], np.array([float(length)]), wells)[0]
+    members["cnn"] = {
+        "mu_k": float(cnn[0]),
+        "mu_s": float(cnn[1]),
+        "file": str(source.companion_path),
+    }
+    mu = iv.combine([np.array([[est.mu_k, est.mu_s]]), cnn[None]])[0]
+    return replace(
+        est, mu_k=float(mu[0]), mu_s=float(mu[1]), mu_source=source.name, members=members
+    )
+
+
 def mu_interval(
     model: LoadedModel,
+    source: MuSource,
     window: Window,
     length: float,
     est: Estimate,
     flagged: bool = False,
     well: WellProfile | None = None,
 ) -> tuple[dict[str, Any] | None, list[str]]:
-    """The calibrated interval of the network's (μk, μs) (`drillpinn.intervals`), and warnings.
+    """The calibrated interval of the returned (μk, μs) (`drillpinn.intervals`), and warnings.
 
-    The calibration is the file beside the estimator (`models/dual_pinn.intervals.json`, the
-    calibrate stage's; the shipped default has its own); its regime (does the bit stick) is read
-    off the estimator's own bit speed on the training label times. `flagged`: the window
-    already drew a warning about being unlike the training windows, where the calibration
-    promises nothing.
+    The calibration is `source`'s (`mu_source`: the pair's, or the dual PINN's own); its regime
+    (does the bit stick) is read off the dual PINN's own bit speed on the training label times.
+    `flagged`: the window already drew a warning about being unlike the training windows,
+    where the calibration promises nothing.
 
     Returns:
-        {level, regime, stuck_fraction, mu_k: [lo, hi], mu_s: [lo, hi], calibration, n_wells}
-        (hi None when unbounded), or None with a warning saying why there is no interval.
+        {level, regime, stuck_fraction, mu_k: [lo, hi], mu_s: [lo, hi], mu_source,
+        calibration, n_wells} (hi None when unbounded), or None with a warning saying why
+        there is no interval.
     """
     from drillpinn import intervals as iv
 
-    if model.kind != "file":
-        return None, [
-            "no μ interval: intervals are calibrated beside estimator files, and the MLflow "
-            "model carries none (pass the .estimator file to get one)"
-        ]
-    path = iv.sidecar(model.source)
-    if not path.is_file():
-        return None, [
-            f"no μ interval: {path} (the calibrate stage's output) is missing; run `dvc repro "
-            "calibrate`"
-        ]
-    try:
-        cal = iv.Calibration.load(path, iv.sha256_of(model.source))
-    except InputError as err:
-        return None, [f"no μ interval: {err}"]
+    cal = source.calibration
+    if cal is None:
+        return None, [str(source.no_interval)]
     estimator = model.estimator
     if est.omega is not None and est.t is not None and est.t.size == len(estimator.t_label):
         # the estimate's own field on the training label times: its last depth is the bit
@@ -611,7 +722,8 @@ def mu_interval(
         "stuck_fraction": float(stuck[0]),
         "mu_k": pair(bounds[0]),
         "mu_s": pair(bounds[1]),
-        "calibration": str(path),
+        "mu_source": source.name,
+        "calibration": str(source.calibration_path),
         "n_wells": cal.n_wells[str(regime[0])],
     }
     warnings = []
@@ -661,8 +773,9 @@ def summary(
     survey: dict[str, Any] | None = None,
 ) -> dict[str, Any]:
     """The JSON document of one estimate; the same keys for every method (`method`: network,
-    assimilation or hybrid). The network adds its calibrated μ intervals (`mu_interval`; null
-    without a calibration); the filter methods (`drillpinn.estimate_filter`) add the ensemble's
+    assimilation or hybrid). The network adds whose μ it is (`mu_source`, `members`:
+    `with_mu_source`) and its calibrated μ intervals (`mu_interval`; null without a
+    calibration); the filter methods (`drillpinn.estimate_filter`) add the ensemble's
     spread of μ, their cost [s] and their settings; the network leaves those null. `survey`:
     the user's `--well` compared with the trained one (`plausibility.survey_check`), or None
     (the estimate then assumed `model.well`)."""
@@ -672,6 +785,8 @@ def summary(
         "method": method,
         "mu_k": est.mu_k,
         "mu_s": est.mu_s,
+        "mu_source": est.mu_source,
+        "members": est.members,
         "mu_k_interval": None if interval is None else interval["mu_k"],
         "mu_s_interval": None if interval is None else interval["mu_s"],
         "interval": interval,

@@ -26,6 +26,12 @@ The calibration is a small JSON file next to the estimator (`<name>.intervals.js
 the `calibrate` stage), which records the estimator's SHA-256: a calibration is refused for any
 other estimator.
 
+**The pair.** The μ that `drillpinn estimate` returns by default is the geometric mean of the
+dual PINN's and the CNN's (`combine`; docs/ensemble.md, chosen on validation wells). Its
+residuals differ from the dual PINN's alone, so the file holds a second calibration, `pair`, of
+the combined μ on the same wells and regimes, with the companion's file name (beside the
+estimator) and its SHA-256: the pair's interval is given only with those exact bytes.
+
 numpy only, pure functions and a JSON reader; no torch.
 """
 
@@ -34,7 +40,7 @@ from __future__ import annotations
 import hashlib
 import json
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
 
@@ -52,6 +58,8 @@ STUCK_THRESHOLD = 0.02  # estimated stuck fraction from which a window counts as
 REGIMES = ("sticks", "turns")
 COEFFICIENTS = ("mu_k", "mu_s")
 MU_FLOOR = 1e-3  # a point estimate below it is floored before the log ratio
+PAIR = "pinn_cnn"  # the combined μ's name (the evaluate row, `drillpinn estimate`'s mu_source)
+COMPANION = "cnn.estimator"  # the pair's second member, beside the dual PINN's file
 # the fewest residuals whose equal-tailed quantiles exist at every level: k_lo ≥ 1 at α = 0.05
 MIN_WELLS = math.ceil(2 / (1 - max(LEVELS))) - 1
 
@@ -71,6 +79,15 @@ def regimes_of(omega: np.ndarray, t: np.ndarray) -> tuple[np.ndarray, np.ndarray
 
     stuck = np.asarray(driller.stuck_fraction(omega, t, OMEGA_C), dtype=float)
     return regime(stuck), stuck
+
+
+def combine(members: list[np.ndarray]) -> np.ndarray:
+    """The pair's μ: the geometric mean of the members' μ (each (well, 2)), that is the mean of
+    log μ̂, each floored at MU_FLOOR (the errors are relative, and the score is a log ratio)."""
+    if not members:
+        raise ValueError("combine needs at least one member's μ")
+    logs = [np.log(np.maximum(np.asarray(m, dtype=float), MU_FLOOR)) for m in members]
+    return np.exp(np.mean(logs, axis=0))
 
 
 def _ranks(n: int, level: float) -> tuple[int, int]:
@@ -95,6 +112,8 @@ class Calibration:
         bounds: {regime: {level as str: [[lo_k, hi_k], [lo_s, hi_s]]}}.
         n_wells: {regime: validation wells in it}; pooled: regimes that use the pooled bounds.
         estimator_sha256: the estimator file calibrated; source: where the residuals came from.
+        pair: the combined μ's calibration (`Pair`), or None (a file written before the pair,
+            or a calibration of the dual PINN alone).
     """
 
     bounds: dict[str, dict[str, list[list[float]]]]
@@ -102,6 +121,7 @@ class Calibration:
     pooled: tuple[str, ...]
     estimator_sha256: str
     source: str
+    pair: Pair | None = None
 
     # -----------------------------------------------------------------------------------------
     # fit and apply
@@ -138,6 +158,30 @@ class Calibration:
                 pooled.append(name)
         return cls(bounds, n_wells, tuple(pooled), estimator_sha256, source)
 
+    def with_pair(
+        self,
+        mu_pair: np.ndarray,
+        mu_true: np.ndarray,
+        regimes: np.ndarray,
+        companion: str,
+        companion_sha256: str,
+    ) -> Calibration:
+        """This calibration with the pair's: the combined μ (well, 2) on the same wells and
+        regimes, and the companion file's name and SHA-256."""
+        own = Calibration.fit(mu_pair, mu_true, regimes, self.estimator_sha256, self.source)
+        return replace(self, pair=Pair(companion, companion_sha256, own))
+
+    def for_mu(self, source: str) -> Calibration:
+        """The calibration of the μ named `source`: the dual PINN's own, or the pair's.
+
+        Raises:
+            ValueError: `source` is the pair and this file holds none."""
+        if source == PAIR:
+            if self.pair is None:
+                raise ValueError("this calibration holds no pair")
+            return self.pair.calibration
+        return self
+
     def interval(self, mu_hat: np.ndarray, regimes: np.ndarray, level: float = LEVEL) -> np.ndarray:
         """(well, 2, 2) [[μk_lo, μk_hi], [μs_lo, μs_hi]] of the point estimates mu_hat (well, 2)."""
         key = _level_key(level)
@@ -169,6 +213,7 @@ class Calibration:
             "pooled": list(self.pooled),
             "estimator_sha256": self.estimator_sha256,
             "source": self.source,
+            **({} if self.pair is None else {"pair": self.pair.to_json()}),
         }
 
     @classmethod
@@ -192,19 +237,13 @@ class Calibration:
                 f"drillpinn reads version {VERSION}"
             )
         try:
-            bounds = {
-                name: {
-                    _level_key(lv): _checked(doc["bounds"][name][_level_key(lv)]) for lv in LEVELS
-                }
-                for name in REGIMES
-            }
-            cal = cls(
-                bounds,
-                {name: int(doc["n_wells"][name]) for name in REGIMES},
-                tuple(str(p) for p in doc.get("pooled", [])),
-                str(doc["estimator_sha256"]),
-                str(doc.get("source", "")),
-            )
+            sha, source = str(doc["estimator_sha256"]), str(doc.get("source", ""))
+            pair = None
+            if doc.get("pair") is not None:
+                p = doc["pair"]
+                own = cls(*_parsed(p), sha, source)
+                pair = Pair(str(p["companion"]), str(p["companion_sha256"]), own)
+            cal = cls(*_parsed(doc), sha, source, pair)
         except (KeyError, TypeError, ValueError) as err:
             raise InputError(f"{path} is a malformed interval calibration ({err!r})") from err
         if estimator_sha256 is not None and cal.estimator_sha256 != estimator_sha256:
@@ -213,6 +252,43 @@ class Calibration:
                 f"this one is {estimator_sha256[:12]}…); rerun `dvc repro calibrate`"
             )
         return cal
+
+
+@dataclass(frozen=True)
+class Pair:
+    """The combined μ's calibration (module docstring, "The pair").
+
+    Attributes:
+        companion: the second member's file name, in the estimator's folder.
+        companion_sha256: its bytes' SHA-256 when calibrated.
+        calibration: the combined μ's bounds (the same wells and regimes).
+    """
+
+    companion: str
+    companion_sha256: str
+    calibration: Calibration
+
+    def to_json(self) -> dict[str, Any]:
+        own = self.calibration
+        return {
+            "mu": "geometric mean of the estimator's and the companion's mu (each floored at "
+            f"{MU_FLOOR:g})",
+            "companion": self.companion,
+            "companion_sha256": self.companion_sha256,
+            "bounds": _jsonable(own.bounds),
+            "n_wells": own.n_wells,
+            "pooled": list(own.pooled),
+        }
+
+
+def _parsed(doc: dict[str, Any]) -> tuple[dict, dict[str, int], tuple[str, ...]]:
+    """(bounds, n_wells, pooled) of a calibration's JSON (the file's or its pair's)."""
+    bounds = {
+        name: {_level_key(lv): _checked(doc["bounds"][name][_level_key(lv)]) for lv in LEVELS}
+        for name in REGIMES
+    }
+    n_wells = {name: int(doc["n_wells"][name]) for name in REGIMES}
+    return bounds, n_wells, tuple(str(p) for p in doc.get("pooled", []))
 
 
 def _level_key(level: float) -> str:

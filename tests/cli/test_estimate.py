@@ -54,6 +54,7 @@ def trained(shrunk_models, shrunk_data, tmp_path_factory) -> SimpleNamespace:
         model=model,
         uri=uri,
         estimator=Estimator.load(model),
+        cnn=Estimator.load(models / "cnn.estimator"),
         t=np.asarray(ds.t_surface, dtype=float),
         surface=np.asarray(ds.surface[well], dtype=float),
         length=float(ds.manifest["length_m"].iloc[well]),
@@ -74,6 +75,14 @@ def write_csv(path: Path, columns: dict[str, np.ndarray]) -> Path:
 
 def si_columns(w: SimpleNamespace) -> dict[str, np.ndarray]:
     return {"t_s": w.t, "omega_td_rad_per_s": w.surface[:, 0], "tau_m_Nm": w.surface[:, 1]}
+
+
+def pair_mu(w: SimpleNamespace) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(the pair's μ, the dual PINN's, the CNN's) of the fixture's well on its own survey: the
+    geometric mean of the two networks' μ, computed here from the estimators."""
+    dual = direct_mu(w)
+    cnn = w.cnn.mu(w.surface[None], np.array([w.length]), [w.well])[0]
+    return np.sqrt(dual * cnn), dual, cnn
 
 
 def direct_mu(w: SimpleNamespace, own_survey: bool = True) -> np.ndarray:
@@ -110,7 +119,15 @@ def test_round_trip_in_each_unit_set(trained, tmp_path, units, capsys):
     argv = ["estimate", "--input", csv, "--length", trained.length, "--model", trained.model]
     assert run_cli([*argv, "--well", trained.survey, "--out", out]) == 0
     doc = json.loads(out.read_text())
-    np.testing.assert_allclose([doc["mu_k"], doc["mu_s"]], direct_mu(trained), rtol=1e-6, atol=1e-9)
+    # the pair's μ (the CNN beside the model, which its calibration names), each member's own
+    pair, dual, cnn = pair_mu(trained)
+    assert doc["mu_source"] == "pinn_cnn" and doc["interval"]["mu_source"] == "pinn_cnn"
+    np.testing.assert_allclose([doc["mu_k"], doc["mu_s"]], pair, rtol=1e-6, atol=1e-9)
+    for name, mu in (("dual_pinn", dual), ("cnn", cnn)):
+        member = doc["members"][name]
+        np.testing.assert_allclose([member["mu_k"], member["mu_s"]], mu, rtol=1e-6, atol=1e-9)
+    assert doc["members"]["cnn"]["file"] == str(trained.models / "cnn.estimator")
+    assert not np.allclose(dual, cnn, rtol=1e-3)  # so the mean is a test of the pairing
     assert json.loads(capsys.readouterr().out) == doc
     assert doc["window"]["n_samples"] == trained.estimator.seq_len
     assert doc["window"]["resample_rate_hz"] == pytest.approx(20.0)
@@ -445,8 +462,12 @@ def test_registered_pyfunc_predicts_like_the_estimator_file(trained, tmp_path, c
     argv = ["estimate", "-i", csv, "-L", trained.length, "-m", LATEST, "--well", trained.survey]
     assert run_cli(argv) == 0
     doc = json.loads(capsys.readouterr().out)
+    # the registry holds the dual PINN alone: its own μ, and the JSON and a warning say so
     np.testing.assert_allclose([doc["mu_k"], doc["mu_s"]], direct_mu(trained), rtol=1e-6, atol=1e-9)
     assert doc["model"]["kind"] == "mlflow" and doc["model"]["run_id"]
+    assert doc["mu_source"] == "dual_pinn" and set(doc["members"]) == {"dual_pinn"}
+    (warned,) = [w for w in doc["warnings"] if w.startswith("no μ interval")]
+    assert "μ is the dual PINN's alone" in warned
 
 
 def _free_port() -> int:
@@ -599,7 +620,8 @@ def test_every_method_writes_the_same_json_keys(trained, tmp_path, capsys):
     assert set(net) == set(enkf) == set(hyb)
     # the filter's objects have the same keys as each other; the network's are null
     assert _keys(enkf) == _keys(hyb)
-    own = ("mu_spread", "filter", "interval")  # objects of one kind of method, null in the other
+    # objects of one kind of method, null in the other
+    own = ("mu_spread", "filter", "interval", "members")
     assert {k: v for k, v in _keys(net).items() if k not in own} == {
         k: v for k, v in _keys(enkf).items() if k not in own
     }
@@ -615,9 +637,10 @@ def test_every_method_writes_the_same_json_keys(trained, tmp_path, capsys):
         assert doc["cost_s"] > 0 and doc["filter"]["settings"]["n_members"] == 4
         assert doc["filter"]["seed"] == 0 and doc["driller"]["peak_torque_Nm"] > 0
         assert 0 < doc["mu_k"] < doc["mu_s"]
-    # the hybrid starts from the network's μ with the default relative spread
-    prior = hyb["filter"]["prior"]
-    assert [prior["mu_k"], prior["mu_s"]] == [net["mu_k"], net["mu_s"]]
+    # the hybrid starts from the dual PINN's own μ with the default relative spread
+    prior, dual = hyb["filter"]["prior"], net["members"]["dual_pinn"]
+    assert [prior["mu_k"], prior["mu_s"]] == [dual["mu_k"], dual["mu_s"]]
+    assert net["mu_source"] == "pinn_cnn" and enkf["mu_source"] is hyb["mu_source"] is None
     assert prior["rel_std"] == pytest.approx([0.03, 0.11])
     assert enkf["filter"]["prior"]["kind"] == "default"
     # a progress bar on stderr for the filter methods only
@@ -639,7 +662,9 @@ def test_the_network_json_is_the_old_one_plus_the_method_keys(trained, tmp_path)
 
     missing = missing_survey_check(trained.estimator.envelope, trained.estimator.physics_inputs)
     assert len(missing) == 1  # no --well: warned, so the window counts as doubtful
-    interval, notes = est.mu_interval(model, window, trained.length, result, True)
+    source = est.mu_source(model)
+    result = est.with_mu_source(source, result, window, trained.length)
+    interval, notes = est.mu_interval(model, source, window, trained.length, result, True)
     # calibrated on the fixture's 2 validation wells: no upper bound at 90 %, and it says so
     assert interval is not None and interval["mu_k"][1] is interval["mu_s"][1] is None
     assert any("interval of mu_k, mu_s has no upper bound" in n for n in notes)
@@ -692,6 +717,11 @@ def test_the_hybrid_prior_spread_can_be_set(trained, tmp_path):
             "--prior-rel-std applies to --method hybrid, not assimilation",
         ),
         (["--seed", 1], "--seed applies to --method assimilation or hybrid, not network"),
+        (
+            ["--method", "assimilation", "--mu-from", "pair"],
+            "--mu-from applies to --method network, not assimilation",
+        ),
+        (["--mu-from", "cnn"], "argument --mu-from: invalid choice: 'cnn'"),
         (["--members", 8], "--members applies to --method assimilation or hybrid"),
         (["--method", "assimilation", "--members", 1], "'1' is not allowed; must be in 2 … 4096"),
         (["--method", "assimilation", "--seed", -1], "'-1' is not allowed; must be >= 0"),
@@ -719,10 +749,11 @@ def test_the_command_restates_the_library_defaults():
 # calibrated μ intervals
 
 
-def _calibrated_copy(trained, folder: Path, sha: str | None = None) -> Path:
+def _calibrated_copy(trained, folder: Path, sha: str | None = None, pair: bool = True) -> Path:
     """The trained estimator copied into `folder`, beside a calibration with finite bounds
     (log residuals uniform in ±0.05 on μk, ±0.2 on μs in the turning regime, half that when it
-    sticks; 100 wells each)."""
+    sticks; 100 wells each) and, with `pair`, the CNN beside it and the pair's calibration (the
+    same residuals at a quarter of the width)."""
     from drillpinn import intervals as iv
 
     folder.mkdir(parents=True, exist_ok=True)
@@ -733,35 +764,79 @@ def _calibrated_copy(trained, folder: Path, sha: str | None = None) -> Path:
     regimes = np.array(["sticks", "turns"] * (n // 2))
     scale = np.where(regimes == "turns", 1.0, 0.5)[:, None] * [0.05, 0.2]
     mu_hat = rng.uniform(0.2, 0.6, (n, 2))
-    mu_true = mu_hat * np.exp(rng.uniform(-1, 1, (n, 2)) * scale)
-    cal = iv.Calibration.fit(mu_hat, mu_true, regimes, sha or iv.sha256_of(model), "synthetic")
+    r = rng.uniform(-1, 1, (n, 2)) * scale
+    cal = iv.Calibration.fit(
+        mu_hat, mu_hat * np.exp(r), regimes, sha or iv.sha256_of(model), "synthetic"
+    )
+    if pair:
+        cnn = folder / iv.COMPANION
+        cnn.write_bytes((trained.models / "cnn.estimator").read_bytes())
+        cal = cal.with_pair(
+            mu_hat, mu_hat * np.exp(r / 4), regimes, iv.COMPANION, iv.sha256_of(cnn)
+        )
     (folder / "dual_pinn.intervals.json").write_text(json.dumps(cal.to_json()))
     return model
 
 
-def test_the_network_reports_its_calibrated_interval(trained, tmp_path, capsys):
+@pytest.mark.parametrize("mu_from", ["pair", "dual_pinn"])
+def test_the_network_reports_its_calibrated_interval(trained, tmp_path, capsys, mu_from):
+    """The interval of the μ returned: by default the pair's, from the pair's calibration;
+    with --mu-from dual_pinn the dual PINN's own μ and its own calibration."""
     model = _calibrated_copy(trained, tmp_path / "m")
     csv = write_csv(tmp_path / "surface.csv", si_columns(trained))
     out = tmp_path / "est.json"
     argv = ["estimate", "-i", csv, "-L", trained.length, "-m", model, "-o", out]
-    assert run_cli([*argv, "--well", trained.survey]) == 0
+    assert run_cli([*argv, "--well", trained.survey, "--mu-from", mu_from]) == 0
     doc = json.loads(out.read_text())
     iv_doc = doc["interval"]
+    pair, dual, _ = pair_mu(trained)
+    expected = {"pair": ("pinn_cnn", pair), "dual_pinn": ("dual_pinn", dual)}[mu_from]
+    assert doc["mu_source"] == iv_doc["mu_source"] == expected[0]
+    np.testing.assert_allclose([doc["mu_k"], doc["mu_s"]], expected[1], rtol=1e-6, atol=1e-9)
     assert iv_doc["level"] == 0.9 and iv_doc["regime"] in ("sticks", "turns")
     assert iv_doc["calibration"] == str(tmp_path / "m" / "dual_pinn.intervals.json")
     assert 0 <= iv_doc["stuck_fraction"] <= 1 and iv_doc["n_wells"] == 100
     # the interval is the point estimate times exp(the regime's calibrated bounds), which
     # bracket it (the synthetic residuals are centred), and its width is the regime's
     cal = json.loads((tmp_path / "m" / "dual_pinn.intervals.json").read_text())
-    bounds = cal["bounds"][iv_doc["regime"]]["0.9"]
+    own = cal["pair"] if mu_from == "pair" else cal
+    bounds = own["bounds"][iv_doc["regime"]]["0.9"]
     for c, key in enumerate(("mu_k", "mu_s")):
         lo, hi = doc[f"{key}_interval"]
         assert lo < doc[key] < hi
         assert [lo, hi] == pytest.approx(list(doc[key] * np.exp(bounds[c])), rel=1e-12)
     half = {"sticks": 0.5, "turns": 1.0}[iv_doc["regime"]] * 0.2  # μs: ± that, uniform
+    half /= 4 if mu_from == "pair" else 1  # the pair's residuals: a quarter as wide
     assert np.log(hi / lo) == pytest.approx(2 * 0.9 * half, rel=0.15)
-    assert "μ interval" not in capsys.readouterr().err
+    err = capsys.readouterr().err
+    assert "μ interval" not in err and "alone" not in err
     assert not any("no upper bound" in w for w in doc["warnings"])  # 100 wells: bounded
+
+
+def test_without_its_calibrated_cnn_the_mu_is_the_dual_pinns_with_a_warning(trained, tmp_path):
+    """The CNN missing, another CNN, or a calibration written before the pair: μ and its
+    interval are the dual PINN's own, and one warning says why."""
+    csv = write_csv(tmp_path / "surface.csv", si_columns(trained))
+    missing = _calibrated_copy(trained, tmp_path / "missing")
+    (tmp_path / "missing" / "cnn.estimator").unlink()
+    other = _calibrated_copy(trained, tmp_path / "other")
+    (tmp_path / "other" / "cnn.estimator").write_bytes(trained.model.read_bytes())
+    before = _calibrated_copy(trained, tmp_path / "before", pair=False)
+    cases = (
+        (missing, "which the calibration", "is missing"),
+        (other, "is not the CNN calibrated with it", "rerun `dvc repro calibrate`"),
+        (before, "calibrates no CNN to pair it with", "rerun `dvc repro calibrate`"),
+    )
+    dual = direct_mu(trained, own_survey=False)
+    for model, *expected in cases:
+        out = tmp_path / "est.json"
+        assert run_cli(["estimate", "-i", csv, "-L", trained.length, "-m", model, "-o", out]) == 0
+        doc = json.loads(out.read_text())
+        assert doc["mu_source"] == doc["interval"]["mu_source"] == "dual_pinn"
+        np.testing.assert_allclose([doc["mu_k"], doc["mu_s"]], dual, rtol=1e-6, atol=1e-9)
+        assert doc["mu_k_interval"] is not None  # the dual PINN's own calibration
+        (warned,) = [w for w in doc["warnings"] if w.startswith("μ is the dual PINN's alone")]
+        assert all(e in warned for e in expected), warned
 
 
 def test_no_interval_is_a_warning_not_a_silent_null(trained, tmp_path, capsys):

@@ -4,6 +4,7 @@ filter rows (model_based, hybrid) on the first test wells."""
 from __future__ import annotations
 
 import json
+from types import SimpleNamespace
 
 import numpy as np
 import pandas as pd
@@ -11,14 +12,16 @@ import pytest
 
 from drillpinn import driller
 from drillpinn.data.dataset import read_dataset
-from drillpinn.evaluation.evaluate import evaluate
+from drillpinn.evaluation.evaluate import _coverages, evaluate
 from drillpinn.evaluation.predict import (
+    Prediction,
     feasible_mu,
     hybrid_prior,
     predict_assimilation,
     predict_replay,
 )
 from drillpinn.evaluation.robustness import FACTOR
+from drillpinn.intervals import COMPANION, PAIR, Calibration, combine, sha256_of
 from drillpinn.suites import suite_names
 
 FULL_KEYS = {
@@ -107,6 +110,31 @@ def test_hybrid_prior_clips_the_ratio_into_the_training_range(shrunk_params):
 
 
 @pytest.mark.slow
+def test_coverage_scores_each_mu_with_its_own_calibration():
+    """The pair's μ is scored with the pair's bounds, the dual PINN's with its own, both in the
+    regimes of the dual PINN's field: a pair calibration narrow enough to miss every well
+    covers none, the dual PINN's wide one every well."""
+    rng = np.random.default_rng(0)
+    n = 40
+    mu_true = rng.uniform(0.2, 0.6, (n, 2))
+    dual, cnn = mu_true * 1.1, mu_true * 1.1  # both 10 % high: the pair too
+    regimes = np.array(["turns"] * n)
+    wide = mu_true * np.exp(rng.uniform(-0.2, 0.2, (n, 2)))  # residuals up to ±0.2: covers +10 %
+    cal = Calibration.fit(wide, mu_true, regimes, "s", "t")
+    cal = cal.with_pair(mu_true * 1.001, mu_true, regimes, COMPANION, "c")  # residual ≈ −0.001
+    omega = np.full((n, 5, 3), 5.0)  # the bit turns: regime `turns`
+    est = {
+        "dual_pinn": Prediction(dual, omega, omega, 1.0),
+        PAIR: Prediction(combine([dual, cnn]), None, None, 1.0),
+    }
+    wells = SimpleNamespace(t=np.linspace(0.0, 100.0, 5), mu_true=mu_true)
+    blocks = _coverages(cal, est, wells)
+    at = {source: b["levels"]["0.9"] for source, b in blocks.items()}
+    assert at["dual_pinn"]["mu_k"]["covered"] == at["dual_pinn"]["mu_s"]["covered"] == 1.0
+    assert at[PAIR]["mu_k"]["covered"] == at[PAIR]["mu_s"]["covered"] == 0.0
+    assert blocks[PAIR]["by_regime"]["turns"]["n"] == n
+
+
 def test_evaluate_writes_every_key_and_figure(
     shrunk_params, shrunk_data, shrunk_test_set, shrunk_suites, shrunk_models, tmp_path
 ):
@@ -142,9 +170,11 @@ def test_evaluate_writes_every_key_and_figure(
                 "mu_k_coverage_90",
                 "mu_s_coverage_90",
             }
-        # the dual PINN's μ intervals, calibrated on the 2 validation wells: unbounded at 90 %
-        # (too few wells for its tails), so every well is covered
-        assert block["dual_pinn"]["mu_k_coverage_90"] == block["dual_pinn"]["mu_s_coverage_90"] == 1
+        # the μ intervals (the pair's, the product, and the dual PINN's own), calibrated on the
+        # 4 calibration wells: unbounded at 90 % (too few wells for its tails), so every well
+        # is covered
+        for name in ("pinn_cnn", "dual_pinn"):
+            assert block[name]["mu_k_coverage_90"] == block[name]["mu_s_coverage_90"] == 1
         for name in FIELD_ESTIMATORS:  # what a driller reads, for every estimate of a field
             for key in driller.ERROR_KEYS:
                 assert np.isfinite(block[name][key]) and block[name][key] >= 0, (name, key)
@@ -204,9 +234,13 @@ def test_evaluate_writes_every_key_and_figure(
         for key in ("settling_omega_rel_l2", "settling_tau_rel_l2"):
             assert np.isfinite(full["test"][name][key]), (name, key)
     assert len(full["torque_drag_calibration"]) > 0
-    # coverage of the μ intervals on val, test and every suite, at every calibrated level
-    assert set(full["coverage"]) == {"val", "test", *suites}
-    for where, block in full["coverage"].items():
+    # coverage of the μ intervals on val, test and every suite, at every calibrated level: the
+    # pair's (`coverage`, what `estimate` returns) and the dual PINN's own
+    assert set(full["coverage"]) == set(full["coverage_dual_pinn"]) == {"val", "test", *suites}
+    pair = full["coverage_calibration"]["pair"]
+    assert pair["companion"] == "cnn.estimator"
+    assert pair["companion_sha256"] == sha256_of(models / "cnn.estimator")
+    for where, block in [*full["coverage"].items(), *full["coverage_dual_pinn"].items()]:
         assert set(block["levels"]) == {"0.5", "0.8", "0.9", "0.95"}
         cov = block["levels"]["0.9"]["mu_s"]
         assert cov["low"] <= cov["covered"] <= cov["high"] and cov["mean_width_rel"] is None

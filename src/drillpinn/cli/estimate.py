@@ -14,6 +14,7 @@ DEFAULT_MODEL = "models/dual_pinn.estimator"
 # restated from drillpinn.estimate_filter (not imported here: `--help` loads no numpy);
 # a test keeps them equal
 METHODS = ("network", "assimilation", "hybrid")
+MU_FROM = ("pair", "dual_pinn")
 FILTER_METHODS = ("assimilation", "hybrid")
 PRIOR_REL_STD = (0.03, 0.11)
 DEFAULT_MEMBERS = 32
@@ -32,6 +33,12 @@ stage) or an MLflow model URI: models:/drillpinn-dual-pinn@latest (the newest re
 version) or runs:/<run id>/estimator, resolved against MLFLOW_TRACKING_URI or the project's
 sqlite:///<root>/mlflow.db. Pickles and checkpoints (.ckpt) are refused unread.
 
+μ (--method network): by default the pair's, the geometric mean of the dual PINN's and the
+CNN's (the cnn.estimator beside --model, named by its calibration; docs/ensemble.md), with its
+calibrated 90 % interval; each network's own μ is in the JSON's members, and mu_source says
+whose μ it is (the dual PINN's alone, with a warning, when the CNN or its calibration is
+missing; --mu-from dual_pinn asks for it).
+
 outputs: --out JSON with mu_k, mu_s, what a driller reads (driller: bit RPM, stuck fraction,
 severity index, peak torque), the window, resampling and model used (also printed on stdout);
 --state-out .npz with t [s], x [m], omega (t, x) [rad/s], tau (t, x) [N m], omega_last (x,),
@@ -42,7 +49,7 @@ Every output is checked before any work and written atomically.
 --method (docs/estimate.md): network (default) the dual PINN, milliseconds; assimilation the
 ensemble Kalman filter of drillpinn.assimilation on the same window (the simulator kept in step
 with the measured signals; 6-13 s per 100-s window with 32 members, measured, a progress
-bar on stderr); hybrid the same filter started from the network's μ with a relative 1σ spread
+bar on stderr); hybrid the same filter started from the dual PINN's own μ with a relative 1σ spread
 of --prior-rel-std (default 0.03 0.11: the dual PINN's validation mean relative errors 2.3 %
 and 8.8 % taken as its spread). The filter simulates the simulate defaults (reference variant,
 1000 cells, ω_c 1.5 rad/s) on --well's survey, else the estimator's. Every method writes the
@@ -107,6 +114,15 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         default=100,
         metavar="N",
         help="depths of the state grid, 0 … L (default: %(default)s)",
+    )
+    p.add_argument(
+        "--mu-from",
+        choices=MU_FROM,
+        metavar="{pair,dual_pinn}",
+        help="network: the μ returned; pair (default): the geometric mean of the dual PINN's "
+        "and the CNN's, the CNN being the cnn.estimator beside --model that its calibration "
+        "names (both networks' own μ are in the JSON's members); dual_pinn: the dual PINN's "
+        "own; the field is the dual PINN's either way",
     )
     p.add_argument(
         "--method",
@@ -179,9 +195,12 @@ def run(args: argparse.Namespace) -> int:
     # --- work -------------------------------------------------------------------------------
     spread = cost_s = info = interval = None
     if args.method == "network":
+        source = est.mu_source(model, args.mu_from or "pair")
         result = est.estimate_window(estimator, window, args.length, args.n_depths, well=well)
+        result = est.with_mu_source(source, result, window, args.length, well)
+        warnings += source.warnings
         interval, notes = est.mu_interval(
-            model, window, args.length, result, bool(warnings), well=well
+            model, source, window, args.length, result, bool(warnings), well=well
         )
         warnings += notes
     else:
@@ -221,7 +240,7 @@ def run(args: argparse.Namespace) -> int:
                 estimate=result,
                 length=args.length,
                 bha_length=envelope.bha_length,
-                model=_figure_label(args, model),
+                model=_figure_label(args, model, result),
             ),
             args.plot,
         )
@@ -249,7 +268,10 @@ def _read_well(path: Path | None):
 
 
 def _check_method_flags(args: argparse.Namespace) -> None:
-    """The filter's options only with a filter method; the hybrid's prior spread in (0, 1]."""
+    """The filter's options only with a filter method, --mu-from only with the network; the
+    hybrid's prior spread in (0, 1]."""
+    if args.mu_from is not None and args.method != "network":
+        raise InputError(f"--mu-from applies to --method network, not {args.method}")
     if args.method not in FILTER_METHODS:
         for flag, value in (("--seed", args.seed), ("--members", args.members)):
             if value is not None:
@@ -302,10 +324,11 @@ def _run_filter(args: argparse.Namespace, estimator, window, well=None):
     return fe
 
 
-def _figure_label(args: argparse.Namespace, model) -> str:
+def _figure_label(args: argparse.Namespace, model, result) -> str:
     name = Path(args.model).name if model.kind == "file" else args.model
     if args.method == "network":
-        return name
+        cnn = (result.members or {}).get("cnn")
+        return name if cnn is None else f"{name}, μ with {Path(cnn['file']).name}"
     if args.method == "hybrid":
         return f"EnKF from {name}'s μ (hybrid)"
     return "EnKF on the simulator (assimilation)"

@@ -20,7 +20,8 @@ def coverage_block(
     cal: iv.Calibration, mu_hat: np.ndarray, omega: np.ndarray, t: np.ndarray, mu_true: np.ndarray
 ) -> dict[str, Any]:
     """{"levels": {level: {coef: coverage}}, "by_regime": {regime: {"n": n, coef: coverage}}}
-    of the dual PINN's estimates mu_hat (well, 2) and fields ω against mu_true (well, 2)."""
+    of the estimates mu_hat (well, 2) that `cal` calibrates, the regimes read off the dual
+    PINN's fields ω, against mu_true (well, 2)."""
     regimes, _ = iv.regimes_of(omega, t)
     block: dict[str, Any] = {"levels": {}, "by_regime": {}}
     for level in iv.LEVELS:
@@ -50,8 +51,18 @@ def _fmt(cov: dict[str, Any]) -> str:
     return f"{100 * cov['covered']:.0f} % [{100 * cov['low']:.0f}, {100 * cov['high']:.0f}], ±{w}"
 
 
-def coverage_markdown(blocks: dict[str, dict[str, Any]], cal: iv.Calibration) -> list[str]:
-    """Report lines: the reported level's coverage on each set of wells, then per regime."""
+SOURCE_LABELS = {
+    iv.PAIR: "the pair's μ (`pinn_cnn`, the geometric mean of the dual PINN's and the CNN's: "
+    "what `drillpinn estimate` returns)",
+    "dual_pinn": "the dual PINN's own μ (`drillpinn estimate --mu-from dual_pinn`)",
+}
+
+
+def coverage_markdown(
+    by_source: dict[str, dict[str, dict[str, Any]]], cal: iv.Calibration
+) -> list[str]:
+    """Report lines: per μ source ({source: {wells: block}}, the product first), the reported
+    level's coverage on each set of wells, then per regime."""
     pct = round(100 * iv.LEVEL)
     lines = [
         f"## μ intervals: {pct} % coverage",
@@ -59,28 +70,34 @@ def coverage_markdown(blocks: dict[str, dict[str, Any]], cal: iv.Calibration) ->
         f"Split-conformal intervals (`drillpinn.intervals`), calibrated on {cal.source} "
         f"({', '.join(f'{n}: {k} wells' for n, k in cal.n_wells.items())}"
         + (f"; pooled for {', '.join(cal.pooled)}" if cal.pooled else "")
-        + f"). Each cell: the fraction of wells whose true μ lies in its {pct} % interval, its "
-        "Wilson 95 % interval, and the interval's mean full width relative to the true μ "
-        "(± w: hi − lo). A calibration holds at a level when the bracket contains it; it is "
-        "guaranteed only on windows like the validation ones (the test wells), not on the "
-        "out-of-distribution suites.",
+        + f"), for each μ source on its own residuals. Each cell: the fraction of wells whose "
+        f"true μ lies in its {pct} % interval, its Wilson 95 % interval, and the interval's "
+        "mean full width relative to the true μ (± w: hi − lo). A calibration holds at a level "
+        "when the bracket contains it; it is guaranteed only on windows like the calibration "
+        "ones (the test wells), not on the out-of-distribution suites.",
         "",
-        "| wells | n | μk | μs | sticks: n, μk, μs | turns: n, μk, μs |",
-        "|---|---:|---|---|---|---|",
     ]
-    for name, block in blocks.items():
-        at = block["levels"][f"{iv.LEVEL:g}"]
-        cells = []
-        for regime in iv.REGIMES:
-            r = block["by_regime"][regime]
-            cells.append(
-                f"{r['n']}" + (f", {_fmt(r['mu_k'])}, {_fmt(r['mu_s'])}" if r["n"] else "")
+    for source, blocks in by_source.items():
+        lines += [
+            f"**{SOURCE_LABELS.get(source, source)}**",
+            "",
+            "| wells | n | μk | μs | sticks: n, μk, μs | turns: n, μk, μs |",
+            "|---|---:|---|---|---|---|",
+        ]
+        for name, block in blocks.items():
+            at = block["levels"][f"{iv.LEVEL:g}"]
+            cells = []
+            for regime in iv.REGIMES:
+                r = block["by_regime"][regime]
+                cells.append(
+                    f"{r['n']}" + (f", {_fmt(r['mu_k'])}, {_fmt(r['mu_s'])}" if r["n"] else "")
+                )
+            lines.append(
+                f"| {name} | {at['mu_k']['n']} | {_fmt(at['mu_k'])} | {_fmt(at['mu_s'])} | "
+                f"{cells[0]} | {cells[1]} |"
             )
-        lines.append(
-            f"| {name} | {at['mu_k']['n']} | {_fmt(at['mu_k'])} | {_fmt(at['mu_s'])} | "
-            f"{cells[0]} | {cells[1]} |"
-        )
-    lines += ["", "![calibration of the μ intervals](figures/coverage.png)", ""]
+        lines.append("")
+    lines += [f"![calibration of the μ intervals ({iv.PAIR})](figures/coverage.png)", ""]
     return lines
 
 

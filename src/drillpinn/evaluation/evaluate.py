@@ -5,8 +5,9 @@ Writes into `reports/`:
                        reads, n_wells): what `dvc metrics show/diff` prints
     metrics_full.json  every metric with its 95 % bootstrap interval over wells, the paired
                        differences between estimators, the engineer's calibration, the
-                       coverage of the dual PINN's μ intervals (the calibrate stage's
-                       calibration) on val, test and every suite
+                       coverage of the μ intervals (the calibrate stage's calibration) on
+                       val, test and every suite: `coverage` the pair's (`pinn_cnn`, what
+                       `drillpinn estimate` returns), `coverage_dual_pinn` the dual PINN's
     regimes.md         errors by quartile of stuck fraction and of friction ratio (test wells)
     robustness.md      the out-of-distribution suites (data/suites/, `drillpinn.suites`): μ,
                        field and driller's errors per suite and estimator, the ratio to the
@@ -69,7 +70,7 @@ from drillpinn.evaluation.uncertainty import (
     point,
 )
 from drillpinn.files import directory_hash
-from drillpinn.intervals import MU_FLOOR, Calibration, sha256_of, sidecar
+from drillpinn.intervals import COMPANION, PAIR, Calibration, combine, sha256_of, sidecar
 from drillpinn.metrics import field_metrics, mu_metrics
 
 SPLITS = ("val", "test")
@@ -117,7 +118,7 @@ SIDEWAYS = {"sideways": "dual_pinn"}
 BORROWED = {**REPLAY, **SIDEWAYS}
 # μ-only rows that combine networks' μ: the geometric mean of the members' (docs/ensemble.md);
 # their latency is the members' together
-MEANS = {"pinn_cnn": ("dual_pinn", "cnn")}
+MEANS = {PAIR: ("dual_pinn", "cnn")}
 SUBSET = "test_subset"  # the first evaluate.assimilation.n_wells test wells
 FILTERS = ("model_based", "hybrid")
 # label in the space-time maps -> dual-PINN estimator drawn (one column pair each)
@@ -296,11 +297,11 @@ def run_estimators(
 
 
 def _add_means(est: dict[str, Prediction]) -> None:
-    """The `MEANS` rows: μ only, the geometric mean of the members' μ (the mean of log μ, each
-    floored at `intervals.MU_FLOOR`: the errors are relative, and the intervals' score is a log
-    ratio), timed as the members one after the other."""
+    """The `MEANS` rows: μ only, the geometric mean of the members' μ (`intervals.combine`, as
+    `drillpinn estimate` and the calibrate stage form it), timed as the members one after the
+    other."""
     for name, members in MEANS.items():
-        mu = np.exp(np.mean([np.log(np.maximum(est[m].mu, MU_FLOOR)) for m in members], axis=0))
+        mu = combine([est[m].mu for m in members])
         latency = float(sum(est[m].latency_ms for m in members))
         est[name] = Prediction(mu, None, None, latency)
 
@@ -359,8 +360,8 @@ def evaluate_suites(
     """Every estimator on every suite: (headline {suite: {estimator: SUITE_HEADLINE + n}},
     full {suite: {estimator: every metric, intervals, ratio_to_paper}}, the criterion's
     verdict (`robustness.add_ratios`), the paired differences {suite: `comparisons`}).
-    With a `calibration`, the dual PINN's μ-interval coverage of each suite goes into
-    `coverage` {suite: `coverage.coverage_block`}."""
+    With a `calibration`, the μ-interval coverage of each suite goes into `coverage` {μ
+    source: {suite: `coverage.coverage_block`}} (`_coverages`)."""
     headline: dict[str, Any] = {}
     full: dict[str, Any] = {}
     paired: dict[str, Any] = {}
@@ -376,10 +377,8 @@ def evaluate_suites(
             )
         paired[name] = comparisons(errors, **boot)
         if calibration is not None and coverage is not None:
-            dual_est = estimates["dual_pinn"]
-            coverage[name] = coverage_block(
-                calibration, dual_est.mu, dual_est.omega, wells.t, wells.mu_true
-            )
+            for source, block in _coverages(calibration, estimates, wells).items():
+                coverage[source][name] = block
     verdict = add_ratios(full)
     return headline, full, verdict, paired
 
@@ -505,7 +504,7 @@ def evaluate(
         "test": Wells("test", test, list(range(test.n_wells))),
     }
     dual, cnn = (_load(models_dir / f"{name}.estimator") for name in ("dual_pinn", "cnn"))
-    calibration = _calibration(models_dir / "dual_pinn.estimator")
+    calibration = _calibration(models_dir / "dual_pinn.estimator", models_dir / COMPANION)
     if cfg.references and reference_dir is None:
         raise ValueError(f"evaluate.references {cfg.references} need a reference_dir")
     references = {n: _load(Path(reference_dir) / f"{n}.estimator") for n in cfg.references}
@@ -515,7 +514,9 @@ def evaluate(
     headline: dict[str, Any] = {}
     timings: dict[str, Any] = {"latency_ms": {}, "stage_wall_s": stage_times or {}}
     errors_by_split, estimates_by_split = {}, {}
-    coverage: dict[str, Any] = {}  # split or suite -> the dual PINN's μ-interval coverage
+    # μ source (the pair: what `estimate` returns; the dual PINN's own) -> split or suite ->
+    # the coverage of its calibrated intervals
+    coverage: dict[str, Any] = {PAIR: {}, "dual_pinn": {}}
     for name, wells in splits.items():
         estimates = run_estimators(params, wells, dual, cnn, engineer, references)
         residual = _residual_fn(params, wells, norm)
@@ -534,9 +535,9 @@ def evaluate(
             **_driller_truth(wells),
         }
         timings["latency_ms"][name] = _latencies(estimates)
-        d = estimates["dual_pinn"]
-        coverage[name] = coverage_block(calibration, d.mu, d.omega, wells.t, wells.mu_true)
-        headline[name]["dual_pinn"] |= coverage_headline(coverage[name])
+        for source, block in _coverages(calibration, estimates, wells).items():
+            coverage[source][name] = block
+            headline[name][source] |= coverage_headline(block)
         errors_by_split[name], estimates_by_split[name] = errors, estimates
     full[SUBSET], headline[SUBSET], full["paired"][SUBSET], cost = evaluate_subset(
         params, splits["test"], estimates_by_split["test"], norm, boot, progress
@@ -563,9 +564,10 @@ def evaluate(
     figures.mkdir(parents=True, exist_ok=True)
     plots.save(regime_plot(regimes), figures / "regimes.png")
     plots.save(plots.estimator_intervals(_interval_view(full)), figures / "intervals.png")
-    full["coverage"] = coverage
+    full["coverage"] = coverage[PAIR]  # the product's: the μ `drillpinn estimate` returns
+    full["coverage_dual_pinn"] = coverage["dual_pinn"]
     full["coverage_calibration"] = calibration.to_json()
-    plots.save(coverage_plot(coverage), figures / "coverage.png")
+    plots.save(coverage_plot(coverage[PAIR]), figures / "coverage.png")
     if robustness_md is not None:
         plots.save(robustness_plot(full["suites"]), figures / "robustness.png")
         files.write_text(reports_dir / "robustness.md", robustness_md)
@@ -601,8 +603,9 @@ def evaluate(
     return headline
 
 
-def _calibration(model_file: Path) -> Calibration:
-    """The dual PINN's μ-interval calibration (the calibrate stage's sidecar file)."""
+def _calibration(model_file: Path, companion_file: Path) -> Calibration:
+    """The μ-interval calibration of the dual PINN and of its pair with `companion_file` (the
+    calibrate stage's sidecar file), refused for any other model or CNN."""
     from drillpinn.errors import InputError
 
     path = sidecar(model_file)
@@ -610,7 +613,27 @@ def _calibration(model_file: Path) -> Calibration:
         raise InputError(
             f"the interval calibration {str(path)!r} does not exist; run `dvc repro calibrate`"
         )
-    return Calibration.load(path, sha256_of(model_file))
+    cal = Calibration.load(path, sha256_of(model_file))
+    if cal.pair is None or cal.pair.companion_sha256 != sha256_of(companion_file):
+        raise InputError(
+            f"the interval calibration {str(path)!r} does not calibrate the pair with "
+            f"{str(companion_file)!r}; run `dvc repro calibrate`"
+        )
+    return cal
+
+
+def _coverages(
+    cal: Calibration, estimates: dict[str, Prediction], wells: Wells
+) -> dict[str, dict[str, Any]]:
+    """{μ source: `coverage_block`} of the pair's and the dual PINN's own intervals; both
+    regimes are read off the dual PINN's field."""
+    omega = estimates["dual_pinn"].omega
+    return {
+        source: coverage_block(
+            cal.for_mu(source), estimates[source].mu, omega, wells.t, wells.mu_true
+        )
+        for source in (PAIR, "dual_pinn")
+    }
 
 
 def _interval_view(full: dict[str, Any]) -> dict[str, Any]:

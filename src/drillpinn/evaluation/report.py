@@ -341,7 +341,8 @@ def write_report(
         "from the measured surface speed and torque down the string through the wave "
         "equation's characteristics, with the steady torque profile of the dual PINN's μk "
         "(docs/sideways.md). `pinn_cnn` is μ only: the geometric mean of the dual PINN's and the "
-        "CNN's μ (docs/ensemble.md). `model_based` (the ensemble Kalman filter) "
+        "CNN's μ (docs/ensemble.md), the μ that `drillpinn estimate` returns (the field is the "
+        "dual PINN's). `model_based` (the ensemble Kalman filter) "
         "and `hybrid` (the filter started from the dual PINN's μ) run on a subset of the test "
         "wells: their own section below. Latencies and wall times are in timings.json (not "
         "hashed).",

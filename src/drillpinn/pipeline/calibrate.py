@@ -1,13 +1,16 @@
-"""Stage `calibrate`: models/dual_pinn.estimator + the calibration wells → the μ intervals.
+"""Stage `calibrate`: models/{dual_pinn,cnn}.estimator + the calibration wells → the μ intervals.
 
-Split conformal calibration of the dual PINN's (μk, μs) on every well of data/calibration
-(`drillpinn.intervals`; the `calibration` section of params.yaml, simulated by the
-`simulate_calibration` stage): models/dual_pinn.intervals.json beside the model, and the same
-file beside the estimator that ships (src/drillpinn/shipped/), so `drillpinn estimate` reports
-intervals on a fresh clone. No training, model selection, tuning or promotion has seen those
-wells (the validation wells have: a model picked for its validation score has optimistic
-validation errors, and intervals calibrated there under-cover); the test wells, which the
-evaluate stage scores the intervals on, have been seen by nothing either.
+Split conformal calibration of the dual PINN's (μk, μs), and of the pair's (the geometric mean
+of the dual PINN's and the CNN's μ, what `drillpinn estimate` returns; docs/ensemble.md), on
+every well of data/calibration (`drillpinn.intervals`; the `calibration` section of params.yaml,
+simulated by the `simulate_calibration` stage): models/dual_pinn.intervals.json beside the
+model, and the same file beside the estimator that ships (src/drillpinn/shipped/), with the CNN
+copied there first (src/drillpinn/shipped/cnn.estimator: the calibration names its bytes), so
+`drillpinn estimate` reports the pair's μ and its intervals on a fresh clone. No training, model
+selection, tuning or promotion has seen those wells (the validation wells have: a model picked
+for its validation score has optimistic validation errors, and intervals calibrated there
+under-cover); the test wells, which the evaluate stage scores the intervals on, have been seen by
+nothing either.
 """
 
 from __future__ import annotations
@@ -22,10 +25,15 @@ from drillpinn.shipped import PROJECT_PATH as SHIPPED_FILE
 
 
 def run_calibrate(
-    data_dir: Path, model_file: Path, shipped_file: Path | None = None
+    data_dir: Path,
+    model_file: Path,
+    companion_file: Path | None = None,
+    shipped_file: Path | None = None,
 ) -> dict[str, float]:
-    """Calibrate `model_file` on every well of the dataset `data_dir`; write its sidecar (and
-    the shipped estimator's, when that file is the same model). Returns the stage's figures."""
+    """Calibrate `model_file` on every well of the dataset `data_dir`, and with
+    `companion_file` (the CNN) the pair's μ as well; write its sidecar (and, when the shipped
+    estimator is the same model, the companion beside it, then its sidecar). Returns the
+    stage's figures."""
     import numpy as np
 
     from drillpinn import files
@@ -35,9 +43,16 @@ def run_calibrate(
     from drillpinn.estimator import Estimator
 
     t0 = time.perf_counter()
-    if not model_file.is_file():
-        raise InputError(f"model file {str(model_file)!r} does not exist; run `dvc repro train`")
+    for path in (model_file, companion_file):
+        if path is not None and not path.is_file():
+            raise InputError(f"model file {str(path)!r} does not exist; run `dvc repro train`")
     estimator = Estimator.load(model_file)
+    companion = None if companion_file is None else Estimator.load(companion_file)
+    if companion is not None and (companion.has_field or companion.seq_len != estimator.seq_len):
+        raise InputError(
+            f"{str(companion_file)!r} is not a μ-only estimator of the dual PINN's "
+            f"{estimator.seq_len}-sample window"
+        )
     ds = read_dataset(data_dir)
     ids = list(range(len(ds.manifest)))
     surface, length = np.asarray(ds.surface[ids]), ds.manifest["length_m"].to_numpy()[ids]
@@ -57,22 +72,37 @@ def run_calibrate(
     omega = np.concatenate([p.omega for p in parts])
     regimes, _ = iv.regimes_of(omega, np.asarray(ds.t_label))
     sha = iv.sha256_of(model_file)
+    mu_true = ds.manifest[["mu_k", "mu_s"]].to_numpy()[ids]
     cal = iv.Calibration.fit(
         mu,
-        ds.manifest[["mu_k", "mu_s"]].to_numpy()[ids],
+        mu_true,
         regimes,
         sha,
         source=f"{len(ids)} calibration wells of {data_dir.name}/ (seen by no training or choice)",
     )
+    if companion is not None:
+        mu_cnn = np.concatenate(
+            [
+                companion.mu(surface[i : i + 16], length[i : i + 16], wells[i : i + 16])
+                for i in range(0, len(ids), 16)
+            ]
+        )
+        cal = cal.with_pair(
+            iv.combine([mu, mu_cnn]), mu_true, regimes, iv.COMPANION, iv.sha256_of(companion_file)
+        )
     doc = cal.to_json()
     files.write_json(iv.sidecar(model_file), doc)
     if shipped_file is not None and shipped_file.is_file() and iv.sha256_of(shipped_file) == sha:
+        if companion_file is not None:  # the bytes the calibration names, before it
+            files.write_bytes(shipped_file.with_name(iv.COMPANION), companion_file.read_bytes())
         files.write_json(iv.sidecar(shipped_file), doc)
     out = {f"n_wells_{name}": float(n) for name, n in cal.n_wells.items()}
-    for name in iv.REGIMES:
-        for c, coef in enumerate(iv.COEFFICIENTS):
-            lo, hi = cal.bounds[name][f"{iv.LEVEL:g}"][c]
-            out[f"{name}/{coef}_width_log_{iv.LEVEL:g}"] = hi - lo
+    own = {"": cal} | ({} if cal.pair is None else {f"{iv.PAIR}/": cal.pair.calibration})
+    for label, c_cal in own.items():
+        for name in iv.REGIMES:
+            for c, coef in enumerate(iv.COEFFICIENTS):
+                lo, hi = c_cal.bounds[name][f"{iv.LEVEL:g}"][c]
+                out[f"{label}{name}/{coef}_width_log_{iv.LEVEL:g}"] = hi - lo
     out["calibrate_s"] = round(time.perf_counter() - t0, 3)
     return out
 
@@ -82,6 +112,7 @@ def run(params: Params, work: Path, uri: str, resume: bool = True) -> dict[str, 
     return run_calibrate(
         work / CALIBRATION_DIR,
         work / MODELS_DIR / "dual_pinn.estimator",
+        work / MODELS_DIR / "cnn.estimator",
         work / SHIPPED_FILE,
     )
 

@@ -110,7 +110,8 @@ def evaluate_seeds(
             for name in ESTIMATORS:  # the files evaluate reads, as the train stage writes them
                 export_estimator(out / "models", name)
             # … and the μ-interval calibration, as the calibrate stage writes it
-            run_calibrate(calibration_dir, out / "models" / "dual_pinn.estimator")
+            models = out / "models"
+            run_calibrate(calibration_dir, models / "dual_pinn.estimator", models / "cnn.estimator")
             evaluate(p, data_dir, test_dir, split_dir, out / "models", out / "reports")
             # the claims are test-set figures (design.md decision 13)
             full = json.loads((out / "reports" / "metrics_full.json").read_text())
