@@ -11,10 +11,11 @@ import yaml
 
 from drillpinn import cli
 from drillpinn.estimator import Estimator
-from drillpinn.intervals import Calibration, sha256_of
+from drillpinn.intervals import COMPANION, PAIR, Calibration, sha256_of
 from drillpinn.shipped import ESTIMATOR, PROJECT_PATH
 
 SHIPPED_INTERVALS = "src/drillpinn/shipped/dual_pinn.intervals.json"
+SHIPPED_CNN = "src/drillpinn/shipped/cnn.estimator"
 REFERENCE_CSV = "wellB_L3000_mus0.50_muk0.30_60rpm_100s_surface_20hz.csv"
 
 
@@ -35,7 +36,19 @@ def test_shipped_file_is_the_default_runs_output(repo_root):
     calibration = ESTIMATOR.parent / "dual_pinn.intervals.json"
     assert hashlib.md5(calibration.read_bytes()).hexdigest() == cal_out["md5"]
     cal = Calibration.load(calibration, sha256_of(ESTIMATOR))
-    assert sum(cal.n_wells.values()) >= 100 and not cal.pooled  # the default's validation wells
+    assert sum(cal.n_wells.values()) >= 100 and not cal.pooled  # the default's calibration wells
+    # the pair's CNN beside it: the calibrate stage's output, the train stage's CNN, the bytes
+    # the calibration names
+    cnn = ESTIMATOR.with_name(COMPANION)
+    (cnn_out,) = [o for o in lock["stages"]["calibrate"]["outs"] if o["path"] == SHIPPED_CNN]
+    (cnn_model,) = [
+        o for o in lock["stages"]["train"]["outs"] if o["path"] == "models/cnn.estimator"
+    ]
+    assert hashlib.md5(cnn.read_bytes()).hexdigest() == cnn_out["md5"] == cnn_model["md5"]
+    assert cal.pair is not None and cal.pair.companion == COMPANION
+    assert cal.pair.companion_sha256 == sha256_of(cnn)
+    assert cal.pair.calibration.n_wells == cal.n_wells
+    assert not Estimator.load(cnn).has_field
 
 
 def test_estimate_without_a_project_model_uses_the_shipped_default(
@@ -68,3 +81,7 @@ def test_estimate_without_a_project_model_uses_the_shipped_default(
         lo, hi = est[f"{key}_interval"]
         assert lo < est[key] < hi
     assert est["interval"]["calibration"] == str(ESTIMATOR.parent / "dual_pinn.intervals.json")
+    # the pair's μ, with the shipped CNN, and no warning that it fell back
+    assert est["mu_source"] == est["interval"]["mu_source"] == PAIR
+    assert est["members"]["cnn"]["file"] == str(ESTIMATOR.with_name(COMPANION))
+    assert not any("alone" in w for w in est["warnings"]), est["warnings"]
