@@ -151,8 +151,53 @@ def test_unknown_level_or_regime_is_refused():
     cal = iv.Calibration.fit(*_draw(rng, 100), SHA, "synthetic")
     with pytest.raises(ValueError, match="not calibrated"):
         cal.interval(np.ones((1, 2)), np.array(["turns"]), 0.99)
-    with pytest.raises(ValueError, match="unknown regime"):
+    with pytest.raises(ValueError, match="unknown group 'slides'; allowed: sticks, turns"):
         cal.interval(np.ones((1, 2)), np.array(["slides"]), 0.9)
+
+
+def test_windows_from_rest_get_their_own_group(tmp_path):
+    """The calibrate stage's rule: regime and start. A start-up (the top drive at rest at the
+    window's first sample) is its own group, with its own quantiles: from-rest windows with
+    errors twice as wide as the others' get intervals twice as wide, which the regime rule
+    alone pools into one width that is too narrow for them."""
+    assert iv.start_of(np.array([0.0, -0.05, 0.2, 6.0])).tolist() == [
+        "from_rest",
+        "from_rest",
+        "mid_operation",
+        "mid_operation",
+    ]
+    t = np.linspace(0.0, 100.0, 501)
+    omega = np.stack([np.full((501, 2), 5.0), np.zeros((501, 2))])  # the second bit is stuck
+    groups, regimes, stuck = iv.groups_of(omega, t, np.array([0.0, 4.0]))
+    assert groups.tolist() == ["turns/from_rest", "sticks/mid_operation"]
+    assert regimes.tolist() == ["turns", "sticks"] and stuck.tolist() == [0.0, 1.0]
+    assert iv.groups_of(omega, t, np.array([0.0, 4.0]), "regime")[0].tolist() == ["turns", "sticks"]
+    rng = np.random.default_rng(6)
+    n = 800
+    groups = rng.choice(iv.GROUP_RULES[iv.RULE], n)
+    scale = np.where(np.char.endswith(groups.astype(str), "from_rest"), 0.2, 0.1)[:, None]
+    mu_true = rng.uniform(0.2, 0.6, (n, 2))
+    mu_hat = mu_true * np.exp(rng.normal(size=(n, 2)) * scale)
+    cal = iv.Calibration.fit(mu_hat, mu_true, groups, SHA, "s", rule=iv.RULE)
+    assert cal.groups == iv.GROUP_RULES[iv.RULE] and sum(cal.n_wells.values()) == n
+    width = {g: np.diff(cal.bounds[g]["0.9"], axis=1)[:, 0] for g in cal.groups}
+    for regime in iv.REGIMES:
+        ratio = width[f"{regime}/from_rest"] / width[f"{regime}/mid_operation"]
+        np.testing.assert_allclose(ratio, 2.0, rtol=0.3)
+    with pytest.raises(ValueError, match="are not those of rule 'regime/start'"):
+        iv.Calibration.fit(mu_hat, mu_true, np.array(["turns"] * n), SHA, "s", rule=iv.RULE)
+    path = tmp_path / "dual_pinn.intervals.json"
+    path.write_text(json.dumps(cal.to_json()))
+    assert iv.Calibration.load(path, SHA) == cal
+    # a file of version 1 (no rule: the regimes alone) is still read, as the regime rule
+    old = iv.Calibration.fit(
+        mu_hat, mu_true, np.char.partition(groups.astype(str), "/")[:, 0], SHA, "s"
+    )
+    doc = old.to_json()
+    doc["version"] = 1
+    del doc["rule"], doc["groups"]
+    path.write_text(json.dumps(doc))
+    assert iv.Calibration.load(path, SHA) == old and old.rule == "regime"
 
 
 def test_regime_rule_and_sidecar_name(tmp_path):

@@ -687,15 +687,17 @@ def mu_interval(
 ) -> tuple[dict[str, Any] | None, list[str]]:
     """The calibrated interval of the returned (μk, μs) (`drillpinn.intervals`), and warnings.
 
-    The calibration is `source`'s (`mu_source`: the pair's, or the dual PINN's own); its regime
-    (does the bit stick) is read off the dual PINN's own bit speed on the training label times.
+    The calibration is `source`'s (`mu_source`: the pair's, or the dual PINN's own); its group
+    is the regime (does the bit stick), read off the dual PINN's own bit speed on the training
+    label times, and, with the calibrate stage's rule, the start (is the top drive at rest at
+    the window's first sample: `intervals.groups_of`).
     `flagged`: the window already drew a warning about being unlike the training windows,
     where the calibration promises nothing.
 
     Returns:
-        {level, regime, stuck_fraction, mu_k: [lo, hi], mu_s: [lo, hi], mu_source,
-        calibration, n_wells} (hi None when unbounded), or None with a warning saying why
-        there is no interval.
+        {level, regime, stuck_fraction, start, group, mu_k: [lo, hi], mu_s: [lo, hi],
+        mu_source, calibration, n_wells (in that group)} (hi None when unbounded), or None
+        with a warning saying why there is no interval.
     """
     from drillpinn import intervals as iv
 
@@ -710,8 +712,8 @@ def mu_interval(
         wells = None if well is None else [well]
         bit = estimator.field(window.surface[None], np.array([float(length)]), None, 2, wells).omega
         t = np.asarray(estimator.t_label, float)
-    regime, stuck = iv.regimes_of(bit, t)
-    bounds = cal.interval(np.array([[est.mu_k, est.mu_s]]), regime, iv.LEVEL)[0]
+    group, regime, stuck = iv.groups_of(bit, t, window.surface[:1, 0], cal.rule)
+    bounds = cal.interval(np.array([[est.mu_k, est.mu_s]]), group, iv.LEVEL)[0]
 
     def pair(b: np.ndarray) -> list[float | None]:
         return [float(b[0]), float(b[1]) if math.isfinite(b[1]) else None]
@@ -720,11 +722,13 @@ def mu_interval(
         "level": iv.LEVEL,
         "regime": str(regime[0]),
         "stuck_fraction": float(stuck[0]),
+        "start": str(iv.start_of(window.surface[:1, 0])[0]),
+        "group": str(group[0]),
         "mu_k": pair(bounds[0]),
         "mu_s": pair(bounds[1]),
         "mu_source": source.name,
         "calibration": str(source.calibration_path),
-        "n_wells": cal.n_wells[str(regime[0])],
+        "n_wells": cal.n_wells[str(group[0])],
     }
     warnings = []
     if flagged:
@@ -738,8 +742,8 @@ def mu_interval(
     if open_ended:
         warnings.append(
             f"the {100 * iv.LEVEL:.0f} % interval of {', '.join(open_ended)} has no upper bound: "
-            f"the calibration has too few validation wells for that level ({doc['n_wells']} "
-            f"in the {regime[0]!s} regime); recalibrate on more wells (dvc repro calibrate)"
+            f"the calibration has too few wells for that level ({doc['n_wells']} in the "
+            f"{group[0]!s} group); recalibrate on more wells (dvc repro calibrate)"
         )
     return doc, warnings
 

@@ -49,13 +49,22 @@ import numpy as np
 from drillpinn.errors import InputError
 
 FORMAT = "drillpinn-intervals"
-VERSION = 1
+VERSION = 2  # 2: the group rule (`rule`, `groups`); 1 (regimes only) is still read
+READS = (1, 2)
 SUFFIX = ".intervals.json"  # models/dual_pinn.estimator -> models/dual_pinn.intervals.json
 LEVEL = 0.9  # the level `drillpinn estimate` reports
 LEVELS = (0.5, 0.8, 0.9, 0.95)  # the levels calibrated (the calibration plot's points)
 OMEGA_C = 1.5  # [rad/s] the reference string's stick threshold, applied to the estimated bit
 STUCK_THRESHOLD = 0.02  # estimated stuck fraction from which a window counts as sticking
 REGIMES = ("sticks", "turns")
+STARTS = ("from_rest", "mid_operation")
+REST_RAD_S = 0.1  # [rad/s] |ω_TD| below this at the window's first sample: it starts from rest
+# how a window's calibration group is named: by its regime alone, or by its regime and start
+GROUP_RULES = {
+    "regime": REGIMES,
+    "regime/start": tuple(f"{r}/{s}" for r in REGIMES for s in STARTS),
+}
+RULE = "regime/start"  # the calibrate stage's (docs/intervals.md, "Windows from rest")
 COEFFICIENTS = ("mu_k", "mu_s")
 MU_FLOOR = 1e-3  # a point estimate below it is floored before the log ratio
 PAIR = "pinn_cnn"  # the combined μ's name (the evaluate row, `drillpinn estimate`'s mu_source)
@@ -90,6 +99,28 @@ def combine(members: list[np.ndarray]) -> np.ndarray:
     return np.exp(np.mean(logs, axis=0))
 
 
+def start_of(first_speed: np.ndarray) -> np.ndarray:
+    """(well,) "from_rest" or "mid_operation" from the top-drive speed [rad/s] at each window's
+    first sample: a window that starts with the top drive at rest is a start-up."""
+    rest = np.abs(np.asarray(first_speed, dtype=float)) < REST_RAD_S
+    return np.where(rest, STARTS[0], STARTS[1])
+
+
+def groups_of(
+    omega: np.ndarray, t: np.ndarray, first_speed: np.ndarray, rule: str = RULE
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """((well,) calibration groups, regimes, stuck fractions) of estimated fields ω (as
+    `regimes_of`) and the windows' first top-drive speeds (`start_of`), named by `rule`."""
+    if rule not in GROUP_RULES:
+        raise ValueError(f"unknown group rule {rule!r}; allowed: {', '.join(GROUP_RULES)}")
+    regimes, stuck = regimes_of(omega, t)
+    if rule == "regime":
+        return regimes, regimes, stuck
+    starts = start_of(first_speed)
+    groups = np.array([f"{r}/{s}" for r, s in zip(regimes, starts, strict=True)], dtype=object)
+    return groups.astype(str), regimes, stuck
+
+
 def _ranks(n: int, level: float) -> tuple[int, int]:
     """1-based ranks (k_lo, k_hi) of the equal-tailed conformal interval of n residuals; a rank
     outside 1 … n means that bound is unbounded (too few residuals for the level)."""
@@ -106,11 +137,12 @@ def log_ratio(mu_hat: np.ndarray, mu_true: np.ndarray) -> np.ndarray:
 
 @dataclass(frozen=True)
 class Calibration:
-    """Per regime and level, the (low, high) log ratios of (μk, μs); see the module docstring.
+    """Per group and level, the (low, high) log ratios of (μk, μs); see the module docstring.
 
     Attributes:
-        bounds: {regime: {level as str: [[lo_k, hi_k], [lo_s, hi_s]]}}.
-        n_wells: {regime: validation wells in it}; pooled: regimes that use the pooled bounds.
+        bounds: {group: {level as str: [[lo_k, hi_k], [lo_s, hi_s]]}}, the groups those of
+            `rule` (`GROUP_RULES`: the regimes, or regime/start).
+        n_wells: {group: calibration wells in it}; pooled: groups that use the pooled bounds.
         estimator_sha256: the estimator file calibrated; source: where the residuals came from.
         pair: the combined μ's calibration (`Pair`), or None (a file written before the pair,
             or a calibration of the dual PINN alone).
@@ -122,6 +154,7 @@ class Calibration:
     estimator_sha256: str
     source: str
     pair: Pair | None = None
+    rule: str = "regime"
 
     # -----------------------------------------------------------------------------------------
     # fit and apply
@@ -134,13 +167,22 @@ class Calibration:
         regimes: np.ndarray,
         estimator_sha256: str,
         source: str,
+        rule: str = "regime",
     ) -> Calibration:
-        """Calibrate on wells with known μ: mu_hat, mu_true (well, 2), regimes (well,)."""
+        """Calibrate on wells with known μ: mu_hat, mu_true (well, 2), regimes (well,) the
+        groups of `rule` (for "regime/start", `groups_of`'s names)."""
         r = log_ratio(mu_hat, mu_true)
         regimes = np.asarray(regimes)
         if r.ndim != 2 or r.shape[1] != 2 or regimes.shape != r.shape[:1]:
             raise ValueError(
                 f"need (well, 2) μ and (well,) regimes, got {r.shape}, {regimes.shape}"
+            )
+        if rule not in GROUP_RULES:
+            raise ValueError(f"unknown group rule {rule!r}; allowed: {', '.join(GROUP_RULES)}")
+        unknown = sorted(set(regimes.tolist()) - set(GROUP_RULES[rule]))
+        if unknown:
+            raise ValueError(
+                f"groups {unknown} are not those of rule {rule!r}: {', '.join(GROUP_RULES[rule])}"
             )
         if not np.isfinite(r).all():
             raise ValueError("the calibration wells hold a non-finite μ")
@@ -148,7 +190,7 @@ class Calibration:
             raise ValueError("calibration needs wells with known μ, got none")
         pooled_bounds = _bounds(r)
         bounds, n_wells, pooled = {}, {}, []
-        for name in REGIMES:
+        for name in GROUP_RULES[rule]:
             mine = r[regimes == name]
             n_wells[name] = len(mine)
             if len(mine) >= MIN_WELLS:
@@ -156,7 +198,11 @@ class Calibration:
             else:
                 bounds[name] = pooled_bounds
                 pooled.append(name)
-        return cls(bounds, n_wells, tuple(pooled), estimator_sha256, source)
+        return cls(bounds, n_wells, tuple(pooled), estimator_sha256, source, rule=rule)
+
+    @property
+    def groups(self) -> tuple[str, ...]:
+        return GROUP_RULES[self.rule]
 
     def with_pair(
         self,
@@ -168,7 +214,9 @@ class Calibration:
     ) -> Calibration:
         """This calibration with the pair's: the combined μ (well, 2) on the same wells and
         regimes, and the companion file's name and SHA-256."""
-        own = Calibration.fit(mu_pair, mu_true, regimes, self.estimator_sha256, self.source)
+        own = Calibration.fit(
+            mu_pair, mu_true, regimes, self.estimator_sha256, self.source, self.rule
+        )
         return replace(self, pair=Pair(companion, companion_sha256, own))
 
     def for_mu(self, source: str) -> Calibration:
@@ -183,13 +231,14 @@ class Calibration:
         return self
 
     def interval(self, mu_hat: np.ndarray, regimes: np.ndarray, level: float = LEVEL) -> np.ndarray:
-        """(well, 2, 2) [[μk_lo, μk_hi], [μs_lo, μs_hi]] of the point estimates mu_hat (well, 2)."""
+        """(well, 2, 2) [[μk_lo, μk_hi], [μs_lo, μs_hi]] of the point estimates mu_hat (well, 2)
+        in the groups `regimes` (well,) of this calibration's rule."""
         key = _level_key(level)
         mu_hat = np.maximum(np.asarray(mu_hat, dtype=float), MU_FLOOR)
         out = np.empty((*mu_hat.shape, 2))
         for i, name in enumerate(np.asarray(regimes)):
             if name not in self.bounds:
-                raise ValueError(f"unknown regime {name!r}; allowed: {', '.join(REGIMES)}")
+                raise ValueError(f"unknown group {str(name)!r}; allowed: {', '.join(self.groups)}")
             b = np.asarray(self.bounds[name][key])  # (2 coefficients, 2 bounds)
             out[i] = mu_hat[i][:, None] * np.exp(b)
         return out
@@ -203,11 +252,23 @@ class Calibration:
             "version": VERSION,
             "method": "split conformal, equal-tailed, per regime, on log(mu / mu_hat)",
             "levels": list(LEVELS),
+            "rule": self.rule,
+            "groups": list(self.groups),
             "regime_rule": {
                 "omega_c_rad_per_s": OMEGA_C,
                 "stuck_threshold": STUCK_THRESHOLD,
                 "sticks": f"estimated stuck fraction >= {STUCK_THRESHOLD:g}",
             },
+            **(
+                {
+                    "start_rule": {
+                        "from_rest": f"|omega_td| < {REST_RAD_S:g} rad/s at the window's first "
+                        "sample"
+                    }
+                }
+                if self.rule == "regime/start"
+                else {}
+            ),
             "bounds": _jsonable(self.bounds),
             "n_wells": self.n_wells,
             "pooled": list(self.pooled),
@@ -231,19 +292,23 @@ class Calibration:
             raise InputError(f"cannot read the interval calibration {path}: {err}") from err
         if not isinstance(doc, dict) or doc.get("format") != FORMAT:
             raise InputError(f"{path} is not a drillpinn interval calibration")
-        if doc.get("version") != VERSION:
+        if doc.get("version") not in READS:
             raise InputError(
                 f"{path} is an interval calibration of version {doc.get('version')!r}; this "
-                f"drillpinn reads version {VERSION}"
+                f"drillpinn reads versions {', '.join(map(str, READS))}"
             )
         try:
             sha, source = str(doc["estimator_sha256"]), str(doc.get("source", ""))
+            rule = str(doc.get("rule", "regime"))
+            if rule not in GROUP_RULES:
+                raise ValueError(f"unknown group rule {rule!r}")
+            groups = GROUP_RULES[rule]
             pair = None
             if doc.get("pair") is not None:
                 p = doc["pair"]
-                own = cls(*_parsed(p), sha, source)
+                own = cls(*_parsed(p, groups), sha, source, rule=rule)
                 pair = Pair(str(p["companion"]), str(p["companion_sha256"]), own)
-            cal = cls(*_parsed(doc), sha, source, pair)
+            cal = cls(*_parsed(doc, groups), sha, source, pair, rule)
         except (KeyError, TypeError, ValueError) as err:
             raise InputError(f"{path} is a malformed interval calibration ({err!r})") from err
         if estimator_sha256 is not None and cal.estimator_sha256 != estimator_sha256:
@@ -281,13 +346,15 @@ class Pair:
         }
 
 
-def _parsed(doc: dict[str, Any]) -> tuple[dict, dict[str, int], tuple[str, ...]]:
+def _parsed(
+    doc: dict[str, Any], groups: tuple[str, ...]
+) -> tuple[dict, dict[str, int], tuple[str, ...]]:
     """(bounds, n_wells, pooled) of a calibration's JSON (the file's or its pair's)."""
     bounds = {
         name: {_level_key(lv): _checked(doc["bounds"][name][_level_key(lv)]) for lv in LEVELS}
-        for name in REGIMES
+        for name in groups
     }
-    n_wells = {name: int(doc["n_wells"][name]) for name in REGIMES}
+    n_wells = {name: int(doc["n_wells"][name]) for name in groups}
     return bounds, n_wells, tuple(str(p) for p in doc.get("pooled", []))
 
 

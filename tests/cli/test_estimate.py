@@ -800,7 +800,9 @@ def test_the_network_reports_its_calibrated_interval(trained, tmp_path, capsys, 
     # bracket it (the synthetic residuals are centred), and its width is the regime's
     cal = json.loads((tmp_path / "m" / "dual_pinn.intervals.json").read_text())
     own = cal["pair"] if mu_from == "pair" else cal
-    bounds = own["bounds"][iv_doc["regime"]]["0.9"]
+    # the synthetic calibration is by regime alone (rule "regime"): the group is the regime
+    assert iv_doc["group"] == iv_doc["regime"] and iv_doc["start"] == "mid_operation"
+    bounds = own["bounds"][iv_doc["group"]]["0.9"]
     for c, key in enumerate(("mu_k", "mu_s")):
         lo, hi = doc[f"{key}_interval"]
         assert lo < doc[key] < hi
@@ -811,6 +813,43 @@ def test_the_network_reports_its_calibrated_interval(trained, tmp_path, capsys, 
     err = capsys.readouterr().err
     assert "μ interval" not in err and "alone" not in err
     assert not any("no upper bound" in w for w in doc["warnings"])  # 100 wells: bounded
+
+
+def test_a_window_from_rest_takes_the_interval_of_its_group(trained, tmp_path):
+    """With the calibrate stage's rule (regime and start), a window whose top drive is at rest
+    at its first sample gets the bounds of its from-rest group, one that starts turning those
+    of its mid-operation group: the JSON names both the start and the group."""
+    from drillpinn import intervals as iv
+
+    folder = tmp_path / "m"
+    model = _calibrated_copy(trained, folder, pair=False)
+    rng = np.random.default_rng(1)
+    n = 400
+    groups = np.array(list(iv.GROUP_RULES[iv.RULE]) * (n // 4))
+    scale = np.where(np.char.endswith(groups, "from_rest"), 0.2, 0.05)[:, None]
+    mu_hat = rng.uniform(0.2, 0.6, (n, 2))
+    mu_true = mu_hat * np.exp(rng.uniform(-1, 1, (n, 2)) * scale)
+    cal = iv.Calibration.fit(mu_hat, mu_true, groups, iv.sha256_of(model), "s", rule=iv.RULE)
+    (folder / "dual_pinn.intervals.json").write_text(json.dumps(cal.to_json()))
+    widths = {}
+    for start, first in (("from_rest", 0.0), ("mid_operation", 3.0)):
+        columns = si_columns(trained)
+        columns["omega_td_rad_per_s"] = columns["omega_td_rad_per_s"].copy()
+        columns["omega_td_rad_per_s"][0] = first
+        csv = write_csv(tmp_path / f"{start}.csv", columns)
+        out = tmp_path / f"{start}.json"
+        argv = ["estimate", "-i", csv, "-L", trained.length, "-m", model, "-o", out]
+        assert run_cli([*argv, "--mu-from", "dual_pinn"]) == 0
+        doc = json.loads(out.read_text())
+        interval = doc["interval"]
+        assert interval["start"] == start
+        assert interval["group"] == f"{interval['regime']}/{start}"
+        assert interval["n_wells"] == n // 4
+        bounds = cal.bounds[interval["group"]]["0.9"]
+        lo, hi = doc["mu_s_interval"]
+        assert [lo, hi] == pytest.approx(list(doc["mu_s"] * np.exp(bounds[1])), rel=1e-12)
+        widths[start] = np.log(hi / lo)
+    assert widths["from_rest"] / widths["mid_operation"] == pytest.approx(4.0, rel=0.2)
 
 
 def test_without_its_calibrated_cnn_the_mu_is_the_dual_pinns_with_a_warning(trained, tmp_path):

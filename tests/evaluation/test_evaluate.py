@@ -127,7 +127,9 @@ def test_coverage_scores_each_mu_with_its_own_calibration():
         "dual_pinn": Prediction(dual, omega, omega, 1.0),
         PAIR: Prediction(combine([dual, cnn]), None, None, 1.0),
     }
-    wells = SimpleNamespace(t=np.linspace(0.0, 100.0, 5), mu_true=mu_true)
+    wells = SimpleNamespace(
+        t=np.linspace(0.0, 100.0, 5), mu_true=mu_true, first_speed=np.full(n, 5.0)
+    )
     blocks = _coverages(cal, est, wells)
     at = {source: b["levels"]["0.9"] for source, b in blocks.items()}
     assert at["dual_pinn"]["mu_k"]["covered"] == at["dual_pinn"]["mu_s"]["covered"] == 1.0

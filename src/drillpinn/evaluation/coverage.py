@@ -17,24 +17,35 @@ from drillpinn import intervals as iv
 
 
 def coverage_block(
-    cal: iv.Calibration, mu_hat: np.ndarray, omega: np.ndarray, t: np.ndarray, mu_true: np.ndarray
+    cal: iv.Calibration,
+    mu_hat: np.ndarray,
+    omega: np.ndarray,
+    t: np.ndarray,
+    mu_true: np.ndarray,
+    first_speed: np.ndarray,
 ) -> dict[str, Any]:
-    """{"levels": {level: {coef: coverage}}, "by_regime": {regime: {"n": n, coef: coverage}}}
-    of the estimates mu_hat (well, 2) that `cal` calibrates, the regimes read off the dual
-    PINN's fields ω, against mu_true (well, 2)."""
-    regimes, _ = iv.regimes_of(omega, t)
-    block: dict[str, Any] = {"levels": {}, "by_regime": {}}
+    """{"levels": {level: {coef: coverage}}, "by_regime": {regime: {"n": n, coef: coverage}},
+    "by_start": {start: …}} of the estimates mu_hat (well, 2) that `cal` calibrates, in the
+    groups of its rule (`intervals.groups_of`: the regimes read off the dual PINN's fields ω,
+    the start off the windows' first top-drive speeds), against mu_true (well, 2)."""
+    groups, regimes, _ = iv.groups_of(omega, t, first_speed, cal.rule)
+    starts = iv.start_of(first_speed)
+    block: dict[str, Any] = {"levels": {}, "by_regime": {}, "by_start": {}}
     for level in iv.LEVELS:
-        cov = iv.coverage(cal.interval(mu_hat, regimes, level), mu_true, level)
+        cov = iv.coverage(cal.interval(mu_hat, groups, level), mu_true, level)
         block["levels"][f"{level:g}"] = {c: v.as_dict() for c, v in cov.items()}
-    bounds = cal.interval(mu_hat, regimes, iv.LEVEL)
-    for name in iv.REGIMES:
-        sel = regimes == name
-        entry: dict[str, Any] = {"n": int(sel.sum())}
-        if sel.any():
-            cov = iv.coverage(bounds[sel], mu_true[sel], iv.LEVEL)
-            entry |= {c: v.as_dict() for c, v in cov.items()}
-        block["by_regime"][name] = entry
+    bounds = cal.interval(mu_hat, groups, iv.LEVEL)
+    for key, names, values in (
+        ("by_regime", iv.REGIMES, regimes),
+        ("by_start", iv.STARTS, starts),
+    ):
+        for name in names:
+            sel = values == name
+            entry: dict[str, Any] = {"n": int(sel.sum())}
+            if sel.any():
+                cov = iv.coverage(bounds[sel], mu_true[sel], iv.LEVEL)
+                entry |= {c: v.as_dict() for c, v in cov.items()}
+            block[key][name] = entry
     return block
 
 
@@ -67,7 +78,8 @@ def coverage_markdown(
     lines = [
         f"## μ intervals: {pct} % coverage",
         "",
-        f"Split-conformal intervals (`drillpinn.intervals`), calibrated on {cal.source} "
+        f"Split-conformal intervals (`drillpinn.intervals`, groups by {cal.rule}), calibrated on "
+        f"{cal.source} "
         f"({', '.join(f'{n}: {k} wells' for n, k in cal.n_wells.items())}"
         + (f"; pooled for {', '.join(cal.pooled)}" if cal.pooled else "")
         + f"), for each μ source on its own residuals. Each cell: the fraction of wells whose "
@@ -81,20 +93,21 @@ def coverage_markdown(
         lines += [
             f"**{SOURCE_LABELS.get(source, source)}**",
             "",
-            "| wells | n | μk | μs | sticks: n, μk, μs | turns: n, μk, μs |",
-            "|---|---:|---|---|---|---|",
+            "| wells | n | μk | μs | sticks: n, μk, μs | turns: n, μk, μs | from rest: n, μk, μs |",
+            "|---|---:|---|---|---|---|---|",
         ]
         for name, block in blocks.items():
             at = block["levels"][f"{iv.LEVEL:g}"]
             cells = []
-            for regime in iv.REGIMES:
-                r = block["by_regime"][regime]
+            for key, group in (*(("by_regime", r) for r in iv.REGIMES), ("by_start", "from_rest")):
+                r = block[key][group]
                 cells.append(
                     f"{r['n']}" + (f", {_fmt(r['mu_k'])}, {_fmt(r['mu_s'])}" if r["n"] else "")
                 )
             lines.append(
                 f"| {name} | {at['mu_k']['n']} | {_fmt(at['mu_k'])} | {_fmt(at['mu_s'])} | "
-                f"{cells[0]} | {cells[1]} |"
+                + " | ".join(cells)
+                + " |"
             )
         lines.append("")
     lines += [f"![calibration of the μ intervals ({iv.PAIR})](figures/coverage.png)", ""]

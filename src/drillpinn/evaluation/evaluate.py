@@ -175,6 +175,12 @@ class Wells:
         return np.asarray(self.ds.t_label, np.float64)
 
     @property
+    def first_speed(self) -> np.ndarray:
+        """(well,) the top-drive speed [rad/s] at each window's first sample, as the estimators
+        read it (the intervals' start rule)."""
+        return np.asarray(self.ds.surface[self.ids][:, 0, 0], np.float64)
+
+    @property
     def omega_c(self) -> float:
         """The stick threshold [rad/s] the wells were simulated (and their manifest counts) with."""
         return float(self.ds.meta["config"]["omega_c"])
@@ -626,11 +632,13 @@ def _coverages(
     cal: Calibration, estimates: dict[str, Prediction], wells: Wells
 ) -> dict[str, dict[str, Any]]:
     """{μ source: `coverage_block`} of the pair's and the dual PINN's own intervals; both
-    regimes are read off the dual PINN's field."""
+    regimes are read off the dual PINN's field, the start off the wells' first surface
+    speed."""
     omega = estimates["dual_pinn"].omega
+    first_speed = wells.first_speed
     return {
         source: coverage_block(
-            cal.for_mu(source), estimates[source].mu, omega, wells.t, wells.mu_true
+            cal.for_mu(source), estimates[source].mu, omega, wells.t, wells.mu_true, first_speed
         )
         for source in (PAIR, "dual_pinn")
     }

@@ -70,15 +70,17 @@ def run_calibrate(
     ]
     mu = np.concatenate([p.mu for p in parts])
     omega = np.concatenate([p.omega for p in parts])
-    regimes, _ = iv.regimes_of(omega, np.asarray(ds.t_label))
+    # the groups: does the estimated bit stick, and does the window start from rest
+    groups, _, _ = iv.groups_of(omega, np.asarray(ds.t_label), surface[:, 0, 0], iv.RULE)
     sha = iv.sha256_of(model_file)
     mu_true = ds.manifest[["mu_k", "mu_s"]].to_numpy()[ids]
     cal = iv.Calibration.fit(
         mu,
         mu_true,
-        regimes,
+        groups,
         sha,
         source=f"{len(ids)} calibration wells of {data_dir.name}/ (seen by no training or choice)",
+        rule=iv.RULE,
     )
     if companion is not None:
         mu_cnn = np.concatenate(
@@ -88,7 +90,7 @@ def run_calibrate(
             ]
         )
         cal = cal.with_pair(
-            iv.combine([mu, mu_cnn]), mu_true, regimes, iv.COMPANION, iv.sha256_of(companion_file)
+            iv.combine([mu, mu_cnn]), mu_true, groups, iv.COMPANION, iv.sha256_of(companion_file)
         )
     doc = cal.to_json()
     files.write_json(iv.sidecar(model_file), doc)
@@ -99,7 +101,7 @@ def run_calibrate(
     out = {f"n_wells_{name}": float(n) for name, n in cal.n_wells.items()}
     own = {"": cal} | ({} if cal.pair is None else {f"{iv.PAIR}/": cal.pair.calibration})
     for label, c_cal in own.items():
-        for name in iv.REGIMES:
+        for name in cal.groups:
             for c, coef in enumerate(iv.COEFFICIENTS):
                 lo, hi = c_cal.bounds[name][f"{iv.LEVEL:g}"][c]
                 out[f"{label}{name}/{coef}_width_log_{iv.LEVEL:g}"] = hi - lo
