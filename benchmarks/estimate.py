@@ -198,7 +198,8 @@ def main() -> None:
             pair_field, n
         )
     else:
-        print(f"no calibrated CNN beside the model ({'; '.join(pair.warnings)}): no pair rows")
+        why = "; ".join(pair.warnings) or pair.no_interval
+        print(f"no calibrated CNN beside the model ({why}): no pair rows")
     print(f"model: {which}")
     print(
         f"window: {duration:g} s, {model.seq_len} samples; torch threads {threads}; "

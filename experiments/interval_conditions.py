@@ -8,9 +8,10 @@ times, so every calibration well is scored once by a calibration that did not se
 at 90 % is then split by what the window looks like at the surface, each group with its
 Wilson 95 % interval:
 
-- whether the window starts from rest (`intervals.start_of`: |ω_TD| < 0.1 rad/s at its
-  first sample, what `drillpinn estimate` can see; its agreement with the manifest's
-  window_start_s = 0 is printed), the paper protocol's kind of window;
+- whether the window starts from rest (`intervals.start_of`: |ω_TD| at its first sample
+  below 0.1 of its median |ω_TD|, what `drillpinn estimate` can see; its agreement with the
+  manifest's window_start_s = 0 is printed, on the clean windows and with white noise of
+  0.1 × ω_TD's std added, seed 0), the paper protocol's kind of window;
 - the window's mean surface speed (set point) in three bins;
 - the length L in three bins.
 
@@ -36,20 +37,14 @@ RULES = ("regime", "regime/start")  # the rule before, the rule this experiment 
 
 
 def _predict(ds, ids, dual, cnn):
-    """(pair μ, dual μ, the dual PINN's ω at top and bit on the label times, surface)."""
+    """(pair μ, dual μ, the dual PINN's ω at top and bit on the label times, surface, L), as
+    the calibrate stage computes them."""
+    from drillpinn import intervals as iv
+    from drillpinn.pipeline.calibrate import predict_pair
+
     surface = np.asarray(ds.surface[ids])
     length = ds.manifest["length_m"].to_numpy()[ids]
-    wells = ds.wells(ids)
-    mu, mu_cnn, omega = [], [], []
-    for i in range(0, len(ids), 16):
-        sl = slice(i, i + 16)
-        f = dual.field(surface[sl], length[sl], None, 2, wells[sl])
-        mu.append(f.mu)
-        omega.append(f.omega)
-        mu_cnn.append(cnn.mu(surface[sl], length[sl], wells[sl]))
-    from drillpinn import intervals as iv
-
-    mu, mu_cnn, omega = (np.concatenate(a) for a in (mu, mu_cnn, omega))
+    mu, mu_cnn, omega = predict_pair(dual, cnn, surface, length, ds.wells(ids))
     return iv.combine([mu, mu_cnn]), mu, omega, surface, length
 
 
@@ -58,7 +53,7 @@ def _features(ds, ids, surface, length) -> dict[str, np.ndarray]:
 
     rpm = surface[:, :, 0].mean(axis=1) * 60 / (2 * np.pi)
     return {
-        "from_rest": iv.start_of(surface[:, 0, 0]),
+        "from_rest": iv.start_of(surface[:, :, 0]),
         "mean_rpm": np.digitize(rpm, [60.0, 100.0]).astype(str),
         "length": np.digitize(length, [3000.0, 4500.0]).astype(str),
         "_truth_from_rest": ds.manifest["window_start_s"].to_numpy()[ids] == 0,
@@ -69,6 +64,16 @@ LABELS = {
     "mean_rpm": {"0": "< 60 rpm", "1": "60-100 rpm", "2": "> 100 rpm"},
     "length": {"0": "L < 3000 m", "1": "3000-4500 m", "2": "> 4500 m"},
 }
+
+
+def _agrees_noisy(surface: np.ndarray, truth: np.ndarray) -> int:
+    """Wells whose start the rule still gets right with white noise of 0.1 × ω_TD's std (over
+    these windows) on ω_TD, seed 0."""
+    from drillpinn import intervals as iv
+
+    speed = surface[:, :, 0]
+    noisy = speed + 0.1 * speed.std() * np.random.default_rng(0).normal(size=speed.shape)
+    return int((truth == (iv.start_of(noisy) == "from_rest")).sum())
 
 
 def _coverage(bounds: np.ndarray, mu_true: np.ndarray) -> np.ndarray:
@@ -122,14 +127,22 @@ def main(n_folds: int = 5) -> None:
     pair, _, omega, surface, length = _predict(cal_ds, cal_ids, dual, cnn)
     mu_true = cal_ds.manifest[["mu_k", "mu_s"]].to_numpy()
     t_label = np.asarray(cal_ds.t_label)
-    regimes = iv.groups_of(omega, t_label, surface[:, 0, 0], "regime")[0]
+    regimes = iv.groups_of(omega, t_label, surface[:, :, 0], "regime").names
     feats = _features(cal_ds, cal_ids, surface, length)
     agree = feats["_truth_from_rest"] == (feats["from_rest"] == "from_rest")
     print(f"from-rest rule agrees with window_start_s = 0 on {agree.sum()} of {len(agree)}")
-    rules = {rule: iv.groups_of(omega, t_label, surface[:, 0, 0], rule)[0] for rule in RULES}
+    agree_noisy = _agrees_noisy(surface, feats["_truth_from_rest"])
+    print(f"... with noise 0.1 x std: {agree_noisy} of {len(agree)}")
+    rules = {rule: iv.groups_of(omega, t_label, surface[:, :, 0], rule).names for rule in RULES}
     rng = np.random.default_rng(0)
     fold = rng.permutation(len(cal_ids)) % n_folds
-    result = {"n_calibration_wells": len(cal_ids), "n_folds": n_folds, "cv": {}, "val": {}}
+    result = {
+        "n_calibration_wells": len(cal_ids),
+        "n_folds": n_folds,
+        "start_rule_agrees_calibration": {"clean": int(agree.sum()), "noise_0.1": agree_noisy},
+        "cv": {},
+        "val": {},
+    }
     for rule, keys in rules.items():
         bounds = np.empty((len(cal_ids), 2, 2))
         for f in range(n_folds):
@@ -147,9 +160,16 @@ def main(n_folds: int = 5) -> None:
     v_pair, _, v_omega, v_surface, v_length = _predict(dev, split.val, dual, cnn)
     v_true = dev.manifest[["mu_k", "mu_s"]].to_numpy()[split.val]
     v_t = np.asarray(dev.t_label)
-    v_regimes = iv.groups_of(v_omega, v_t, v_surface[:, 0, 0], "regime")[0]
+    v_regimes = iv.groups_of(v_omega, v_t, v_surface[:, :, 0], "regime").names
     v_feats = _features(dev, split.val, v_surface, v_length)
-    v_rules = {rule: iv.groups_of(v_omega, v_t, v_surface[:, 0, 0], rule)[0] for rule in RULES}
+    v_agree = v_feats["_truth_from_rest"] == (v_feats["from_rest"] == "from_rest")
+    result["start_rule_agrees_val"] = {
+        "clean": int(v_agree.sum()),
+        "noise_0.1": _agrees_noisy(v_surface, v_feats["_truth_from_rest"]),
+        "n": len(v_agree),
+    }
+    print(f"validation: the start rule agrees on {result['start_rule_agrees_val']}")
+    v_rules = {rule: iv.groups_of(v_omega, v_t, v_surface[:, :, 0], rule).names for rule in RULES}
     for rule, keys in rules.items():
         bounds = _fit_interval(pair, mu_true, keys, v_pair, v_rules[rule], rule)
         inside = _coverage(bounds, v_true)

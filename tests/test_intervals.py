@@ -139,11 +139,29 @@ def test_the_pairs_mu_is_the_geometric_mean_and_its_calibration_its_own(tmp_path
     path = tmp_path / "dual_pinn.intervals.json"
     path.write_text(json.dumps(pair.to_json()))
     assert iv.Calibration.load(path, SHA) == pair
+    # the format the pair first shipped in: version 1, regimes only, with a pair
     doc = pair.to_json()
-    del doc["pair"]["companion_sha256"]
+    doc["version"] = 1
+    del doc["rule"], doc["groups"]
     path.write_text(json.dumps(doc))
-    with pytest.raises(InputError, match="malformed"):
-        iv.Calibration.load(path, SHA)
+    assert iv.Calibration.load(path, SHA) == pair
+    bad = {
+        "no companion hash": lambda d: d["pair"].pop("companion_sha256"),
+        "a companion path": lambda d: d["pair"].update(companion="../cnn.estimator"),
+        "an infinite count": lambda d: d["n_wells"].update(turns=math.inf),
+        "a negative count": lambda d: d["pair"]["n_wells"].update(turns=-1),
+    }
+    for name, spoil in bad.items():
+        doc = pair.to_json()
+        spoil(doc)
+        path.write_text(json.dumps(doc))
+        with pytest.raises(InputError, match="malformed") as err:
+            iv.Calibration.load(path, SHA)
+        assert "\n" not in str(err.value), name
+    with pytest.raises(ValueError, match="must be a file name, not a path"):
+        cal.with_pair(mu_hat, mu_true, regimes, "sub/cnn.estimator", "ef" * 32)
+    with pytest.raises(ValueError, match="unknown μ source 'cnn'"):
+        pair.for_mu("cnn")
 
 
 def test_unknown_level_or_regime_is_refused():
@@ -160,18 +178,22 @@ def test_windows_from_rest_get_their_own_group(tmp_path):
     window's first sample) is its own group, with its own quantiles: from-rest windows with
     errors twice as wide as the others' get intervals twice as wide, which the regime rule
     alone pools into one width that is too narrow for them."""
-    assert iv.start_of(np.array([0.0, -0.05, 0.2, 6.0])).tolist() == [
-        "from_rest",
-        "from_rest",
-        "mid_operation",
-        "mid_operation",
-    ]
+    # the first sample against a tenth of the window's median |ω_TD| (6 rad/s here): a start
+    # from rest, with or without noise of 0.3 rad/s, and windows that start turning, slowly too
+    speed = np.full((5, 50), 6.0)
+    speed[:, 0] = [0.0, -0.3, 0.3, 1.0, -6.0]
+    assert iv.start_of(speed).tolist() == ["from_rest"] * 3 + ["mid_operation"] * 2
+    with pytest.raises(ValueError, match=r"need \(well, time\) top-drive speeds, got shape \(5,\)"):
+        iv.start_of(speed[:, 0])
     t = np.linspace(0.0, 100.0, 501)
     omega = np.stack([np.full((501, 2), 5.0), np.zeros((501, 2))])  # the second bit is stuck
-    groups, regimes, stuck = iv.groups_of(omega, t, np.array([0.0, 4.0]))
-    assert groups.tolist() == ["turns/from_rest", "sticks/mid_operation"]
-    assert regimes.tolist() == ["turns", "sticks"] and stuck.tolist() == [0.0, 1.0]
-    assert iv.groups_of(omega, t, np.array([0.0, 4.0]), "regime")[0].tolist() == ["turns", "sticks"]
+    found = iv.groups_of(omega, t, speed[[0, 3]])
+    assert found.names.tolist() == ["turns/from_rest", "sticks/mid_operation"]
+    assert found.regimes.tolist() == ["turns", "sticks"] and found.stuck.tolist() == [0.0, 1.0]
+    assert found.starts.tolist() == ["from_rest", "mid_operation"]
+    assert iv.groups_of(omega, t, speed[[0, 3]], "regime").names.tolist() == ["turns", "sticks"]
+    with pytest.raises(ValueError, match="3 windows' speeds for 2 estimated fields"):
+        iv.groups_of(omega, t, speed[:3])
     rng = np.random.default_rng(6)
     n = 800
     groups = rng.choice(iv.GROUP_RULES[iv.RULE], n)
@@ -189,6 +211,16 @@ def test_windows_from_rest_get_their_own_group(tmp_path):
     path = tmp_path / "dual_pinn.intervals.json"
     path.write_text(json.dumps(cal.to_json()))
     assert iv.Calibration.load(path, SHA) == cal
+    # a version-2 file must name its rule; one drawn with another start threshold is refused
+    for change, expected in (("rule", "'rule'"), ("rest_fraction", "rest_fraction is 0.2")):
+        doc = cal.to_json()
+        if change == "rule":
+            del doc["rule"]
+        else:
+            doc["start_rule"]["rest_fraction"] = 0.2
+        path.write_text(json.dumps(doc))
+        with pytest.raises(InputError, match=expected):
+            iv.Calibration.load(path, SHA)
     # a file of version 1 (no rule: the regimes alone) is still read, as the regime rule
     old = iv.Calibration.fit(
         mu_hat, mu_true, np.char.partition(groups.astype(str), "/")[:, 0], SHA, "s"

@@ -24,6 +24,7 @@ any network runs.
 
 from __future__ import annotations
 
+import hashlib
 import math
 import re
 from dataclasses import dataclass, field
@@ -446,7 +447,8 @@ class Estimate:
     members: dict[str, Any] | None = None
 
     def arrays(self) -> dict[str, np.ndarray]:
-        """The npz entries: t, x, omega, tau, omega_last, tau_last, mu_k, mu_s."""
+        """The npz entries: t, x, omega, tau, omega_last, tau_last, mu_k, mu_s and mu_source
+        (whose μ: "pinn_cnn", "dual_pinn", or "" for a filter method's)."""
         if self.omega is None or self.tau is None:
             raise ValueError("this estimate holds no state field")
         return {
@@ -458,6 +460,7 @@ class Estimate:
             "tau_last": self.tau[-1],
             "mu_k": np.float64(self.mu_k),
             "mu_s": np.float64(self.mu_s),
+            "mu_source": np.str_(self.mu_source or ""),
         }
 
 
@@ -633,14 +636,15 @@ def mu_source(model: LoadedModel, mu_from: str = "pair") -> MuSource:
     companion = Path(model.source).with_name(cal.pair.companion)
     if not companion.is_file():
         return alone(f"its CNN {companion}, which the calibration {path} names, is missing")
-    sha = iv.sha256_of(companion)
+    data = companion.read_bytes()  # hashed and loaded from the same bytes
+    sha = hashlib.sha256(data).hexdigest()
     if sha != cal.pair.companion_sha256:
         return alone(
             f"{companion} is not the CNN calibrated with it (sha256 {sha[:12]}…, calibrated "
             f"{cal.pair.companion_sha256[:12]}…); rerun `dvc repro calibrate`"
         )
     try:
-        cnn = Estimator.load(companion)
+        cnn = Estimator.from_bytes(data, str(companion))
     except InputError as err:
         return alone(str(err))
     return MuSource(iv.PAIR, cal.pair.calibration, path, cnn, companion)
@@ -696,8 +700,9 @@ def mu_interval(
 
     Returns:
         {level, regime, stuck_fraction, start, group, mu_k: [lo, hi], mu_s: [lo, hi],
-        mu_source, calibration, n_wells (in that group)} (hi None when unbounded), or None
-        with a warning saying why there is no interval.
+        mu_source, calibration, n_wells (in that group), pooled (whether the group had too few
+        wells for its own quantiles: then the pooled ones, with a warning)} (hi None when
+        unbounded), or None with a warning saying why there is no interval.
     """
     from drillpinn import intervals as iv
 
@@ -712,23 +717,26 @@ def mu_interval(
         wells = None if well is None else [well]
         bit = estimator.field(window.surface[None], np.array([float(length)]), None, 2, wells).omega
         t = np.asarray(estimator.t_label, float)
-    group, regime, stuck = iv.groups_of(bit, t, window.surface[:1, 0], cal.rule)
-    bounds = cal.interval(np.array([[est.mu_k, est.mu_s]]), group, iv.LEVEL)[0]
+    found = iv.groups_of(bit, t, window.surface[None, :, 0], cal.rule)
+    group = str(found.names[0])
+    bounds = cal.interval(np.array([[est.mu_k, est.mu_s]]), found.names, iv.LEVEL)[0]
+    pooled = group in cal.pooled
 
     def pair(b: np.ndarray) -> list[float | None]:
         return [float(b[0]), float(b[1]) if math.isfinite(b[1]) else None]
 
     doc = {
         "level": iv.LEVEL,
-        "regime": str(regime[0]),
-        "stuck_fraction": float(stuck[0]),
-        "start": str(iv.start_of(window.surface[:1, 0])[0]),
-        "group": str(group[0]),
+        "regime": str(found.regimes[0]),
+        "stuck_fraction": float(found.stuck[0]),
+        "start": str(found.starts[0]),
+        "group": group,
         "mu_k": pair(bounds[0]),
         "mu_s": pair(bounds[1]),
         "mu_source": source.name,
         "calibration": str(source.calibration_path),
-        "n_wells": cal.n_wells[str(group[0])],
+        "n_wells": cal.n_wells[group],
+        "pooled": pooled,
     }
     warnings = []
     if flagged:
@@ -743,7 +751,13 @@ def mu_interval(
         warnings.append(
             f"the {100 * iv.LEVEL:.0f} % interval of {', '.join(open_ended)} has no upper bound: "
             f"the calibration has too few wells for that level ({doc['n_wells']} in the "
-            f"{group[0]!s} group); recalibrate on more wells (dvc repro calibrate)"
+            f"{group} group); recalibrate on more wells (dvc repro calibrate)"
+        )
+    elif pooled:
+        warnings.append(
+            f"the {group} group has {doc['n_wells']} calibration wells, fewer than the "
+            f"{iv.MIN_WELLS} its own interval needs: the interval is that of all "
+            f"{sum(cal.n_wells.values())} calibration wells pooled"
         )
     return doc, warnings
 

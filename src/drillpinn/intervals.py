@@ -1,26 +1,29 @@
-"""Calibrated intervals for the estimated friction: split conformal, one calibration per regime.
+"""Calibrated intervals for the estimated friction: split conformal, one calibration per group.
 
 The network gives a point estimate μ̂; how far to trust it depends on the window. The largest
 effect the project has measured is whether the bit sticks: on windows where it never sticks,
 μs only shows through the start of a slip that never comes, and its error is three times that
 of a sticking window (reports/regimes.md). So the calibration splits windows into two regimes
 by what the estimator itself says, the stuck fraction of its own bit speed (`sticks`: at least
-`STUCK_THRESHOLD` of the times after start-up with |ω̂_bit| < `OMEGA_C`), and in each regime holds
-the empirical quantiles of the log ratio r = log(μ / μ̂) over the validation wells (their true μ
-is known). The interval at level 1 − α is
+`STUCK_THRESHOLD` of the times after start-up with |ω̂_bit| < `OMEGA_C`), and, with the
+calibrate stage's rule (`RULE`, "regime/start"), each regime by whether the window starts from
+rest (`start_of`: a start-up's errors differ from a running string's; docs/intervals.md). In
+each group it holds the empirical quantiles of the log ratio r = log(μ / μ̂) over the
+calibration wells (their true μ is known). The interval at level 1 − α is
 
     [μ̂ · exp(r_(k_lo)), μ̂ · exp(r_(k_hi))],   k_lo = ⌊(n + 1) α/2⌋,  k_hi = ⌈(n + 1)(1 − α/2)⌉
 
-(r_(k) the k-th smallest of the regime's n residuals): equal-tailed split conformal prediction
+(r_(k) the k-th smallest of the group's n residuals): equal-tailed split conformal prediction
 (Vovk, Gammerman & Shafer 2005; Lei et al. 2018, "Distribution-free predictive inference for
 regression"), which covers a new window of the same distribution with probability ≥ 1 − α per
-regime ("Mondrian" conformal), whatever the network, and is not guaranteed on windows unlike
-the validation ones — the evaluate stage measures coverage on the test wells and on every
+group ("Mondrian" conformal), whatever the network, and is not guaranteed on windows unlike
+the calibration ones — the evaluate stage measures coverage on the test wells and on every
 out-of-distribution suite. A log ratio because the errors are relative (μ spans 0.1–0.8) and
-the interval stays positive. A regime with fewer than `MIN_WELLS` validation wells (too few
-for the 95 % level's tails) uses the pooled residuals; with fewer than that in all, a level
-whose tail rank does not exist is unbounded on that side (null in the file; e.g. the shrunk
-test pipeline's two validation wells): conformal prediction claims nothing it cannot.
+the interval stays positive. A group with fewer than `MIN_WELLS` calibration wells (too few
+for the 95 % level's tails) uses the pooled residuals of all groups (`drillpinn estimate`
+says so); with fewer than that in all, a level whose tail rank does not exist is unbounded on
+that side (null in the file; e.g. the shrunk test pipeline's four calibration wells):
+conformal prediction claims nothing it cannot.
 
 The calibration is a small JSON file next to the estimator (`<name>.intervals.json`, written by
 the `calibrate` stage), which records the estimator's SHA-256: a calibration is refused for any
@@ -29,7 +32,7 @@ other estimator.
 **The pair.** The μ that `drillpinn estimate` returns by default is the geometric mean of the
 dual PINN's and the CNN's (`combine`; docs/ensemble.md, chosen on validation wells). Its
 residuals differ from the dual PINN's alone, so the file holds a second calibration, `pair`, of
-the combined μ on the same wells and regimes, with the companion's file name (beside the
+the combined μ on the same wells and groups, with the companion's file name (beside the
 estimator) and its SHA-256: the pair's interval is given only with those exact bytes.
 
 numpy only, pure functions and a JSON reader; no torch.
@@ -58,7 +61,10 @@ OMEGA_C = 1.5  # [rad/s] the reference string's stick threshold, applied to the 
 STUCK_THRESHOLD = 0.02  # estimated stuck fraction from which a window counts as sticking
 REGIMES = ("sticks", "turns")
 STARTS = ("from_rest", "mid_operation")
-REST_RAD_S = 0.1  # [rad/s] |ω_TD| below this at the window's first sample: it starts from rest
+# a window starts from rest when |ω_TD| at its first sample is below this fraction of its
+# median |ω_TD|: relative, so that sensor noise (up to 0.1 of ω_TD's std in the noise suites
+# and the augmentation) does not hide a start-up (docs/intervals.md, "Windows from rest")
+REST_FRACTION = 0.1
 # how a window's calibration group is named: by its regime alone, or by its regime and start
 GROUP_RULES = {
     "regime": REGIMES,
@@ -99,26 +105,44 @@ def combine(members: list[np.ndarray]) -> np.ndarray:
     return np.exp(np.mean(logs, axis=0))
 
 
-def start_of(first_speed: np.ndarray) -> np.ndarray:
-    """(well,) "from_rest" or "mid_operation" from the top-drive speed [rad/s] at each window's
-    first sample: a window that starts with the top drive at rest is a start-up."""
-    rest = np.abs(np.asarray(first_speed, dtype=float)) < REST_RAD_S
+def start_of(speed: np.ndarray) -> np.ndarray:
+    """(well,) "from_rest" or "mid_operation" of windows' top-drive speeds ω_TD (well, time)
+    [rad/s]: a window whose first sample is below `REST_FRACTION` of its median |ω_TD| starts
+    with the top drive at rest, a start-up."""
+    speed = np.abs(np.asarray(speed, dtype=float))
+    if speed.ndim != 2 or speed.shape[1] < 2:
+        raise ValueError(f"need (well, time) top-drive speeds, got shape {speed.shape}")
+    rest = speed[:, 0] < REST_FRACTION * np.median(speed, axis=1)
     return np.where(rest, STARTS[0], STARTS[1])
 
 
-def groups_of(
-    omega: np.ndarray, t: np.ndarray, first_speed: np.ndarray, rule: str = RULE
-) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """((well,) calibration groups, regimes, stuck fractions) of estimated fields ω (as
-    `regimes_of`) and the windows' first top-drive speeds (`start_of`), named by `rule`."""
+@dataclass(frozen=True)
+class Groups:
+    """The calibration groups of windows (`groups_of`), each (well,)."""
+
+    names: np.ndarray  # the groups of the rule
+    regimes: np.ndarray
+    starts: np.ndarray
+    stuck: np.ndarray  # estimated stuck fractions
+
+
+def groups_of(omega: np.ndarray, t: np.ndarray, speed: np.ndarray, rule: str = RULE) -> Groups:
+    """The calibration groups of windows named by `rule`: the regime of the estimated fields ω
+    (as `regimes_of`) and the start of the windows' top-drive speeds (well, time) (`start_of`).
+    The one rule the calibrate stage, `drillpinn estimate` and the evaluation all apply."""
     if rule not in GROUP_RULES:
         raise ValueError(f"unknown group rule {rule!r}; allowed: {', '.join(GROUP_RULES)}")
     regimes, stuck = regimes_of(omega, t)
+    starts = start_of(speed)
+    if starts.shape != regimes.shape:
+        raise ValueError(
+            f"{starts.shape[0]} windows' speeds for {regimes.shape[0]} estimated fields"
+        )
     if rule == "regime":
-        return regimes, regimes, stuck
-    starts = start_of(first_speed)
-    groups = np.array([f"{r}/{s}" for r, s in zip(regimes, starts, strict=True)], dtype=object)
-    return groups.astype(str), regimes, stuck
+        names = regimes
+    else:
+        names = np.array([f"{r}/{s}" for r, s in zip(regimes, starts, strict=True)])
+    return Groups(names, regimes, starts, stuck)
 
 
 def _ranks(n: int, level: float) -> tuple[int, int]:
@@ -164,22 +188,20 @@ class Calibration:
         cls,
         mu_hat: np.ndarray,
         mu_true: np.ndarray,
-        regimes: np.ndarray,
+        groups: np.ndarray,
         estimator_sha256: str,
         source: str,
         rule: str = "regime",
     ) -> Calibration:
-        """Calibrate on wells with known μ: mu_hat, mu_true (well, 2), regimes (well,) the
-        groups of `rule` (for "regime/start", `groups_of`'s names)."""
+        """Calibrate on wells with known μ: mu_hat, mu_true (well, 2), groups (well,) the names
+        of `rule`'s groups (`groups_of(...).names`; for the rule "regime", the regimes)."""
         r = log_ratio(mu_hat, mu_true)
-        regimes = np.asarray(regimes)
-        if r.ndim != 2 or r.shape[1] != 2 or regimes.shape != r.shape[:1]:
-            raise ValueError(
-                f"need (well, 2) μ and (well,) regimes, got {r.shape}, {regimes.shape}"
-            )
+        groups = np.asarray(groups)
+        if r.ndim != 2 or r.shape[1] != 2 or groups.shape != r.shape[:1]:
+            raise ValueError(f"need (well, 2) μ and (well,) groups, got {r.shape}, {groups.shape}")
         if rule not in GROUP_RULES:
             raise ValueError(f"unknown group rule {rule!r}; allowed: {', '.join(GROUP_RULES)}")
-        unknown = sorted(set(regimes.tolist()) - set(GROUP_RULES[rule]))
+        unknown = sorted(set(groups.tolist()) - set(GROUP_RULES[rule]))
         if unknown:
             raise ValueError(
                 f"groups {unknown} are not those of rule {rule!r}: {', '.join(GROUP_RULES[rule])}"
@@ -191,7 +213,7 @@ class Calibration:
         pooled_bounds = _bounds(r)
         bounds, n_wells, pooled = {}, {}, []
         for name in GROUP_RULES[rule]:
-            mine = r[regimes == name]
+            mine = r[groups == name]
             n_wells[name] = len(mine)
             if len(mine) >= MIN_WELLS:
                 bounds[name] = _bounds(mine)
@@ -208,35 +230,39 @@ class Calibration:
         self,
         mu_pair: np.ndarray,
         mu_true: np.ndarray,
-        regimes: np.ndarray,
+        groups: np.ndarray,
         companion: str,
         companion_sha256: str,
     ) -> Calibration:
         """This calibration with the pair's: the combined μ (well, 2) on the same wells and
-        regimes, and the companion file's name and SHA-256."""
+        groups, and the companion file's name (beside the estimator) and SHA-256."""
+        if not companion or Path(companion).name != companion:
+            raise ValueError(f"the companion {companion!r} must be a file name, not a path")
         own = Calibration.fit(
-            mu_pair, mu_true, regimes, self.estimator_sha256, self.source, self.rule
+            mu_pair, mu_true, groups, self.estimator_sha256, self.source, self.rule
         )
         return replace(self, pair=Pair(companion, companion_sha256, own))
 
     def for_mu(self, source: str) -> Calibration:
-        """The calibration of the μ named `source`: the dual PINN's own, or the pair's.
+        """The calibration of the μ named `source`: "dual_pinn" (its own) or `PAIR`.
 
         Raises:
-            ValueError: `source` is the pair and this file holds none."""
+            ValueError: an unknown `source`, or the pair when this file holds none."""
         if source == PAIR:
             if self.pair is None:
                 raise ValueError("this calibration holds no pair")
             return self.pair.calibration
+        if source != "dual_pinn":
+            raise ValueError(f"unknown μ source {source!r}; allowed: dual_pinn, {PAIR}")
         return self
 
-    def interval(self, mu_hat: np.ndarray, regimes: np.ndarray, level: float = LEVEL) -> np.ndarray:
+    def interval(self, mu_hat: np.ndarray, groups: np.ndarray, level: float = LEVEL) -> np.ndarray:
         """(well, 2, 2) [[μk_lo, μk_hi], [μs_lo, μs_hi]] of the point estimates mu_hat (well, 2)
-        in the groups `regimes` (well,) of this calibration's rule."""
+        in the `groups` (well,) of this calibration's rule."""
         key = _level_key(level)
         mu_hat = np.maximum(np.asarray(mu_hat, dtype=float), MU_FLOOR)
         out = np.empty((*mu_hat.shape, 2))
-        for i, name in enumerate(np.asarray(regimes)):
+        for i, name in enumerate(np.asarray(groups)):
             if name not in self.bounds:
                 raise ValueError(f"unknown group {str(name)!r}; allowed: {', '.join(self.groups)}")
             b = np.asarray(self.bounds[name][key])  # (2 coefficients, 2 bounds)
@@ -250,7 +276,8 @@ class Calibration:
         return {
             "format": FORMAT,
             "version": VERSION,
-            "method": "split conformal, equal-tailed, per regime, on log(mu / mu_hat)",
+            "method": f"split conformal, equal-tailed, per group ({self.rule}), on "
+            "log(mu / mu_hat)",
             "levels": list(LEVELS),
             "rule": self.rule,
             "groups": list(self.groups),
@@ -262,8 +289,9 @@ class Calibration:
             **(
                 {
                     "start_rule": {
-                        "from_rest": f"|omega_td| < {REST_RAD_S:g} rad/s at the window's first "
-                        "sample"
+                        "rest_fraction": REST_FRACTION,
+                        "from_rest": f"|omega_td| at the window's first sample < {REST_FRACTION:g}"
+                        " x its median |omega_td|",
                     }
                 }
                 if self.rule == "regime/start"
@@ -299,17 +327,21 @@ class Calibration:
             )
         try:
             sha, source = str(doc["estimator_sha256"]), str(doc.get("source", ""))
-            rule = str(doc.get("rule", "regime"))
+            rule = str(doc["rule"]) if doc["version"] >= 2 else "regime"
             if rule not in GROUP_RULES:
                 raise ValueError(f"unknown group rule {rule!r}")
+            _check_thresholds(doc, rule)
             groups = GROUP_RULES[rule]
             pair = None
             if doc.get("pair") is not None:
                 p = doc["pair"]
+                companion = str(p["companion"])
+                if not companion or Path(companion).name != companion:
+                    raise ValueError(f"the companion {companion!r} is not a file name")
                 own = cls(*_parsed(p, groups), sha, source, rule=rule)
-                pair = Pair(str(p["companion"]), str(p["companion_sha256"]), own)
+                pair = Pair(companion, str(p["companion_sha256"]), own)
             cal = cls(*_parsed(doc, groups), sha, source, pair, rule)
-        except (KeyError, TypeError, ValueError) as err:
+        except (KeyError, TypeError, ValueError, OverflowError) as err:
             raise InputError(f"{path} is a malformed interval calibration ({err!r})") from err
         if estimator_sha256 is not None and cal.estimator_sha256 != estimator_sha256:
             raise InputError(
@@ -355,7 +387,24 @@ def _parsed(
         for name in groups
     }
     n_wells = {name: int(doc["n_wells"][name]) for name in groups}
+    if any(n < 0 for n in n_wells.values()):
+        raise ValueError(f"negative well counts {n_wells}")
     return bounds, n_wells, tuple(str(p) for p in doc.get("pooled", []))
+
+
+def _check_thresholds(doc: dict[str, Any], rule: str) -> None:
+    """Refuse a file whose groups were drawn with other thresholds than this drillpinn's."""
+    regime = doc.get("regime_rule") or {}
+    start = doc.get("start_rule") or {}
+    recorded = {
+        "omega_c_rad_per_s": (regime.get("omega_c_rad_per_s"), OMEGA_C),
+        "stuck_threshold": (regime.get("stuck_threshold"), STUCK_THRESHOLD),
+    }
+    if rule == "regime/start":
+        recorded["rest_fraction"] = (start.get("rest_fraction"), REST_FRACTION)
+    for name, (value, ours) in recorded.items():
+        if value is not None and float(value) != ours:
+            raise ValueError(f"its {name} is {value}, this drillpinn's {ours}")
 
 
 def _level_key(level: float) -> str:

@@ -156,6 +156,7 @@ def test_outputs_state_and_plot(trained, tmp_path):
         np.testing.assert_array_equal(z["omega_last"], z["omega"][-1])
         np.testing.assert_array_equal(z["tau_last"], z["tau"][-1])
         assert float(z["mu_k"]) == doc["mu_k"]
+        assert str(z["mu_source"]) == doc["mu_source"] == "pinn_cnn"
     assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     reads = doc["driller"]
     with np.load(state) as z:  # the driller's quantities are those of the written field
@@ -741,6 +742,7 @@ def test_the_command_restates_the_library_defaults():
     from drillpinn.cli import estimate as command
 
     assert command.METHODS == ef.METHODS and command.FILTER_METHODS == ef.FILTER_METHODS
+    assert command.MU_FROM == est.MU_FROM
     assert command.PRIOR_REL_STD == ef.PRIOR_REL_STD
     assert command.DEFAULT_MEMBERS == ef.filter_settings().n_members
 
@@ -866,16 +868,19 @@ def test_without_its_calibrated_cnn_the_mu_is_the_dual_pinns_with_a_warning(trai
         (other, "is not the CNN calibrated with it", "rerun `dvc repro calibrate`"),
         (before, "calibrates no CNN to pair it with", "rerun `dvc repro calibrate`"),
     )
-    dual = direct_mu(trained, own_survey=False)
+    dual = direct_mu(trained)
     for model, *expected in cases:
         out = tmp_path / "est.json"
-        assert run_cli(["estimate", "-i", csv, "-L", trained.length, "-m", model, "-o", out]) == 0
+        argv = ["estimate", "-i", csv, "-L", trained.length, "-m", model, "-o", out]
+        assert run_cli([*argv, "--well", trained.survey]) == 0
         doc = json.loads(out.read_text())
         assert doc["mu_source"] == doc["interval"]["mu_source"] == "dual_pinn"
         np.testing.assert_allclose([doc["mu_k"], doc["mu_s"]], dual, rtol=1e-6, atol=1e-9)
         assert doc["mu_k_interval"] is not None  # the dual PINN's own calibration
         (warned,) = [w for w in doc["warnings"] if w.startswith("μ is the dual PINN's alone")]
         assert all(e in warned for e in expected), warned
+        # the fallback is said once; it does not make the window doubtful
+        assert not any("may not hold" in w for w in doc["warnings"]), doc["warnings"]
 
 
 def test_no_interval_is_a_warning_not_a_silent_null(trained, tmp_path, capsys):

@@ -109,34 +109,42 @@ def test_hybrid_prior_clips_the_ratio_into_the_training_range(shrunk_params):
     np.testing.assert_allclose(prior.std, np.asarray(cfg.prior_rel_std) * prior.mean)
 
 
-@pytest.mark.slow
 def test_coverage_scores_each_mu_with_its_own_calibration():
     """The pair's μ is scored with the pair's bounds, the dual PINN's with its own, both in the
-    regimes of the dual PINN's field: a pair calibration narrow enough to miss every well
-    covers none, the dual PINN's wide one every well."""
+    regimes of the dual PINN's field. Each calibration covers its own μ on every well and the
+    other's on none, so any crossed wiring scores 0."""
     rng = np.random.default_rng(0)
     n = 40
     mu_true = rng.uniform(0.2, 0.6, (n, 2))
-    dual, cnn = mu_true * 1.1, mu_true * 1.1  # both 10 % high: the pair too
+    dual, cnn = mu_true * 1.1, mu_true / 1.1  # 10 % high and low: the pair is the truth
     regimes = np.array(["turns"] * n)
-    wide = mu_true * np.exp(rng.uniform(-0.2, 0.2, (n, 2)))  # residuals up to ±0.2: covers +10 %
-    cal = Calibration.fit(wide, mu_true, regimes, "s", "t")
-    cal = cal.with_pair(mu_true * 1.001, mu_true, regimes, COMPANION, "c")  # residual ≈ −0.001
+    # the dual PINN's residuals log(μ/μ̂) in [−0.12, −0.07]: its bounds take 1.1 μ back to
+    # [0.976, 1.026] μ, which holds the truth, and the pair's exact μ to [0.89, 0.93] μ
+    shift = np.exp(rng.uniform(0.07, 0.12, (n, 2)))
+    cal = Calibration.fit(mu_true * shift, mu_true, regimes, "s", "t")
+    # the pair's residuals within ±0.01: its bounds hold the truth for the pair's μ and miss
+    # the dual PINN's 1.1 μ
+    near = mu_true * np.exp(rng.uniform(-0.01, 0.01, (n, 2)))
+    cal = cal.with_pair(near, mu_true, regimes, COMPANION, "c")
     omega = np.full((n, 5, 3), 5.0)  # the bit turns: regime `turns`
     est = {
         "dual_pinn": Prediction(dual, omega, omega, 1.0),
         PAIR: Prediction(combine([dual, cnn]), None, None, 1.0),
     }
-    wells = SimpleNamespace(
-        t=np.linspace(0.0, 100.0, 5), mu_true=mu_true, first_speed=np.full(n, 5.0)
-    )
+    speed = np.full((n, 7), 5.0)
+    speed[: n // 4, 0] = 0.0  # a quarter of the windows start from rest
+    wells = SimpleNamespace(t=np.linspace(0.0, 100.0, 5), mu_true=mu_true, speed=speed)
     blocks = _coverages(cal, est, wells)
-    at = {source: b["levels"]["0.9"] for source, b in blocks.items()}
-    assert at["dual_pinn"]["mu_k"]["covered"] == at["dual_pinn"]["mu_s"]["covered"] == 1.0
-    assert at[PAIR]["mu_k"]["covered"] == at[PAIR]["mu_s"]["covered"] == 0.0
+    for source in ("dual_pinn", PAIR):
+        at = blocks[source]["levels"]["0.9"]
+        assert at["mu_k"]["covered"] == at["mu_s"]["covered"] == 1.0, source
+    crossed = cal.for_mu(PAIR).interval(dual, regimes, 0.9)
+    assert not ((crossed[..., 0] <= mu_true) & (mu_true <= crossed[..., 1])).any()
     assert blocks[PAIR]["by_regime"]["turns"]["n"] == n
+    assert blocks[PAIR]["by_start"]["from_rest"]["n"] == n // 4
 
 
+@pytest.mark.slow
 def test_evaluate_writes_every_key_and_figure(
     shrunk_params, shrunk_data, shrunk_test_set, shrunk_suites, shrunk_models, tmp_path
 ):

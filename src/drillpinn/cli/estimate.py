@@ -198,9 +198,11 @@ def run(args: argparse.Namespace) -> int:
         source = est.mu_source(model, args.mu_from or "pair")
         result = est.estimate_window(estimator, window, args.length, args.n_depths, well=well)
         result = est.with_mu_source(source, result, window, args.length, well)
+        # the window is doubtful after the warnings about it, not after the μ source's
+        flagged = bool(warnings)
         warnings += source.warnings
         interval, notes = est.mu_interval(
-            model, source, window, args.length, result, bool(warnings), well=well
+            model, source, window, args.length, result, flagged, well=well
         )
         warnings += notes
     else:

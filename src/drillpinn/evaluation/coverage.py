@@ -4,7 +4,8 @@ Coverage is scored per coefficient as the fraction of wells whose true μ lies i
 with the Wilson score 95 % interval of that binomial proportion (n = wells): a calibration is
 consistent at a level when that interval contains the level. Every calibrated level is scored
 (the calibration plot's points), and at the reported level (`intervals.LEVEL`) also per regime
-(does the bit stick, by the estimator's own field).
+(does the bit stick, by the estimator's own field) and per start (does the window start from
+rest), the two keys of the calibration's groups.
 """
 
 from __future__ import annotations
@@ -22,14 +23,14 @@ def coverage_block(
     omega: np.ndarray,
     t: np.ndarray,
     mu_true: np.ndarray,
-    first_speed: np.ndarray,
+    speed: np.ndarray,
 ) -> dict[str, Any]:
     """{"levels": {level: {coef: coverage}}, "by_regime": {regime: {"n": n, coef: coverage}},
     "by_start": {start: …}} of the estimates mu_hat (well, 2) that `cal` calibrates, in the
     groups of its rule (`intervals.groups_of`: the regimes read off the dual PINN's fields ω,
-    the start off the windows' first top-drive speeds), against mu_true (well, 2)."""
-    groups, regimes, _ = iv.groups_of(omega, t, first_speed, cal.rule)
-    starts = iv.start_of(first_speed)
+    the start off the windows' top-drive speeds (well, time)), against mu_true (well, 2)."""
+    found = iv.groups_of(omega, t, speed, cal.rule)
+    groups, regimes, starts = found.names, found.regimes, found.starts
     block: dict[str, Any] = {"levels": {}, "by_regime": {}, "by_start": {}}
     for level in iv.LEVELS:
         cov = iv.coverage(cal.interval(mu_hat, groups, level), mu_true, level)
@@ -73,7 +74,7 @@ def coverage_markdown(
     by_source: dict[str, dict[str, dict[str, Any]]], cal: iv.Calibration
 ) -> list[str]:
     """Report lines: per μ source ({source: {wells: block}}, the product first), the reported
-    level's coverage on each set of wells, then per regime."""
+    level's coverage on each set of wells, then per regime and for the windows from rest."""
     pct = round(100 * iv.LEVEL)
     lines = [
         f"## μ intervals: {pct} % coverage",

@@ -175,10 +175,10 @@ class Wells:
         return np.asarray(self.ds.t_label, np.float64)
 
     @property
-    def first_speed(self) -> np.ndarray:
-        """(well,) the top-drive speed [rad/s] at each window's first sample, as the estimators
-        read it (the intervals' start rule)."""
-        return np.asarray(self.ds.surface[self.ids][:, 0, 0], np.float64)
+    def speed(self) -> np.ndarray:
+        """(well, time) the windows' top-drive speed ω_TD [rad/s], as the estimators read it
+        (the intervals' start rule)."""
+        return np.asarray(self.ds.surface[self.ids][:, :, 0], np.float64)
 
     @property
     def omega_c(self) -> float:
@@ -620,10 +620,17 @@ def _calibration(model_file: Path, companion_file: Path) -> Calibration:
             f"the interval calibration {str(path)!r} does not exist; run `dvc repro calibrate`"
         )
     cal = Calibration.load(path, sha256_of(model_file))
-    if cal.pair is None or cal.pair.companion_sha256 != sha256_of(companion_file):
+    if cal.pair is None:
         raise InputError(
-            f"the interval calibration {str(path)!r} does not calibrate the pair with "
-            f"{str(companion_file)!r}; run `dvc repro calibrate`"
+            f"the interval calibration {str(path)!r} holds no pair (written before it); run "
+            "`dvc repro calibrate`"
+        )
+    sha = sha256_of(companion_file)
+    if cal.pair.companion_sha256 != sha:
+        raise InputError(
+            f"the interval calibration {str(path)!r} calibrates the pair with another CNN "
+            f"(sha256 {cal.pair.companion_sha256[:12]}…, {str(companion_file)!r} is "
+            f"{sha[:12]}…); run `dvc repro calibrate`"
         )
     return cal
 
@@ -632,13 +639,12 @@ def _coverages(
     cal: Calibration, estimates: dict[str, Prediction], wells: Wells
 ) -> dict[str, dict[str, Any]]:
     """{μ source: `coverage_block`} of the pair's and the dual PINN's own intervals; both
-    regimes are read off the dual PINN's field, the start off the wells' first surface
-    speed."""
+    regimes are read off the dual PINN's field, the start off the wells' surface speed."""
     omega = estimates["dual_pinn"].omega
-    first_speed = wells.first_speed
+    speed = wells.speed
     return {
         source: coverage_block(
-            cal.for_mu(source), estimates[source].mu, omega, wells.t, wells.mu_true, first_speed
+            cal.for_mu(source), estimates[source].mu, omega, wells.t, wells.mu_true, speed
         )
         for source in (PAIR, "dual_pinn")
     }

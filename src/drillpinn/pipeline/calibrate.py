@@ -15,13 +15,38 @@ nothing either.
 
 from __future__ import annotations
 
+import hashlib
 import time
 from pathlib import Path
+from typing import Any
 
 from drillpinn.config import Params
 from drillpinn.paths import CALIBRATION_DIR, MODELS_DIR
 from drillpinn.pipeline.stage import set_threads, stage_main
 from drillpinn.shipped import PROJECT_PATH as SHIPPED_FILE
+
+
+def predict_pair(
+    dual: Any, cnn: Any | None, surface: Any, length: Any, wells: list, chunk: int = 16
+) -> tuple[Any, Any | None, Any]:
+    """(the dual PINN's μ (well, 2), the CNN's μ or None, the dual PINN's ω at the top drive and
+    the bit on the label times (well, time, 2)) of windows `surface` (well, time, 2), lengths
+    (well,) and surveys, `chunk` wells at a time."""
+    import numpy as np
+
+    mu, mu_cnn, omega = [], [], []
+    for i in range(0, len(length), chunk):
+        sl = slice(i, i + chunk)
+        part = dual.field(surface[sl], length[sl], None, 2, wells[sl])
+        mu.append(part.mu)
+        omega.append(part.omega)
+        if cnn is not None:
+            mu_cnn.append(cnn.mu(surface[sl], length[sl], wells[sl]))
+    return (
+        np.concatenate(mu),
+        np.concatenate(mu_cnn) if cnn is not None else None,
+        np.concatenate(omega),
+    )
 
 
 def run_calibrate(
@@ -31,9 +56,9 @@ def run_calibrate(
     shipped_file: Path | None = None,
 ) -> dict[str, float]:
     """Calibrate `model_file` on every well of the dataset `data_dir`, and with
-    `companion_file` (the CNN) the pair's μ as well; write its sidecar (and, when the shipped
-    estimator is the same model, the companion beside it, then its sidecar). Returns the
-    stage's figures."""
+    `companion_file` (the CNN, `intervals.COMPANION` beside the model) the pair's μ as well;
+    write its sidecar (and, when the shipped estimator is the same model, the companion's
+    bytes beside it, then its sidecar). Returns the stage's figures."""
     import numpy as np
 
     from drillpinn import files
@@ -47,31 +72,29 @@ def run_calibrate(
         if path is not None and not path.is_file():
             raise InputError(f"model file {str(path)!r} does not exist; run `dvc repro train`")
     estimator = Estimator.load(model_file)
-    companion = None if companion_file is None else Estimator.load(companion_file)
-    if companion is not None and (companion.has_field or companion.seq_len != estimator.seq_len):
-        raise InputError(
-            f"{str(companion_file)!r} is not a μ-only estimator of the dual PINN's "
-            f"{estimator.seq_len}-sample window"
-        )
+    companion, companion_bytes = None, b""
+    if companion_file is not None:
+        if companion_file.resolve() != model_file.resolve().with_name(iv.COMPANION):
+            raise InputError(
+                f"the pair's CNN {str(companion_file)!r} must be {iv.COMPANION!r} beside "
+                f"{str(model_file)!r}, where `drillpinn estimate` looks for it"
+            )
+        companion_bytes = companion_file.read_bytes()
+        companion = Estimator.from_bytes(companion_bytes, str(companion_file))
+        if companion.has_field:
+            raise InputError(f"{str(companion_file)!r} has a state field: it is no CNN baseline")
+        if companion.seq_len != estimator.seq_len:
+            raise InputError(
+                f"{str(companion_file)!r} reads {companion.seq_len}-sample windows, the dual "
+                f"PINN {estimator.seq_len}-sample ones"
+            )
     ds = read_dataset(data_dir)
     ids = list(range(len(ds.manifest)))
     surface, length = np.asarray(ds.surface[ids]), ds.manifest["length_m"].to_numpy()[ids]
-    # μ, and ω at the top drive and the bit on the label times, 16 wells at a time
-    wells = ds.wells(ids)  # each well's own survey
-    parts = [
-        estimator.field(
-            surface[i : i + 16],
-            length[i : i + 16],
-            None,
-            2,
-            wells[i : i + 16],
-        )
-        for i in range(0, len(ids), 16)
-    ]
-    mu = np.concatenate([p.mu for p in parts])
-    omega = np.concatenate([p.omega for p in parts])
+    # μ, and ω at the top drive and the bit on the label times (each well on its own survey)
+    mu, mu_cnn, omega = predict_pair(estimator, companion, surface, length, ds.wells(ids))
     # the groups: does the estimated bit stick, and does the window start from rest
-    groups, _, _ = iv.groups_of(omega, np.asarray(ds.t_label), surface[:, 0, 0], iv.RULE)
+    groups = iv.groups_of(omega, np.asarray(ds.t_label), surface[:, :, 0], iv.RULE).names
     sha = iv.sha256_of(model_file)
     mu_true = ds.manifest[["mu_k", "mu_s"]].to_numpy()[ids]
     cal = iv.Calibration.fit(
@@ -82,21 +105,14 @@ def run_calibrate(
         source=f"{len(ids)} calibration wells of {data_dir.name}/ (seen by no training or choice)",
         rule=iv.RULE,
     )
-    if companion is not None:
-        mu_cnn = np.concatenate(
-            [
-                companion.mu(surface[i : i + 16], length[i : i + 16], wells[i : i + 16])
-                for i in range(0, len(ids), 16)
-            ]
-        )
-        cal = cal.with_pair(
-            iv.combine([mu, mu_cnn]), mu_true, groups, iv.COMPANION, iv.sha256_of(companion_file)
-        )
+    if mu_cnn is not None:
+        companion_sha = hashlib.sha256(companion_bytes).hexdigest()
+        cal = cal.with_pair(iv.combine([mu, mu_cnn]), mu_true, groups, iv.COMPANION, companion_sha)
     doc = cal.to_json()
     files.write_json(iv.sidecar(model_file), doc)
     if shipped_file is not None and shipped_file.is_file() and iv.sha256_of(shipped_file) == sha:
-        if companion_file is not None:  # the bytes the calibration names, before it
-            files.write_bytes(shipped_file.with_name(iv.COMPANION), companion_file.read_bytes())
+        if companion is not None:  # the bytes the calibration names, before it
+            files.write_bytes(shipped_file.with_name(iv.COMPANION), companion_bytes)
         files.write_json(iv.sidecar(shipped_file), doc)
     out = {f"n_wells_{name}": float(n) for name, n in cal.n_wells.items()}
     own = {"": cal} | ({} if cal.pair is None else {f"{iv.PAIR}/": cal.pair.calibration})
