@@ -38,6 +38,7 @@ from drillpinn.window import window_grid
 
 if TYPE_CHECKING:
     from drillpinn.estimator import Envelope, Estimator
+    from drillpinn.intervals import Calibration
     from drillpinn.sim.well import WellProfile
 
 MIN_RATE_HZ = 1.0
@@ -578,7 +579,7 @@ class MuSource:
     """
 
     name: str
-    calibration: Any = None
+    calibration: Calibration | None = None
     calibration_path: Path | None = None
     companion: Estimator | None = None
     companion_path: Path | None = None
@@ -616,12 +617,12 @@ def mu_source(model: LoadedModel, mu_from: str = "pair") -> MuSource:
             except InputError as err:
                 why = str(err)
     if cal is None:
-        alone = (
+        suffix = (
             ""
             if mu_from == "dual_pinn"
-            else ("; μ is the dual PINN's alone (the calibration names the CNN it is paired with)")
+            else "; μ is the dual PINN's alone (the calibration names the CNN it is paired with)"
         )
-        return MuSource("dual_pinn", no_interval=f"no μ interval: {why}{alone}")
+        return MuSource("dual_pinn", no_interval=f"no μ interval: {why}{suffix}")
     if mu_from == "dual_pinn":
         return MuSource("dual_pinn", cal, path)
 
