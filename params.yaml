@@ -129,6 +129,8 @@ train:                  # (tuned): Optuna trial 14 of study drillpinn-drawn-1, p
   num_nodes: 1
   strategy: auto        # e.g. ddp for several devices
   num_workers: 0
+  parallel_estimators: true  # the CNN trains in a second process beside the dual PINN (same
+                        # weights as one after the other; one CPU device, no DDP)
   log_every_n_steps: 1
   use_tuned: false      # true: train with reports/tuning/best_params.yaml on top of these
   augment:              # measurement effects on the INPUT surface signals of training batches

@@ -302,6 +302,12 @@ class AugmentConfig(Section):
     rates_hz: list[PositiveFloat] = Field(min_length=1, description="logger rates [Hz]")
 
 
+# Train params that say how training is scheduled, not what it produces: they stay out of the
+# training fingerprint and the checkpoints' hyper-parameters, so the same weights give the same
+# files whichever way they were trained.
+RUN_ONLY = frozenset({"parallel_estimators"})
+
+
 class TrainConfig(Section):
     """Training of the dual PINN and the CNN baseline (paper §3.2 defaults)."""
 
@@ -387,6 +393,13 @@ class TrainConfig(Section):
     num_nodes: int = Field(ge=1)
     strategy: str = Field(min_length=1)
     num_workers: int = Field(ge=0)
+    parallel_estimators: bool = Field(
+        default=False,
+        description="train the CNN in a second process beside the dual PINN (one device, "
+        "CPU, no DDP): the same weights as one after the other, in the time of the longer "
+        "(how training is scheduled, not what it produces: outside the fingerprint and the "
+        "checkpoints' hyper-parameters, RUN_ONLY)",
+    )
     log_every_n_steps: int = Field(ge=1)
     use_tuned: bool
     augment: AugmentConfig

@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import itertools
+import json
+from pathlib import Path
 
 import mlflow
 import numpy as np
@@ -12,10 +14,11 @@ import torch
 from lightning.pytorch.callbacks import Callback
 
 from drillpinn import tracking
+from drillpinn.argtypes import CommandFailed
 from drillpinn.data.dataset import read_dataset
 from drillpinn.estimator import Estimator
 from drillpinn.pipeline.train import export_trained
-from drillpinn.training.fit import FitBudget, fit
+from drillpinn.training.fit import ESTIMATORS, FitBudget, fit, runs_in_parallel
 
 
 def _fit(params, data, split, tmp_path, export=False, **kw):
@@ -231,3 +234,168 @@ def test_the_friction_residual_sees_each_well_own_survey(shrunk_params, tmp_path
         torch.testing.assert_close(
             module.profile.fs_unit[i], alone.fs_unit[0].to(torch.float32), rtol=0, atol=0
         )
+
+
+def _weights(models: Path, name: str) -> dict[str, torch.Tensor]:
+    return torch.load(models / f"{name}.ckpt", map_location="cpu", weights_only=False)["state_dict"]
+
+
+@pytest.mark.slow
+def test_parallel_estimators_train_the_same_weights_in_two_processes(
+    shrunk_params, shrunk_data, tmp_path
+):
+    """`train.parallel_estimators` trains the CNN in a spawned process: bit for bit the weights,
+    metrics and history of training one after the other, in a child run of the stage's run."""
+    data, split = shrunk_data
+    budget = FitBudget(max_epochs=2)
+    runs = {}
+    for parallel in (False, True):
+        cfg = shrunk_params.train.model_copy(update={"parallel_estimators": parallel})
+        assert runs_in_parallel(cfg, ESTIMATORS) is parallel
+        params = shrunk_params.model_copy(update={"train": cfg})
+        runs[parallel], uri = _fit(params, data, split, tmp_path / str(parallel), budget=budget)
+    for name in ESTIMATORS:
+        one, two = (tmp_path / str(p) / "models" for p in (False, True))
+        a, b = _weights(one, name), _weights(two, name)
+        assert a.keys() == b.keys()
+        for key in a:
+            assert torch.equal(a[key], b[key]), (name, key)
+        assert runs[True][name].metrics == runs[False][name].metrics
+        for key, value in runs[False][name].network.state_dict().items():
+            assert torch.equal(runs[True][name].network.state_dict()[key], value), (name, key)
+        pd.testing.assert_frame_equal(
+            pd.read_csv(two / name / "history.csv"), pd.read_csv(one / name / "history.csv")
+        )
+        # the run's choice of schedule is not in what the checkpoint says it was trained with
+        hp = torch.load(two / f"{name}.ckpt", weights_only=False)["hyper_parameters"]
+        assert "parallel_estimators" not in hp["train"]
+    mlflow.set_tracking_uri(uri)  # the parallel run's store
+    found = {
+        r.info.run_name: r
+        for r in mlflow.search_runs(experiment_names=["drillpinn"], output_format="list")
+    }
+    assert set(found) == {"train", "train/dual_pinn", "train/cnn"}
+    for name in ("train/dual_pinn", "train/cnn"):
+        assert found[name].info.status == "FINISHED"
+        assert found[name].data.tags["mlflow.parentRunId"] == found["train"].info.run_id
+    assert runs[True]["cnn"].run_id == found["train/cnn"].info.run_id
+    client = mlflow.MlflowClient(uri)
+    assert client.get_metric_history(found["train/cnn"].info.run_id, "val/mu_k_rel_err")
+
+
+def test_parallel_training_is_only_for_both_estimators_on_one_cpu(shrunk_params):
+    cfg = shrunk_params.train.model_copy(update={"parallel_estimators": True})
+    assert runs_in_parallel(cfg, ESTIMATORS)
+    assert not runs_in_parallel(cfg, ("dual_pinn",))
+    assert not runs_in_parallel(cfg, ("cnn",))
+    assert not runs_in_parallel(cfg, ESTIMATORS, extra_callbacks=[_Crash()])
+    assert not runs_in_parallel(cfg, ESTIMATORS, nested_run=False)
+    for update in ({"devices": 2, "strategy": "ddp"}, {"accelerator": "gpu"}, {"num_nodes": 2}):
+        assert not runs_in_parallel(cfg.model_copy(update=update), ESTIMATORS), update
+    off = cfg.model_copy(update={"parallel_estimators": False})
+    assert not runs_in_parallel(off, ESTIMATORS)
+
+
+@pytest.mark.slow
+def test_a_failing_companion_fails_the_fit_and_keeps_the_dual_pinn(
+    shrunk_params, shrunk_data, tmp_path
+):
+    """The CNN's process cannot clear models/cnn (a file stands there): fit says so in one
+    line after the dual PINN, whose finished weights stay for the next run."""
+    data, split = shrunk_data
+    cfg = shrunk_params.train.model_copy(update={"parallel_estimators": True})
+    params = shrunk_params.model_copy(update={"train": cfg})
+    models = tmp_path / "models"
+    models.mkdir()
+    (models / "cnn").write_text("in the way")
+    with pytest.raises(CommandFailed, match="training of cnn failed in its process"):
+        _fit(params, data, split, tmp_path, budget=FitBudget(max_epochs=1))
+    state = json.loads((models / "dual_pinn" / "state.json").read_text())
+    assert state["complete"] and (models / "dual_pinn.ckpt").is_file()
+    assert not (models / "cnn.ckpt").exists()
+
+
+_LONG_FIT = """
+import sys
+from pathlib import Path
+
+sys.path.insert(0, {tests!r})
+from conftest import shrunk_raw
+
+from drillpinn import tracking
+from drillpinn.config import parse_params
+from drillpinn.training.fit import FitBudget, fit
+
+if __name__ == "__main__":  # the CNN's spawned process imports this file too
+    params = parse_params(shrunk_raw())
+    cfg = params.train.model_copy(update={{"parallel_estimators": True}})
+    root = Path({root!r})
+    uri = f"sqlite:///{{root / 'mlflow.db'}}"
+    tracking.configure(uri, root)
+    with tracking.tracked_run("train"):
+        fit(cfg, params.simulate, Path({data!r}), Path({split!r}), root / "models", uri,
+            progress=False, budget=FitBudget(max_epochs=10_000))
+"""
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("how", ["SIGTERM", "SIGKILL"])
+def test_a_stopped_fit_stops_its_companion(shrunk_data, tmp_path, how):
+    """SIGTERM to the training process (what dvc and a scheduler send) ends the CNN's process
+    too, both runs FAILED; after SIGKILL, which leaves no time to stop anything, the orphaned
+    CNN stops itself. Either way no process trains on unseen."""
+    import subprocess
+    import sys
+
+    data, split = shrunk_data
+    script = tmp_path / "long_fit.py"
+    tests = str(Path(__file__).resolve().parents[1])
+    script.write_text(
+        _LONG_FIT.format(tests=tests, root=str(tmp_path), data=str(data), split=str(split))
+    )
+    proc = subprocess.Popen(
+        [sys.executable, str(script)], stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True
+    )
+    try:
+        _stop_and_check(proc, tmp_path, how)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait()
+
+
+def _stop_and_check(proc, tmp_path: Path, how: str) -> None:
+    import os
+    import signal
+    import time
+
+    line = proc.stdout.readline()
+    assert "trains in a second process (pid " in line, line
+    child = int(line.split("(pid ")[1].split(")")[0])
+    history = tmp_path / "models" / "cnn" / "history.csv"
+    deadline = time.monotonic() + 120
+    while not (history.is_file() and history.read_text().count("\n") >= 2):
+        assert time.monotonic() < deadline, "the CNN never logged an epoch"
+        time.sleep(0.5)
+    proc.send_signal(getattr(signal, how))
+    assert proc.wait(timeout=120) != 0
+
+    def alive(pid: int) -> bool:
+        try:
+            os.kill(pid, 0)
+        except ProcessLookupError:
+            return False
+        return True
+
+    deadline = time.monotonic() + 60
+    while alive(child):
+        assert time.monotonic() < deadline, f"the CNN's process {child} outlived its parent"
+        time.sleep(0.5)
+    if how == "SIGTERM":
+        mlflow.set_tracking_uri(f"sqlite:///{tmp_path / 'mlflow.db'}")
+        statuses = {
+            r.info.run_name: r.info.status
+            for r in mlflow.search_runs(experiment_names=["drillpinn"], output_format="list")
+        }
+        assert statuses == {"train": "FAILED", "train/dual_pinn": "FAILED", "train/cnn": "FAILED"}
+    assert (tmp_path / "models" / "cnn" / "latest.ckpt").is_file()  # its resume point

@@ -29,6 +29,7 @@ from drillpinn import files, tracking
 from drillpinn.config import SimulateConfig, TrainConfig
 
 ESTIMATORS = ("dual_pinn", "cnn")
+MLFLOW_PARENT_RUN_ID = "mlflow.parentRunId"  # the tag MLflow nests a run under its parent by
 LATEST = "latest"  # models/<name>/latest.ckpt: the end of the last completed epoch
 EXPORT_ONLY = {"inference_smoothing"}  # train params that change the export, not the training
 
@@ -411,118 +412,309 @@ def fit(
     Must run inside an active MLflow run (the stage's); each estimator gets a nested run, or
     with `nested_run=False` (one estimator only: an Optuna trial's run) logs into the active run.
     Each estimator's final weights are in `models_dir/<name>.ckpt` when it is returned.
+
+    With `train.parallel_estimators` (and the dual PINN, the CNN, one CPU device) the CNN trains
+    in a second process while this one trains the dual PINN (`_Companion`): each process seeds,
+    shuffles and sums as it would alone, so the weights are those of training one after the
+    other, in the time of the longer.
     """
-    import lightning.pytorch as pl
     import mlflow
-    from lightning.pytorch.callbacks import LearningRateMonitor, ModelCheckpoint
-    from lightning.pytorch.loggers import MLFlowLogger
 
     from drillpinn.data.datamodule import WellDataModule
     from drillpinn.distributed import is_rank_zero
-    from drillpinn.training.history import LossHistory
 
     if not nested_run and len(estimators) != 1:
         raise ValueError(f"nested_run=False needs exactly one estimator, got {estimators}")
+    for name in estimators:
+        if name not in ESTIMATORS:
+            raise ValueError(f"unknown estimator {name!r}; allowed: {', '.join(ESTIMATORS)}")
     budget = budget or FitBudget()
-    logged = cfg.model_dump(mode="json")  # MLflow params; the networks are built from cfg
     dm = WellDataModule(
         data_dir, split_dir, cfg.batch_size, cfg.seed, cfg.num_workers, budget.max_wells
     )
     dm.setup()
     fp = run_fingerprint(cfg, data_dir, split_dir, budget)
-    zero = is_rank_zero()
+    job = _Job(cfg, sim_cfg, models_dir, uri, fp, resume, budget)
+    companion = None
+    if runs_in_parallel(cfg, estimators, extra_callbacks, nested_run):
+        companion = _Companion(job, data_dir, split_dir, mlflow.active_run())
+        estimators = tuple(name for name in estimators if name != companion.name)
     results: dict[str, Trained] = {}
-    for name in estimators:
-        if name not in ESTIMATORS:
-            raise ValueError(f"unknown estimator {name!r}; allowed: {', '.join(ESTIMATORS)}")
-        ckpt_dir = models_dir / name
-        resume_from = _resume_path(ckpt_dir, fp, resume, write=zero)
-        pl.seed_everything(cfg.seed, workers=True, verbose=False)
-        module = build_module(name, cfg, dm, sim_cfg)
-        run_args = (
-            {"train": logged},
-            {"estimator": name, "resumed": str(bool(resume_from))},
-        )
-        if not zero:  # another DDP rank: no MLflow run (its logger logs nothing off rank 0)
-            context = contextlib.nullcontext(None)
-        elif nested_run:
-            context = tracking.tracked_run(f"train/{name}", *run_args, nested=True)
-        else:
-            context = _active_run(*run_args)
-        with context as run:
-            logger = MLFlowLogger(tracking_uri=uri, run_id=run.info.run_id if zero else None)
-            # Two checkpoints: `latest` after every epoch (resume point and final weights) and
-            # `best` by val/score (logged for inspection only: the final model is never picked
-            # on the validation wells). ModelCheckpoint's own save_last only copies the
-            # checkpoint when the monitored score improves, which would resume from the best
-            # epoch instead of the latest.
-            latest = ModelCheckpoint(
-                dirpath=ckpt_dir,
-                filename=LATEST,
-                save_top_k=1,
-                every_n_epochs=1,
-                enable_version_counter=False,
+    try:
+        for name in estimators:
+            results[name] = _fit_one(
+                job, name, dm, progress, extra_callbacks, nested_run, zero=is_rank_zero()
             )
-            ckpt = ModelCheckpoint(
-                dirpath=ckpt_dir,
-                filename="best",
-                monitor="val/score",
-                mode="min",
-                save_top_k=1,
-                enable_version_counter=False,
-            )
-            stop = _StopAtBatchEnd()
-            trainer = pl.Trainer(
-                max_epochs=budget.max_epochs or cfg.epochs,
-                limit_train_batches=budget.limit_train_batches,
-                limit_val_batches=budget.limit_val_batches,
-                accelerator=cfg.accelerator,
-                devices=cfg.devices,
-                num_nodes=cfg.num_nodes,
-                strategy=cfg.strategy,
-                # DDP: the data module splits the wells among the ranks itself (datamodule.py),
-                # and on GPUs the CNN's BatchNorm uses the global batch's statistics (torch's
-                # SyncBatchNorm is GPU-only: on CPUs each rank normalises by its own wells)
-                use_distributed_sampler=False,
-                sync_batchnorm=cfg.accelerator == "gpu" and cfg.devices * cfg.num_nodes > 1,
-                deterministic=True,
-                logger=logger,
-                callbacks=[
-                    stop.callback(),
-                    latest,
-                    ckpt,
-                    LearningRateMonitor(),
-                    LossHistory(ckpt_dir / "history.csv"),
-                    *(extra_callbacks or []),
-                ],
-                gradient_clip_val=cfg.grad_clip or None,
-                log_every_n_steps=cfg.log_every_n_steps,
-                enable_progress_bar=progress,
-                enable_model_summary=False,
-            )
-            with _without_interrupt_notices(), _signals_recorded(stop.caught):
-                try:
-                    trainer.fit(module, datamodule=dm, ckpt_path=resume_from)
-                except SystemExit:
-                    # Lightning stopped on the signal itself (its SIGTERMException at a batch
-                    # end, or sys.exit(1) after our KeyboardInterrupt): raise it as the signal
-                    if not stop.caught:
-                        raise
-            stop.check()  # the signal, wherever training stopped (or after the last batch)
-            if trainer.interrupted:
-                raise KeyboardInterrupt(f"training of {name} was interrupted")
-            metrics = {
-                k: float(v) for k, v in trainer.callback_metrics.items() if k.startswith("val/")
-            }
-            final = models_dir / f"{name}.ckpt"
-            run_id = run.info.run_id if zero else None
-            if trainer.is_global_zero:
-                with files.atomic_open(final) as fh:
-                    fh.write((ckpt_dir / f"{LATEST}.ckpt").read_bytes())
-                files.write_json(ckpt_dir / "state.json", {"fingerprint": fp, "complete": True})
-                if ckpt.best_model_path:
-                    mlflow.log_artifact(ckpt.best_model_path, artifact_path="checkpoints")
-                    mlflow.set_tag("best_checkpoint", Path(ckpt.best_model_path).name)
-        module.eval()
-        results[name] = Trained(name, module.model, final, run_id, metrics)
+        if companion is not None:
+            results[companion.name] = companion.result(job, dm)
+    finally:
+        if companion is not None:
+            companion.stop()
     return results
+
+
+PARALLEL = "cnn"  # the estimator that `train.parallel_estimators` trains in a second process
+
+
+def runs_in_parallel(
+    cfg: TrainConfig,
+    estimators: tuple[str, ...],
+    extra_callbacks: list | None = None,
+    nested_run: bool = True,
+) -> bool:
+    """Whether `fit` trains the CNN in a second process: asked for (`parallel_estimators`),
+    both estimators to train, one CPU device (DDP and GPUs schedule their own processes), and
+    nothing that must run in this process (a tuning trial's callbacks, its own run)."""
+    one_cpu = cfg.accelerator == "cpu" and cfg.devices == 1 and cfg.num_nodes == 1
+    return (
+        cfg.parallel_estimators
+        and one_cpu
+        and PARALLEL in estimators
+        and len(estimators) > 1
+        and not extra_callbacks
+        and nested_run
+    )
+
+
+@dataclass(frozen=True)
+class _Job:
+    """What every estimator of one `fit` call shares (picklable: the companion process gets it)."""
+
+    cfg: TrainConfig
+    sim_cfg: SimulateConfig
+    models_dir: Path
+    uri: str
+    fingerprint: str
+    resume: bool
+    budget: FitBudget
+
+
+class _Companion:
+    """The CNN, trained in a spawned process beside the caller's dual PINN.
+
+    The process sets this one's torch thread count (the stage's `train.num_threads`), builds
+    its own data module from the same files and trains in its own MLflow run, a child of the
+    caller's (the stage's) run. Its progress bar is off (two bars would interleave): its
+    epochs are in models/cnn/history.csv as it goes. `result` waits for it and rebuilds its
+    network from the final checkpoint; `stop` ends it if the caller stops first (an interrupt
+    or a failure): SIGTERM, which it takes at its next batch end as a stage does, leaving its
+    resume point.
+    """
+
+    name = PARALLEL
+
+    def __init__(self, job: _Job, data_dir: Path, split_dir: Path, parent_run) -> None:
+        import multiprocessing
+
+        if parent_run is None:
+            raise RuntimeError("fit() needs an active MLflow run")
+        import torch
+
+        ctx = multiprocessing.get_context("spawn")  # a fresh interpreter: no forked torch state
+        self._queue = ctx.SimpleQueue()
+        self._process = ctx.Process(
+            target=_companion_main,
+            args=(
+                self._queue,
+                job,
+                self.name,
+                data_dir,
+                split_dir,
+                parent_run.info.run_id,
+                parent_run.info.experiment_id,
+                torch.get_num_threads(),  # this process's count (the stage set train.num_threads)
+            ),
+            name=f"drillpinn-train-{self.name}",
+        )
+        self._process.start()
+        print(
+            f"train: {self.name} trains in a second process (pid {self._process.pid}), its "
+            f"epochs in {job.models_dir / self.name / 'history.csv'}",
+            flush=True,
+        )
+
+    def result(self, job: _Job, dm) -> Trained:
+        from drillpinn.argtypes import CommandFailed
+
+        self._process.join()
+        if self._process.exitcode != 0 or self._queue.empty():
+            raise CommandFailed(
+                f"training of {self.name} failed in its process (exit code "
+                f"{self._process.exitcode}; its error is above); what finished is kept and the "
+                "next run resumes it"
+            )
+        out = self._queue.get()
+        import torch
+
+        module = build_module(self.name, job.cfg, dm, job.sim_cfg)
+        state = torch.load(out["checkpoint"], map_location="cpu", weights_only=False)
+        module.load_state_dict(state["state_dict"])
+        module.eval()
+        return Trained(
+            self.name, module.model, Path(out["checkpoint"]), out["run_id"], out["metrics"]
+        )
+
+    def stop(self, timeout_s: float = 120.0) -> None:
+        if self._process.is_alive():
+            self._process.terminate()  # SIGTERM: stops at its next batch end
+            self._process.join(timeout_s)
+        if self._process.is_alive():
+            self._process.kill()
+            self._process.join()
+
+
+def _companion_main(
+    queue, job: _Job, name: str, data_dir, split_dir, parent_run_id, exp_id, threads: int
+):
+    """The companion process: train `name` in a child run of `parent_run_id` with the caller's
+    torch thread count (sums are ordered by it), send the result."""
+    import mlflow
+    import torch
+
+    from drillpinn.data.datamodule import WellDataModule
+
+    torch.set_num_threads(threads)
+    _stop_when_orphaned()
+    tracking.bound_http_requests(job.uri)
+    mlflow.set_tracking_uri(job.uri)
+    mlflow.set_experiment(experiment_id=exp_id)
+    cfg, budget = job.cfg, job.budget
+    dm = WellDataModule(
+        data_dir, split_dir, cfg.batch_size, cfg.seed, cfg.num_workers, budget.max_wells
+    )
+    dm.setup()
+    t = _fit_one(job, name, dm, progress=False, parent_run_id=parent_run_id)
+    queue.put({"checkpoint": str(t.checkpoint), "run_id": t.run_id, "metrics": t.metrics})
+
+
+def _stop_when_orphaned(every_s: float = 2.0) -> None:
+    """SIGTERM to this process when its parent is gone (killed with SIGKILL, say, so it could
+    not stop us): the CNN stops at its next batch end, its resume point kept, instead of
+    training on unseen beside the next run."""
+    import os
+    import signal
+    import threading
+    import time
+
+    parent = os.getppid()
+
+    def watch() -> None:
+        while os.getppid() == parent:
+            time.sleep(every_s)
+        os.kill(os.getpid(), signal.SIGTERM)
+
+    threading.Thread(target=watch, name="parent-watch", daemon=True).start()
+
+
+def _fit_one(
+    job: _Job,
+    name: str,
+    dm,
+    progress: bool = True,
+    extra_callbacks: list | None = None,
+    nested_run: bool = True,
+    zero: bool = True,
+    parent_run_id: str | None = None,
+) -> Trained:
+    """Train estimator `name` on `dm` in its MLflow run: nested in the active run, the active
+    run itself (`nested_run=False`), or a child of `parent_run_id` (the companion process)."""
+    import lightning.pytorch as pl
+    import mlflow
+    from lightning.pytorch.callbacks import LearningRateMonitor, ModelCheckpoint
+    from lightning.pytorch.loggers import MLFlowLogger
+
+    from drillpinn.training.history import LossHistory
+
+    cfg, models_dir, budget, fp = job.cfg, job.models_dir, job.budget, job.fingerprint
+    ckpt_dir = models_dir / name
+    resume_from = _resume_path(ckpt_dir, fp, job.resume, write=zero)
+    pl.seed_everything(cfg.seed, workers=True, verbose=False)
+    module = build_module(name, cfg, dm, job.sim_cfg)
+    run_args = (
+        {"train": cfg.model_dump(mode="json")},  # MLflow params; the networks are built from cfg
+        {"estimator": name, "resumed": str(bool(resume_from))},
+    )
+    if not zero:  # another DDP rank: no MLflow run (its logger logs nothing off rank 0)
+        context = contextlib.nullcontext(None)
+    elif parent_run_id is not None:
+        params, tags = run_args
+        tags = {**tags, MLFLOW_PARENT_RUN_ID: parent_run_id}
+        context = tracking.tracked_run(f"train/{name}", params, tags)
+    elif nested_run:
+        context = tracking.tracked_run(f"train/{name}", *run_args, nested=True)
+    else:
+        context = _active_run(*run_args)
+    with context as run:
+        logger = MLFlowLogger(tracking_uri=job.uri, run_id=run.info.run_id if zero else None)
+        # Two checkpoints: `latest` after every epoch (resume point and final weights) and
+        # `best` by val/score (logged for inspection only: the final model is never picked
+        # on the validation wells). ModelCheckpoint's own save_last only copies the
+        # checkpoint when the monitored score improves, which would resume from the best
+        # epoch instead of the latest.
+        latest = ModelCheckpoint(
+            dirpath=ckpt_dir,
+            filename=LATEST,
+            save_top_k=1,
+            every_n_epochs=1,
+            enable_version_counter=False,
+        )
+        ckpt = ModelCheckpoint(
+            dirpath=ckpt_dir,
+            filename="best",
+            monitor="val/score",
+            mode="min",
+            save_top_k=1,
+            enable_version_counter=False,
+        )
+        stop = _StopAtBatchEnd()
+        trainer = pl.Trainer(
+            max_epochs=budget.max_epochs or cfg.epochs,
+            limit_train_batches=budget.limit_train_batches,
+            limit_val_batches=budget.limit_val_batches,
+            accelerator=cfg.accelerator,
+            devices=cfg.devices,
+            num_nodes=cfg.num_nodes,
+            strategy=cfg.strategy,
+            # DDP: the data module splits the wells among the ranks itself (datamodule.py),
+            # and on GPUs the CNN's BatchNorm uses the global batch's statistics (torch's
+            # SyncBatchNorm is GPU-only: on CPUs each rank normalises by its own wells)
+            use_distributed_sampler=False,
+            sync_batchnorm=cfg.accelerator == "gpu" and cfg.devices * cfg.num_nodes > 1,
+            deterministic=True,
+            logger=logger,
+            callbacks=[
+                stop.callback(),
+                latest,
+                ckpt,
+                LearningRateMonitor(),
+                LossHistory(ckpt_dir / "history.csv"),
+                *(extra_callbacks or []),
+            ],
+            gradient_clip_val=cfg.grad_clip or None,
+            log_every_n_steps=cfg.log_every_n_steps,
+            enable_progress_bar=progress,
+            enable_model_summary=False,
+        )
+        with _without_interrupt_notices(), _signals_recorded(stop.caught):
+            try:
+                trainer.fit(module, datamodule=dm, ckpt_path=resume_from)
+            except SystemExit:
+                # Lightning stopped on the signal itself (its SIGTERMException at a batch
+                # end, or sys.exit(1) after our KeyboardInterrupt): raise it as the signal
+                if not stop.caught:
+                    raise
+        stop.check()  # the signal, wherever training stopped (or after the last batch)
+        if trainer.interrupted:
+            raise KeyboardInterrupt(f"training of {name} was interrupted")
+        metrics = {k: float(v) for k, v in trainer.callback_metrics.items() if k.startswith("val/")}
+        final = models_dir / f"{name}.ckpt"
+        run_id = run.info.run_id if zero else None
+        if trainer.is_global_zero:
+            with files.atomic_open(final) as fh:
+                fh.write((ckpt_dir / f"{LATEST}.ckpt").read_bytes())
+            files.write_json(ckpt_dir / "state.json", {"fingerprint": fp, "complete": True})
+            if ckpt.best_model_path:
+                mlflow.log_artifact(ckpt.best_model_path, artifact_path="checkpoints")
+                mlflow.set_tag("best_checkpoint", Path(ckpt.best_model_path).name)
+    module.eval()
+    return Trained(name, module.model, final, run_id, metrics)

@@ -29,7 +29,7 @@ import numpy as np
 import torch
 from torch import Tensor, nn
 
-from drillpinn.config import AugmentConfig, TrainConfig
+from drillpinn.config import RUN_ONLY, AugmentConfig, TrainConfig
 from drillpinn.data.augment import Augmentation, augment_batch
 from drillpinn.metrics import field_errors, mu_metrics, score
 from drillpinn.models.dual import DualPINN
@@ -118,7 +118,7 @@ class _EstimatorModule(pl.LightningModule):
         self.save_hyperparameters(
             {
                 "kind": self.kind,
-                "train": train.model_dump(mode="json"),
+                "train": train.model_dump(mode="json", exclude=set(RUN_ONLY)),
                 "norm": asdict(norm),
                 "seq_len": seq_len,
                 "network_config": asdict(network.config),
