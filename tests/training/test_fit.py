@@ -266,7 +266,10 @@ def test_parallel_estimators_train_the_same_weights_in_two_processes(
         pd.testing.assert_frame_equal(
             pd.read_csv(two / name / "history.csv"), pd.read_csv(one / name / "history.csv")
         )
-        # the run's choice of schedule is not in what the checkpoint says it was trained with
+        # the schedule is not part of what was trained: a model trained one way is reused
+        # (and resumed) the other way, and the checkpoint does not record it
+        fp = [json.loads((m / name / "state.json").read_text())["fingerprint"] for m in (one, two)]
+        assert fp[0] == fp[1]
         hp = torch.load(two / f"{name}.ckpt", weights_only=False)["hyper_parameters"]
         assert "parallel_estimators" not in hp["train"]
     mlflow.set_tracking_uri(uri)  # the parallel run's store
@@ -323,10 +326,12 @@ sys.path.insert(0, {tests!r})
 from conftest import shrunk_raw
 
 from drillpinn import tracking
+from drillpinn.argtypes import exit_status
 from drillpinn.config import parse_params
 from drillpinn.training.fit import FitBudget, fit
 
-if __name__ == "__main__":  # the CNN's spawned process imports this file too
+
+def main():
     params = parse_params(shrunk_raw())
     cfg = params.train.model_copy(update={{"parallel_estimators": True}})
     root = Path({root!r})
@@ -335,6 +340,11 @@ if __name__ == "__main__":  # the CNN's spawned process imports this file too
     with tracking.tracked_run("train"):
         fit(cfg, params.simulate, Path({data!r}), Path({split!r}), root / "models", uri,
             progress=False, budget=FitBudget(max_epochs=10_000))
+    return 0
+
+
+if __name__ == "__main__":  # the CNN's spawned process imports this file too
+    sys.exit(exit_status("train", main))
 """
 
 
@@ -343,7 +353,8 @@ if __name__ == "__main__":  # the CNN's spawned process imports this file too
 def test_a_stopped_fit_stops_its_companion(shrunk_data, tmp_path, how):
     """SIGTERM to the training process (what dvc and a scheduler send) ends the CNN's process
     too, both runs FAILED; after SIGKILL, which leaves no time to stop anything, the orphaned
-    CNN stops itself. Either way no process trains on unseen."""
+    CNN stops itself. Either way no process trains on unseen, the CNN's resume point stays, and
+    each process says it was interrupted in one line, without a traceback."""
     import subprocess
     import sys
 
@@ -353,11 +364,18 @@ def test_a_stopped_fit_stops_its_companion(shrunk_data, tmp_path, how):
     script.write_text(
         _LONG_FIT.format(tests=tests, root=str(tmp_path), data=str(data), split=str(split))
     )
-    proc = subprocess.Popen(
-        [sys.executable, str(script)], stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True
-    )
+    err = tmp_path / "stderr.txt"
+    with err.open("w") as fh:
+        proc = subprocess.Popen(
+            [sys.executable, str(script)], stdout=subprocess.PIPE, stderr=fh, text=True
+        )
     try:
         _stop_and_check(proc, tmp_path, how)
+        said = err.read_text()
+        assert "Traceback" not in said, said[-3000:]
+        assert "train/cnn: interrupted (SIGTERM)" in said  # SIGKILL: from its watcher
+        if how == "SIGTERM":
+            assert "train: interrupted (SIGTERM)" in said
     finally:
         if proc.poll() is None:
             proc.kill()
@@ -398,4 +416,8 @@ def _stop_and_check(proc, tmp_path: Path, how: str) -> None:
             for r in mlflow.search_runs(experiment_names=["drillpinn"], output_format="list")
         }
         assert statuses == {"train": "FAILED", "train/dual_pinn": "FAILED", "train/cnn": "FAILED"}
-    assert (tmp_path / "models" / "cnn" / "latest.ckpt").is_file()  # its resume point
+    # its resume point: the last epoch's checkpoint, whole, and the run not marked complete
+    cnn = tmp_path / "models" / "cnn"
+    assert not json.loads((cnn / "state.json").read_text())["complete"]
+    assert torch.load(cnn / "latest.ckpt", weights_only=False)["epoch"] >= 0
+    assert not (tmp_path / "models" / "cnn.ckpt").exists()

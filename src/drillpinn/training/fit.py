@@ -26,7 +26,7 @@ from pathlib import Path
 from typing import Any
 
 from drillpinn import files, tracking
-from drillpinn.config import SimulateConfig, TrainConfig
+from drillpinn.config import RUN_ONLY, SimulateConfig, TrainConfig
 
 ESTIMATORS = ("dual_pinn", "cnn")
 MLFLOW_PARENT_RUN_ID = "mlflow.parentRunId"  # the tag MLflow nests a run under its parent by
@@ -98,7 +98,7 @@ def run_fingerprint(
     from drillpinn.files import directory_hash
 
     return fingerprint(
-        cfg.model_dump(exclude=EXPORT_ONLY),
+        cfg.model_dump(exclude=set(EXPORT_ONLY | RUN_ONLY)),
         directory_hash(data_dir),
         budget or FitBudget(),
         directory_hash(split_dir),
@@ -505,6 +505,7 @@ class _Companion:
 
     def __init__(self, job: _Job, data_dir: Path, split_dir: Path, parent_run) -> None:
         import multiprocessing
+        import os
 
         if parent_run is None:
             raise RuntimeError("fit() needs an active MLflow run")
@@ -522,6 +523,7 @@ class _Companion:
                 split_dir,
                 parent_run.info.run_id,
                 parent_run.info.experiment_id,
+                os.getpid(),  # the parent it watches (`_stop_when_orphaned`)
                 torch.get_num_threads(),  # this process's count (the stage set train.num_threads)
             ),
             name=f"drillpinn-train-{self.name}",
@@ -564,39 +566,48 @@ class _Companion:
 
 
 def _companion_main(
-    queue, job: _Job, name: str, data_dir, split_dir, parent_run_id, exp_id, threads: int
+    queue, job: _Job, name: str, data_dir, split_dir, parent_run_id, exp_id, parent_pid, threads
 ):
     """The companion process: train `name` in a child run of `parent_run_id` with the caller's
-    torch thread count (sums are ordered by it), send the result."""
-    import mlflow
-    import torch
+    torch thread count (sums are ordered by it), send the result. An interrupt or a failure is
+    one line and the exit status (`argtypes.exit_status`), not a traceback; a bug still is."""
+    import sys
 
-    from drillpinn.data.datamodule import WellDataModule
+    from drillpinn.argtypes import exit_status
 
-    torch.set_num_threads(threads)
-    _stop_when_orphaned()
-    tracking.bound_http_requests(job.uri)
-    mlflow.set_tracking_uri(job.uri)
-    mlflow.set_experiment(experiment_id=exp_id)
-    cfg, budget = job.cfg, job.budget
-    dm = WellDataModule(
-        data_dir, split_dir, cfg.batch_size, cfg.seed, cfg.num_workers, budget.max_wells
-    )
-    dm.setup()
-    t = _fit_one(job, name, dm, progress=False, parent_run_id=parent_run_id)
-    queue.put({"checkpoint": str(t.checkpoint), "run_id": t.run_id, "metrics": t.metrics})
+    _stop_when_orphaned(parent_pid)
+
+    def train() -> int:
+        import mlflow
+        import torch
+
+        from drillpinn.data.datamodule import WellDataModule
+
+        torch.set_num_threads(threads)
+        tracking.bound_http_requests(job.uri)
+        mlflow.set_tracking_uri(job.uri)
+        mlflow.set_experiment(experiment_id=exp_id)
+        cfg, budget = job.cfg, job.budget
+        dm = WellDataModule(
+            data_dir, split_dir, cfg.batch_size, cfg.seed, cfg.num_workers, budget.max_wells
+        )
+        dm.setup()
+        t = _fit_one(job, name, dm, progress=False, parent_run_id=parent_run_id)
+        queue.put({"checkpoint": str(t.checkpoint), "run_id": t.run_id, "metrics": t.metrics})
+        return 0
+
+    sys.exit(exit_status(f"train/{name}", train))
 
 
-def _stop_when_orphaned(every_s: float = 2.0) -> None:
-    """SIGTERM to this process when its parent is gone (killed with SIGKILL, say, so it could
-    not stop us): the CNN stops at its next batch end, its resume point kept, instead of
-    training on unseen beside the next run."""
+def _stop_when_orphaned(parent: int, every_s: float = 2.0) -> None:
+    """SIGTERM to this process when its parent `parent` is gone (killed with SIGKILL, say, so
+    it could not stop us; watched from the start, so a parent killed while we import is seen):
+    the CNN stops at its next batch end, its resume point kept, instead of training on unseen
+    beside the next run."""
     import os
     import signal
     import threading
     import time
-
-    parent = os.getppid()
 
     def watch() -> None:
         while os.getppid() == parent:

@@ -46,7 +46,7 @@ import optuna
 from optuna.trial import FrozenTrial, TrialState
 
 from drillpinn import files, tracking
-from drillpinn.config import Params, TrainConfig
+from drillpinn.config import RUN_ONLY, Params, TrainConfig
 from drillpinn.errors import InputError
 from drillpinn.paths import TUNING_DIR
 from drillpinn.tracking_check import check_tracking_uri
@@ -75,6 +75,7 @@ _OPERATIONAL = {
     "strategy",
     "num_workers",
     "log_every_n_steps",
+    *RUN_ONLY,  # how training is scheduled (config.RUN_ONLY)
 }
 # A diverging configuration fails its trial, not the worker; anything else stops the worker.
 _TRIAL_ERRORS = (ArithmeticError, RuntimeError, ValueError)
