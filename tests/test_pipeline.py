@@ -134,6 +134,11 @@ def test_dvc_repro_on_shrunk_params(shrunk_project, shrunk_mapping, dvc):
     )
     shipped = proj / "src" / "drillpinn" / "shipped" / "dual_pinn.intervals.json"
     assert json.loads(shipped.read_text()) == cal  # beside the shipped copy of the same model
+    # the calibrate stage registered the product, the pair with its calibration, in its run
+    client = mlflow.MlflowClient(env["MLFLOW_TRACKING_URI"])
+    (version,) = client.search_model_versions("name = 'drillpinn-pair'")
+    runs = {r.info.run_id: r.info.run_name for r in _runs(env["MLFLOW_TRACKING_URI"])}
+    assert runs[version.run_id] == "calibrate"
     assert _ran(dvc(proj, env, "repro", "evaluate")) == {"validate"}
     shown = dvc(proj, env, "metrics", "show")
     assert "test.dual_pinn.mu_k_rel_err" in shown and "val.cnn.mu_s_rel_err" in shown

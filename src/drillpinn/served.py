@@ -65,3 +65,62 @@ def survey_warnings(estimator: Estimator, length: float, well: WellProfile | Non
     if well is None:
         return notes + missing_survey_check(envelope, estimator.physics_inputs)
     return notes + survey_check(well, envelope, length, estimator.physics_inputs)[1]
+
+
+class PairModel(mlflow.pyfunc.PythonModel):
+    """pyfunc of the pair (`serving_pair`): the μ and interval `drillpinn estimate` gives on the
+    estimator files, computed by the same functions, well by well."""
+
+    def load_context(self, context: Any) -> None:
+        from pathlib import Path
+
+        from drillpinn.estimate import LoadedModel, mu_source
+        from drillpinn.serving_pair import DUAL_FILE, PAIR_ARTIFACT
+
+        path = Path(context.artifacts[PAIR_ARTIFACT]) / DUAL_FILE
+        self.model = LoadedModel(Estimator.load(path), str(path), "file")
+        self.source = mu_source(self.model, "pair")
+
+    def predict(self, context, model_input, params=None):
+        from drillpinn import estimate as est
+
+        if isinstance(model_input, pd.DataFrame):
+            model_input = {c: np.stack(model_input[c].to_numpy()) for c in model_input.columns}
+        estimator = self.model.estimator
+        surface = np.asarray(model_input["surface"], dtype=np.float64)
+        lengths = np.asarray(model_input["length_m"], dtype=np.float64)
+        if surface.ndim != 3 or surface.shape[1:] != (estimator.seq_len, 2):
+            raise InputError(
+                f"surface must be (well, {estimator.seq_len}, 2) samples of ω_TD [rad/s] and "
+                f"τ_m [N m], got {surface.shape}"
+            )
+        well = request_survey(params)
+        rate = (estimator.seq_len - 1) / estimator.duration
+        t = np.linspace(0.0, estimator.duration, estimator.seq_len)
+        rows = []
+        for window_surface, length in zip(surface, lengths, strict=True):
+            notes = survey_warnings(estimator, float(length), well)
+            window = est.Window(t, window_surface, rate, rate, estimator.seq_len)
+            # the field at the bit on the training label times: what the interval's group reads
+            e = est.estimate_window(estimator, window, float(length), n_depths=2, well=well)
+            e = est.with_mu_source(self.source, e, window, float(length), well)
+            interval, more = est.mu_interval(
+                self.model, self.source, window, float(length), e, bool(notes), well=well
+            )
+            notes += [*self.source.warnings, *more, *est.result_warnings(e)]
+            bounds = {}
+            for c in ("mu_k", "mu_s"):
+                lo, hi = (None, None) if interval is None else interval[c]
+                bounds[f"{c}_lo"] = np.nan if lo is None else lo
+                bounds[f"{c}_hi"] = np.nan if hi is None else hi
+            rows.append(
+                {
+                    "mu_k": e.mu_k,
+                    "mu_s": e.mu_s,
+                    **bounds,
+                    "group": "" if interval is None else interval["group"],
+                    "mu_source": e.mu_source,
+                    "warnings": "; ".join(notes),
+                }
+            )
+        return pd.DataFrame(rows)

@@ -10,7 +10,8 @@ copied there first (src/drillpinn/shipped/cnn.estimator: the calibration names i
 selection, tuning or promotion has seen those wells (the validation wells have: a model picked
 for its validation score has optimistic validation errors, and intervals calibrated there
 under-cover); the test wells, which the evaluate stage scores the intervals on, have been seen by
-nothing either.
+nothing either. Last, the stage logs the pair with its calibration as an MLflow model in its run
+and registers it as `drillpinn-pair` (`drillpinn.serving_pair`).
 """
 
 from __future__ import annotations
@@ -126,13 +127,17 @@ def run_calibrate(
 
 
 def run(params: Params, work: Path, uri: str, resume: bool = True) -> dict[str, float]:
+    from drillpinn.estimator import Estimator
+    from drillpinn.serving_pair import log_pair
+
     set_threads(params.train.num_threads)
-    return run_calibrate(
-        work / CALIBRATION_DIR,
-        work / MODELS_DIR / "dual_pinn.estimator",
-        work / MODELS_DIR / "cnn.estimator",
-        work / SHIPPED_FILE,
+    model_file = work / MODELS_DIR / "dual_pinn.estimator"
+    out = run_calibrate(
+        work / CALIBRATION_DIR, model_file, work / MODELS_DIR / "cnn.estimator", work / SHIPPED_FILE
     )
+    # the product, calibrated, as one registered MLflow model (`serving_pair`), in this run
+    log_pair(model_file, Estimator.load(model_file).seq_len)
+    return out
 
 
 def main(argv: list[str] | None = None) -> int:
