@@ -403,6 +403,7 @@ stages:
       - src/drillpinn/distributed.py
       - src/drillpinn/driller.py
       - src/drillpinn/errors.py
+      - src/drillpinn/estimate.py
       - src/drillpinn/estimator.py
       - src/drillpinn/estimator_file.py
       - src/drillpinn/files.py
@@ -427,6 +428,7 @@ stages:
       - src/drillpinn/startup.py
       - src/drillpinn/tracking.py
       - src/drillpinn/tracking_check.py
+      - src/drillpinn/window.py
       - data/params_ok.json
       - data/calibration
       - models/dual_pinn.estimator

@@ -61,9 +61,13 @@ def test_the_registered_pair_answers_as_estimate_does(tmp_path, reference_dir, c
         assert row[f"{c}_lo"] <= row[c] <= row[f"{c}_hi"]
     assert row.group == interval["group"] and row.mu_source == PAIR
     assert row.warnings.startswith("no survey given: the estimate assumed 'wellB'")
+    assert row.warnings == "; ".join(doc["warnings"])  # the command's, in its order
     # a well with more torque has more friction
     assert pred.iloc[1].mu_k > row.mu_k and pred.iloc[1].mu_s > row.mu_s
 
+    # a window the command refuses (a flatline) is refused here too, in its words
+    with pytest.raises(InputError, match="flat"):
+        model.predict({"surface": np.ones((1, 2001, 2)), "length_m": np.array([3000.0])})
     # a window of another length: refused by the logged signature, before the model runs
     with pytest.raises(mlflow.exceptions.MlflowException, match="does not match expected shape"):
         model.predict({"surface": window.surface[None, :100], "length_m": np.array([3000.0])})
@@ -74,15 +78,15 @@ def test_a_pair_is_logged_only_with_its_own_calibration(tmp_path):
     assert set(pair_files(model_file)) == set(SHIPPED)
     cnn = model_file.with_name(COMPANION)
     cnn.write_bytes(cnn.read_bytes() + b"\0")  # another CNN than the calibrated one
-    with pytest.raises(InputError, match=r"is not the CNN .* was calibrated with"):
+    with pytest.raises(InputError, match=r"make no pair: .* is not the CNN calibrated with it"):
         pair_files(model_file)
     cnn.unlink()
-    with pytest.raises(InputError, match=r"cnn.estimator is missing"):
+    with pytest.raises(InputError, match=r"make no pair: .* its CNN .*cnn.estimator, which .* is missing"):
         pair_files(model_file)
     calibration = model_file.with_name("dual_pinn.intervals.json")
     doc = json.loads(calibration.read_text())
     doc.pop("pair")
     shutil.copyfile(ESTIMATOR.with_name(COMPANION), cnn)
     calibration.write_text(json.dumps(doc))
-    with pytest.raises(InputError, match="calibrates no CNN"):
+    with pytest.raises(InputError, match=r"make no pair: .* calibrates no CNN"):
         pair_files(model_file)

@@ -68,25 +68,31 @@ def survey_warnings(estimator: Estimator, length: float, well: WellProfile | Non
 
 
 class PairModel(mlflow.pyfunc.PythonModel):
-    """pyfunc of the pair (`serving_pair`): the μ and interval `drillpinn estimate` gives on the
-    estimator files, computed by the same functions, well by well."""
+    """pyfunc of the pair (`serving_pair`): the μ, interval and warnings `drillpinn estimate`
+    gives on the estimator files, computed by the same functions in the same order, well by
+    well; a window the command refuses (`plausibility.check_window`) is refused here too."""
 
     def load_context(self, context: Any) -> None:
         from pathlib import Path
 
         from drillpinn.estimate import LoadedModel, mu_source
+        from drillpinn.intervals import PAIR
         from drillpinn.serving_pair import DUAL_FILE, PAIR_ARTIFACT
 
         path = Path(context.artifacts[PAIR_ARTIFACT]) / DUAL_FILE
         self.model = LoadedModel(Estimator.load(path), str(path), "file")
         self.source = mu_source(self.model, "pair")
+        if self.source.name != PAIR:  # `log_pair` logs only a pair that resolves
+            raise InputError(f"the pair model's files do not make a pair: {self.source.warnings}")
 
     def predict(self, context, model_input, params=None):
         from drillpinn import estimate as est
+        from drillpinn.plausibility import check_window
 
         if isinstance(model_input, pd.DataFrame):
             model_input = {c: np.stack(model_input[c].to_numpy()) for c in model_input.columns}
         estimator = self.model.estimator
+        envelope = estimator.envelope
         surface = np.asarray(model_input["surface"], dtype=np.float64)
         lengths = np.asarray(model_input["length_m"], dtype=np.float64)
         if surface.ndim != 3 or surface.shape[1:] != (estimator.seq_len, 2):
@@ -95,17 +101,26 @@ class PairModel(mlflow.pyfunc.PythonModel):
                 f"τ_m [N m], got {surface.shape}"
             )
         well = request_survey(params)
-        rate = (estimator.seq_len - 1) / estimator.duration
         t = np.linspace(0.0, estimator.duration, estimator.seq_len)
         rows = []
-        for window_surface, length in zip(surface, lengths, strict=True):
-            notes = survey_warnings(estimator, float(length), well)
-            window = est.Window(t, window_surface, rate, rate, estimator.seq_len)
+        for i, (samples, length) in enumerate(zip(surface, lengths, strict=True)):
+            length = float(length)
+            # as the command: L, the window, the survey, the window's plausibility, then μ
+            notes = est.check_length(length, envelope, well)
+            record = est.surface_record(t, samples[:, 0], samples[:, 1], source=f"well {i}")
+            window = est.select_window(record, estimator.seq_len, estimator.duration)
+            notes += window.warnings
+            if well is None:
+                notes += missing_survey_check(envelope, estimator.physics_inputs)
+            else:
+                notes += survey_check(well, envelope, length, estimator.physics_inputs)[1]
+            notes += check_window(record, window, estimator, length, well)
             # the field at the bit on the training label times: what the interval's group reads
-            e = est.estimate_window(estimator, window, float(length), n_depths=2, well=well)
-            e = est.with_mu_source(self.source, e, window, float(length), well)
+            e = est.estimate_window(estimator, window, length, n_depths=2, well=well)
+            e = est.with_mu_source(self.source, e, window, length, well)
+            flagged = bool(notes)
             interval, more = est.mu_interval(
-                self.model, self.source, window, float(length), e, bool(notes), well=well
+                self.model, self.source, window, length, e, flagged, well=well
             )
             notes += [*self.source.warnings, *more, *est.result_warnings(e)]
             bounds = {}

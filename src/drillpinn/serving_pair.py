@@ -46,31 +46,32 @@ OUTPUT_COLUMNS = (
 
 
 def pair_files(model_file: Path) -> dict[str, Path]:
-    """The three files of the pair beside `model_file`, {name in the folder: path}, checked:
-    the calibration exists, calibrates a pair, and names this CNN's bytes.
+    """The three files of the pair beside `model_file`, {name in the folder: path}, checked as
+    `drillpinn estimate` checks them (`estimate.mu_source`): the calibration is this dual
+    PINN's, calibrates a pair, and names the bytes of the CNN beside it, which loads.
 
     Raises:
-        InputError: a file is missing, or the calibration is not this pair's.
+        InputError: a file is missing, or the files do not make the pair `estimate` returns.
     """
     from drillpinn import intervals as iv
+    from drillpinn.estimate import LoadedModel, mu_source
+    from drillpinn.estimator import Estimator
 
     model_file = Path(model_file)
     calibration = iv.sidecar(model_file)
-    companion = model_file.with_name(iv.COMPANION)
-    for path in (model_file, calibration, companion):
+    for path in (model_file, calibration):
         if not path.is_file():
             raise InputError(
-                f"{path} is missing: the pair's model needs {model_file.name}, "
-                f"{iv.COMPANION} and {calibration.name} together"
+                f"{path} is missing: the pair's model needs {model_file.name} and "
+                f"{calibration.name}, with the CNN it names, together"
             )
-    cal = iv.Calibration.load(calibration, iv.sha256_of(model_file))
-    if cal.pair is None:
-        raise InputError(f"{calibration} calibrates no CNN: rerun `dvc repro calibrate`")
-    if iv.sha256_of(companion) != cal.pair.companion_sha256:
-        raise InputError(f"{companion} is not the CNN {calibration} was calibrated with")
+    source = mu_source(LoadedModel(Estimator.load(model_file), str(model_file), "file"))
+    if source.name != iv.PAIR or source.companion_path is None:
+        reasons = "; ".join(source.warnings) or str(source.no_interval)
+        raise InputError(f"{model_file} and its files make no pair: {reasons}")
     return {
         DUAL_FILE: model_file,
-        iv.COMPANION: companion,
+        source.companion_path.name: source.companion_path,
         Path(DUAL_FILE).stem + iv.SUFFIX: calibration,
     }
 
