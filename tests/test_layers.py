@@ -23,9 +23,9 @@ LAYERS = {
     **dict.fromkeys(("estimate", "sim_export", "serving", "evaluation", "training"), 6),
     "suites": 6,
     **dict.fromkeys(("plotting", "plausibility", "tuning"), 7),
-    "estimate_filter": 7,
+    **dict.fromkeys(("estimate_filter", "serving_pair"), 7),
     **dict.fromkeys(("pipeline", "served"), 8),
-    **dict.fromkeys(("cli", "pyfunc_model"), 9),
+    **dict.fromkeys(("cli", "pyfunc_model", "pyfunc_pair_model"), 9),
 }
 
 
