@@ -37,7 +37,7 @@ def _rel(a: np.ndarray, b: np.ndarray) -> float:
 
 
 def _module_field(ds, ids, params, mu_k, smoothing, omega_std):
-    from drillpinn.models.boundary import boundary_signals
+    from drillpinn.models.boundary import measured_boundary
     from drillpinn.physics import StringProfile
     from drillpinn.physics.sideways import sideways_field
 
@@ -45,10 +45,12 @@ def _module_field(ds, ids, params, mu_k, smoothing, omega_std):
     profile = StringProfile.from_params(params, man["length_m"].to_numpy(), ds.wells(ids))
     s = torch.as_tensor(np.asarray(ds.surface[ids]))
     dt = float(ds.t_surface[1] - ds.t_surface[0])
-    w, tau_m, dw = boundary_signals(s[..., 0], s[..., 1], dt, smoothing, omega_std)
+    w, tau_top = measured_boundary(
+        s[..., 0], s[..., 1], dt, smoothing, omega_std, params.top_drive.inertia
+    )
     out = sideways_field(
         w,
-        tau_m - params.top_drive.inertia * dw,
+        tau_top,
         dt,
         profile,
         torch.as_tensor(mu_k),

@@ -81,7 +81,8 @@ def test_a_pair_is_logged_only_with_its_own_calibration(tmp_path):
     with pytest.raises(InputError, match=r"make no pair: .* is not the CNN calibrated with it"):
         pair_files(model_file)
     cnn.unlink()
-    with pytest.raises(InputError, match=r"make no pair: .* its CNN .*cnn.estimator, which .* is missing"):
+    missing = r"make no pair: .* its CNN .*cnn.estimator, which .* is missing"
+    with pytest.raises(InputError, match=missing):
         pair_files(model_file)
     calibration = model_file.with_name("dual_pinn.intervals.json")
     doc = json.loads(calibration.read_text())

@@ -72,7 +72,9 @@ GROUP_RULES = {
 }
 RULE = "regime/start"  # the calibrate stage's (docs/intervals.md, "Windows from rest")
 COEFFICIENTS = ("mu_k", "mu_s")
-MU_FLOOR = 1e-3  # a point estimate below it is floored before the log ratio
+# the smallest μ taken as a friction coefficient: a point estimate below it is floored before
+# the log ratio, and evaluation floors what it hands the simulator (and the filter) here too
+MU_FLOOR = 1e-3
 PAIR = "pinn_cnn"  # the combined μ's name (the evaluate row, `drillpinn estimate`'s mu_source)
 COMPANION = "cnn.estimator"  # the pair's second member, beside the dual PINN's file
 # the fewest residuals whose equal-tailed quantiles exist at every level: k_lo ≥ 1 at α = 0.05

@@ -39,27 +39,34 @@ from drillpinn.estimator import MLFLOW_ARTIFACT as ARTIFACT
 # reserved alias, always the newest version) is what `drillpinn estimate` and serving load.
 REGISTERED_MODEL = "drillpinn-dual-pinn"
 CODE = Path(__file__).with_name("pyfunc_model.py")
+# explicit requirements: inferring them imports and profiles the model (slow)
+PIP_REQUIREMENTS = ["torch==2.13.0", "mlflow", "numpy", "pandas"]
 
 
 def log_estimator(
     estimator_file: Path, seq_len: int, name: str = "estimator", registered_name: str | None = None
 ) -> Any:
     """Log the `.estimator` file as a pyfunc model with its input signature in the active run."""
-    from mlflow.models import infer_signature
-    from mlflow.types.schema import ParamSchema, ParamSpec
-
-    example = {"surface": np.zeros((1, seq_len, 2)), "length_m": np.array([3000.0])}
     output = pd.DataFrame({"mu_k": [0.3], "mu_s": [0.5], "warnings": [""]})
-    signature = infer_signature(example, output)
-    signature.params = ParamSchema(
-        [ParamSpec(name, "double", [], (-1,)) for name in ("survey_md_m", "survey_inc_deg")]
-    )
     return mlflow.pyfunc.log_model(
         name=name,
         python_model=str(CODE),
         artifacts={ARTIFACT: str(estimator_file)},
-        signature=signature,
-        # explicit requirements: inferring them imports and profiles the model (slow)
-        pip_requirements=["torch==2.13.0", "mlflow", "numpy", "pandas"],
+        signature=signature(seq_len, output),
+        pip_requirements=PIP_REQUIREMENTS,
         registered_model_name=registered_name,
     )
+
+
+def signature(seq_len: int, output: pd.DataFrame) -> Any:
+    """The served models' signature: the tensor input above, `output`'s columns, and the survey
+    as optional inference params (the dual PINN's model and the pair's, `serving_pair`)."""
+    from mlflow.models import infer_signature
+    from mlflow.types.schema import ParamSchema, ParamSpec
+
+    example = {"surface": np.zeros((1, seq_len, 2)), "length_m": np.array([3000.0])}
+    found = infer_signature(example, output)
+    found.params = ParamSchema(
+        [ParamSpec(name, "double", [], (-1,)) for name in ("survey_md_m", "survey_inc_deg")]
+    )
+    return found

@@ -80,13 +80,11 @@ def log_pair(model_file: Path, seq_len: int, registered_name: str | None = PAIR_
     """Log the pair beside `model_file` (`pair_files`) as a pyfunc model in the active run,
     registered as `registered_name` (None: not registered)."""
     import mlflow.pyfunc
-    import numpy as np
     import pandas as pd
-    from mlflow.models import infer_signature
-    from mlflow.types.schema import ParamSchema, ParamSpec
+
+    from drillpinn.serving import PIP_REQUIREMENTS, signature
 
     found = pair_files(model_file)
-    example = {"surface": np.zeros((1, seq_len, 2)), "length_m": np.array([3000.0])}
     output = pd.DataFrame(
         {
             **{c: [0.3] for c in OUTPUT_COLUMNS[:6]},
@@ -94,10 +92,6 @@ def log_pair(model_file: Path, seq_len: int, registered_name: str | None = PAIR_
             "mu_source": ["pinn_cnn"],
             "warnings": [""],
         }
-    )
-    signature = infer_signature(example, output)
-    signature.params = ParamSchema(
-        [ParamSpec(name, "double", [], (-1,)) for name in ("survey_md_m", "survey_inc_deg")]
     )
     with tempfile.TemporaryDirectory() as tmp:
         folder = Path(tmp) / PAIR_ARTIFACT
@@ -108,7 +102,7 @@ def log_pair(model_file: Path, seq_len: int, registered_name: str | None = PAIR_
             name="pair",
             python_model=str(CODE),
             artifacts={PAIR_ARTIFACT: str(folder)},
-            signature=signature,
-            pip_requirements=["torch==2.13.0", "mlflow", "numpy", "pandas"],
+            signature=signature(seq_len, output),
+            pip_requirements=PIP_REQUIREMENTS,
             registered_model_name=registered_name,
         )

@@ -9,6 +9,7 @@ import torch
 from drillpinn.models.boundary import (
     ADAPTIVE_FILTERS,
     boundary_signals,
+    measured_boundary,
     noise_level,
     savgol,
 )
@@ -116,3 +117,21 @@ def test_unknown_smoothing_is_refused():
     dt, *_, w, tau = _record(0.0)
     with pytest.raises(ValueError, match="smoothing must be one of central, adaptive"):
         boundary_signals(w, tau, dt, "median", 2.0)
+
+
+def test_measured_boundary_is_the_top_drive_equation_of_motion():
+    """τ(t, 0) = τ_m − J_TD·dω_TD/dt: on a clean analytic record it is the transmitted torque
+    to 0.1 % in either reading, and ω(t, 0) is the speed as read."""
+    inertia = 2900.0
+    dt, _, d_omega, tau, w, t_m = _record(0.0)
+    truth = tau - inertia * d_omega
+    inner = slice(20, -20)  # the filters' end rows are one-sided
+    for mode in ("central", "adaptive"):
+        w0, tau0 = measured_boundary(w, t_m, dt, mode, 2.0, inertia)
+        read_w, *_ = boundary_signals(w, t_m, dt, mode, 2.0)
+        torch.testing.assert_close(w0, read_w)
+        err = torch.linalg.norm(tau0[0, inner] - truth[inner]) / torch.linalg.norm(truth[inner])
+        assert float(err) < 1e-3, (mode, float(err))
+        # J_TD matters: the motor torque alone is off by the inertial term (tens of % here)
+        bare = torch.linalg.norm(t_m[0, inner] - truth[inner]) / torch.linalg.norm(truth[inner])
+        assert float(bare) > 100 * float(err)

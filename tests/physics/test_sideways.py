@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 import torch
 
-from drillpinn.models.boundary import boundary_signals
+from drillpinn.models.boundary import measured_boundary
 from drillpinn.physics import StringProfile
 from drillpinn.physics.analytic import steady_rotation
 from drillpinn.physics.sideways import sideways_field
@@ -187,12 +187,17 @@ def simulated_pair(params):
     profile = StringProfile.from_params(params, [3000.0, 3000.0], wellB())
     k = slice(None, None, 5)  # the surface at 20 Hz, as the datasets store it
     # read as the evaluate stage reads it: the adaptive filter, τ(t, 0) from the top drive
-    w, tau_m, dw = boundary_signals(
-        torch.as_tensor(res.omega_td[:, k]), torch.as_tensor(res.tau_m[:, k]), 0.05, "adaptive", 3.5
+    w, tau_top = measured_boundary(
+        torch.as_tensor(res.omega_td[:, k]),
+        torch.as_tensor(res.tau_m[:, k]),
+        0.05,
+        "adaptive",
+        3.5,
+        params.top_drive.inertia,
     )
     out = sideways_field(
         w,
-        tau_m - params.top_drive.inertia * dw,
+        tau_top,
         0.05,
         profile,
         torch.tensor([0.27, 0.3], dtype=torch.float64),

@@ -27,9 +27,8 @@ from drillpinn.assimilation import EnKFSettings, MuPrior, assimilate
 from drillpinn.config import AssimilationConfig, SimulateConfig
 from drillpinn.data.dataset import Dataset
 from drillpinn.estimator import Estimator, FieldEstimate
+from drillpinn.intervals import MU_FLOOR  # also the smallest μ handed to the simulator
 from drillpinn.sim.simulate import simulate
-
-MU_FLOOR = 1e-3  # smallest μ handed to the simulator
 
 
 @dataclass(frozen=True)
@@ -149,7 +148,7 @@ def predict_sideways(
     filter on the scale `omega_std` (the training wells' ω_TD std, as the dual PINN reads it)."""
     import torch
 
-    from drillpinn.models.boundary import boundary_signals
+    from drillpinn.models.boundary import measured_boundary
     from drillpinn.physics.profile import StringProfile
     from drillpinn.physics.sideways import sideways_field
 
@@ -167,10 +166,12 @@ def predict_sideways(
     def run(sel: slice) -> tuple[np.ndarray, np.ndarray]:
         profile = StringProfile.from_params(params, lengths[sel], wells[sel], omega_c=omega_c[sel])
         s = torch.as_tensor(surface[sel])
-        w, tau_m, dw = boundary_signals(s[..., 0], s[..., 1], dt, "adaptive", omega_std)
+        w, tau_top = measured_boundary(
+            s[..., 0], s[..., 1], dt, "adaptive", omega_std, params.top_drive.inertia
+        )
         out = sideways_field(
             w,
-            tau_m - params.top_drive.inertia * dw,  # what the top drive transmits
+            tau_top,
             dt,
             profile,
             torch.as_tensor(mu[sel, 0]),

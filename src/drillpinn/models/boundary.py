@@ -110,3 +110,21 @@ def boundary_signals(
         tau, _ = savgol(tau_m[rows], order, window)
         out_w[rows], out_tau[rows], out_dw[rows] = w, tau, dw / dt
     return out_w, out_tau, out_dw
+
+
+def measured_boundary(
+    omega_td: Tensor,
+    tau_m: Tensor,
+    dt: float,
+    smoothing: str,
+    omega_std: float,
+    top_inertia: float,
+) -> tuple[Tensor, Tensor]:
+    """(ω(t, 0), τ(t, 0)), each (batch, n): the measured speed and what the top drive transmits,
+    τ_m − J_TD·dω_TD/dt (its equation of motion), read as `boundary_signals` reads them.
+
+    The one place that forms the surface torque: the local head's lift, the networks' extra
+    input channel and the sideways march all take it from here. top_inertia: J_TD [kg m²].
+    """
+    omega, tau, d_omega = boundary_signals(omega_td, tau_m, dt, smoothing, omega_std)
+    return omega, tau - top_inertia * d_omega

@@ -28,7 +28,7 @@ import numpy as np
 import torch
 from torch import Tensor
 
-from drillpinn.models.boundary import SMOOTHING, boundary_signals
+from drillpinn.models.boundary import SMOOTHING, measured_boundary
 from drillpinn.models.validation import require_float, require_int
 from drillpinn.sim.well import WellProfile
 
@@ -132,11 +132,16 @@ class PhysicsInputs:
         std = surface.new_tensor(self.surface_std)
         physical = surface * std + mean
         dt = self.duration / (surface.shape[1] - 1)
-        _, tau_m, d_omega = boundary_signals(
-            physical[..., 0], physical[..., 1], dt, self.smoothing, self.surface_std[0]
+        _, tau_top = measured_boundary(
+            physical[..., 0],
+            physical[..., 1],
+            dt,
+            self.smoothing,
+            self.surface_std[0],
+            self.top_inertia,
         )
         t1 = torch.exp(scalars[:, 1:2] * self.log_t1_std + self.log_t1_mean)  # (batch, 1)
-        ratios = torch.stack([physical[..., 1], tau_m - self.top_inertia * d_omega], dim=-1)
+        ratios = torch.stack([physical[..., 1], tau_top], dim=-1)
         ratios = ratios / t1[:, :, None]
         ratios = (ratios - surface.new_tensor(self.ratio_mean)) / surface.new_tensor(self.ratio_std)
         return torch.cat([surface, ratios], dim=-1)

@@ -53,7 +53,7 @@ from torch import Tensor, nn
 
 from drillpinn.march import lossless as march_lossless
 from drillpinn.march import read_linear
-from drillpinn.models.boundary import SMOOTHING, boundary_signals
+from drillpinn.models.boundary import SMOOTHING, measured_boundary
 from drillpinn.models.fourier import N_STATE, CoordinateBranch
 from drillpinn.models.validation import require_float, require_int
 
@@ -200,11 +200,11 @@ class LocalHead(nn.Module):
         physical = surface * self.surface_std + self.surface_mean  # (batch, seq_len, 2) SI
         omega_td, tau_m = physical[..., 0], physical[..., 1]
         dt = lift.duration / (surface.shape[1] - 1)
-        omega_td, tau_m, d_omega = boundary_signals(
-            omega_td, tau_m, dt, lift.smoothing, lift.surface_std[0]
+        omega_td, tau_top = measured_boundary(
+            omega_td, tau_m, dt, lift.smoothing, lift.surface_std[0], lift.top_inertia
         )
         w = omega_td / lift.omega_ref
-        q = (tau_m - lift.top_inertia * d_omega) / lift.tau_ref
+        q = tau_top / lift.tau_ref
         length = scalars[:, 0] * lift.length_std + lift.length_mean  # (batch,) [m]
         x_bha = 1 - lift.bha_length / length
         known = scalars[:, : self.n_condition - 2]

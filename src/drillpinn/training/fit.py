@@ -29,7 +29,6 @@ from drillpinn import files, tracking
 from drillpinn.config import RUN_ONLY, SimulateConfig, TrainConfig
 
 ESTIMATORS = ("dual_pinn", "cnn")
-MLFLOW_PARENT_RUN_ID = "mlflow.parentRunId"  # the tag MLflow nests a run under its parent by
 LATEST = "latest"  # models/<name>/latest.ckpt: the end of the last completed epoch
 EXPORT_ONLY = {"inference_smoothing"}  # train params that change the export, not the training
 
@@ -648,6 +647,8 @@ def _fit_one(
     if not zero:  # another DDP rank: no MLflow run (its logger logs nothing off rank 0)
         context = contextlib.nullcontext(None)
     elif parent_run_id is not None:
+        from mlflow.utils.mlflow_tags import MLFLOW_PARENT_RUN_ID  # nests it under its parent
+
         params, tags = run_args
         tags = {**tags, MLFLOW_PARENT_RUN_ID: parent_run_id}
         context = tracking.tracked_run(f"train/{name}", params, tags)
