@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import json
 import shutil
+import tempfile
 from pathlib import Path
 
 import mlflow
@@ -32,7 +33,7 @@ def _pair_folder(folder: Path) -> Path:
 
 
 @pytest.mark.slow
-def test_the_registered_pair_answers_as_estimate_does(tmp_path, reference_dir, capsys):
+def test_the_registered_pair_answers_as_estimate_does(tmp_path, reference_dir, capsys, monkeypatch):
     model_file = _pair_folder(tmp_path / "models")
     uri = f"sqlite:///{tmp_path / 'mlflow.db'}"
     tracking.configure(uri, tmp_path)
@@ -71,6 +72,28 @@ def test_the_registered_pair_answers_as_estimate_does(tmp_path, reference_dir, c
     # a window of another length: refused by the logged signature, before the model runs
     with pytest.raises(mlflow.exceptions.MlflowException, match="does not match expected shape"):
         model.predict({"surface": window.surface[None, :100], "length_m": np.array([3000.0])})
+
+    # `estimate --model models:/drillpinn-pair@latest` reads the registered folder as the files:
+    # the same μ, members and interval, each file named by the URI, the download removed after
+    monkeypatch.setenv("MLFLOW_TRACKING_URI", uri)
+    downloads = tmp_path / "tmp"
+    downloads.mkdir()
+    monkeypatch.setattr(tempfile, "tempdir", str(downloads))
+    latest = f"models:/{PAIR_MODEL}@latest"
+    assert cli.main(["estimate", "-i", str(csv), "-L", "3000", "-m", latest]) == 0
+    served = json.loads(capsys.readouterr().out)
+    assert served["mu_source"] == PAIR and served["model"]["kind"] == "mlflow"
+    assert served["model"]["source"] == latest and served["model"]["run_id"]
+    for key in ("mu_k", "mu_s"):
+        np.testing.assert_allclose(served[key], doc[key], rtol=1e-12)
+        np.testing.assert_allclose(served["interval"][key], interval[key], rtol=1e-12)
+        for member in ("dual_pinn", "cnn"):
+            assert served["members"][member][key] == doc["members"][member][key]
+    assert served["interval"]["group"] == interval["group"]
+    assert served["members"]["cnn"]["file"] == f"{latest} (pair/{COMPANION})"
+    assert served["interval"]["calibration"] == f"{latest} (pair/dual_pinn.intervals.json)"
+    assert served["warnings"] == doc["warnings"]  # no "no μ interval", no fallback
+    assert list(downloads.iterdir()) == []
 
 
 def test_a_pair_is_logged_only_with_its_own_calibration(tmp_path):

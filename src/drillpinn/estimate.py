@@ -27,6 +27,7 @@ from __future__ import annotations
 import hashlib
 import math
 import re
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -282,12 +283,33 @@ def select_window(record: SurfaceRecord, seq_len: int, duration: float) -> Windo
 
 @dataclass(frozen=True)
 class LoadedModel:
-    """A dual PINN ready to estimate, and where it came from."""
+    """A dual PINN ready to estimate, and where it came from.
+
+    Attributes:
+        source: the path or MLflow URI it was loaded from; kind: "file" or "mlflow".
+        files: the estimator file on disk beside which its calibration and CNN are looked for
+            (`mu_source`): a file model's own path, the downloaded folder of the registered
+            pair (`serving_pair`), None for an MLflow model of the dual PINN alone.
+    """
 
     estimator: Estimator
     source: str
     kind: str  # "file" or "mlflow"
     run_id: str | None = None
+    files: Path | None = None
+    # the downloaded pair's temporary folder, removed when the model is
+    download: Any = field(default=None, repr=False, compare=False)
+
+    def __post_init__(self) -> None:
+        if self.kind == "file" and self.files is None:
+            object.__setattr__(self, "files", Path(self.source))
+
+    def shown(self, path: Path) -> str:
+        """How the JSON names a file of the model: its path, or for a downloaded model the
+        URI and the file's place in the model's artifacts."""
+        if self.kind == "file":
+            return str(path)
+        return f"{self.source} ({path.parent.name}/{path.name})"
 
 
 def is_model_uri(spec: str) -> bool:
@@ -332,19 +354,21 @@ def load_model(spec: str | Path, tracking_uri: str | None = None) -> LoadedModel
 
     spec = str(spec)
     if is_model_uri(spec):
-        estimator, run_id = _load_from_mlflow(spec, tracking_uri)
-        kind = "mlflow"
+        model = _load_from_mlflow(spec, tracking_uri)
     else:
-        estimator, kind, run_id = Estimator.load(spec), "file", None
-    if not estimator.has_field:
+        model = LoadedModel(Estimator.load(spec), spec, "file")
+    if not model.estimator.has_field:
         raise InputError(
             f"model {spec!r} is the CNN baseline, which estimates μ only; `estimate` needs the "
             "dual PINN (models/dual_pinn.estimator)"
         )
-    return LoadedModel(estimator, spec, kind, run_id)
+    return model
 
 
-def _load_from_mlflow(spec: str, tracking_uri: str | None) -> tuple[Estimator, str | None]:
+def _load_from_mlflow(spec: str, tracking_uri: str | None) -> LoadedModel:
+    """The model at an MLflow URI: the dual PINN's (`serving`), its `.estimator` artifact; or
+    the registered pair's (`serving_pair`), whose folder is kept on disk while the model lives,
+    so that its calibration and CNN are read as they are beside a file (`mu_source`)."""
     import tempfile
 
     import mlflow
@@ -355,23 +379,30 @@ def _load_from_mlflow(spec: str, tracking_uri: str | None) -> tuple[Estimator, s
 
     if tracking_uri:
         mlflow.set_tracking_uri(tracking_uri)
-    with tempfile.TemporaryDirectory() as tmp:
+    tmp = tempfile.TemporaryDirectory(prefix="drillpinn-model-")
+    try:
         try:
-            local = Path(mlflow.artifacts.download_artifacts(artifact_uri=spec, dst_path=tmp))
+            local = Path(mlflow.artifacts.download_artifacts(artifact_uri=spec, dst_path=tmp.name))
         except (MlflowException, OSError) as err:
             raise InputError(f"cannot load MLflow model {spec!r}: {err}") from err
         try:
-            path = _estimator_artifact(local)
+            path, pair = _estimator_artifact(local)
         except ValueError as err:
             raise InputError(f"MLflow model {spec!r} is not a drillpinn estimator: {err}") from err
         estimator = Estimator.load(path)
         run_id = (yaml.safe_load((local / "MLmodel").read_text()) or {}).get("run_id")
-    return estimator, run_id
+    except BaseException:
+        tmp.cleanup()
+        raise
+    if not pair:
+        tmp.cleanup()
+        return LoadedModel(estimator, spec, "mlflow", run_id)
+    return LoadedModel(estimator, spec, "mlflow", run_id, files=path, download=tmp)
 
 
-def _estimator_artifact(model_dir: Path) -> Path:
-    """The `.estimator` file inside a downloaded pyfunc model directory (found in MLmodel, read
-    as YAML data, without loading the model).
+def _estimator_artifact(model_dir: Path) -> tuple[Path, bool]:
+    """The dual PINN's `.estimator` file inside a downloaded pyfunc model directory (found in
+    MLmodel, read as YAML data, without loading the model), and whether it is the pair's.
 
     Raises:
         ValueError: the directory is not a drillpinn estimator model.
@@ -379,17 +410,19 @@ def _estimator_artifact(model_dir: Path) -> Path:
     import yaml
 
     from drillpinn.estimator import MLFLOW_ARTIFACT
+    from drillpinn.intervals import DUAL_FILE, PAIR_ARTIFACT
 
     mlmodel = model_dir / "MLmodel"
     if not mlmodel.is_file():
         raise ValueError("it has no MLmodel file")
     meta = yaml.safe_load(mlmodel.read_text()) or {}
     artifacts = (meta.get("flavors", {}).get("python_function", {}) or {}).get("artifacts") or {}
-    entry = artifacts.get(MLFLOW_ARTIFACT)
-    path = entry.get("path") if isinstance(entry, dict) else None
-    if not path:
-        raise ValueError(f"it has no {MLFLOW_ARTIFACT!r} artifact")
-    return model_dir / path
+    for key, pair in ((MLFLOW_ARTIFACT, False), (PAIR_ARTIFACT, True)):
+        entry = artifacts.get(key)
+        path = entry.get("path") if isinstance(entry, dict) else None
+        if path:
+            return (model_dir / path / DUAL_FILE if pair else model_dir / path), pair
+    raise ValueError(f"it has neither a {MLFLOW_ARTIFACT!r} nor a {PAIR_ARTIFACT!r} artifact")
 
 
 def check_length(length: float, envelope: Envelope, well: WellProfile | None = None) -> list[str]:
@@ -576,6 +609,7 @@ class MuSource:
         calibration_path: its file. companion, companion_path: the CNN, for the pair.
         no_interval: the warning that says why there is no interval (None when there is one).
         warnings: why the pair was asked for and not given.
+        shown: how the JSON names those files (`LoadedModel.shown`).
     """
 
     name: str
@@ -585,6 +619,7 @@ class MuSource:
     companion_path: Path | None = None
     no_interval: str | None = None
     warnings: tuple[str, ...] = ()
+    shown: Callable[[Path], str] = str
 
 
 def mu_source(model: LoadedModel, mu_from: str = "pair") -> MuSource:
@@ -601,19 +636,23 @@ def mu_source(model: LoadedModel, mu_from: str = "pair") -> MuSource:
 
     if mu_from not in MU_FROM:
         raise InputError(f"--mu-from {mu_from!r} is not allowed; allowed: {', '.join(MU_FROM)}")
-    cal, path, why = None, None, None
-    if model.kind != "file":
+    cal, path, why, shown = None, None, None, model.shown
+    if model.files is None:
         why = (
-            "intervals are calibrated beside estimator files, and the MLflow model carries "
-            "none (pass the .estimator file to get one)"
+            "intervals are calibrated beside estimator files, and this MLflow model of the "
+            "dual PINN alone carries none (pass the .estimator file, or the registered pair "
+            "models:/drillpinn-pair@latest, to get one)"
         )
     else:
-        path = iv.sidecar(model.source)
+        path = iv.sidecar(model.files)
         if not path.is_file():
-            why = f"{path} (the calibrate stage's output) is missing; run `dvc repro calibrate`"
+            why = (
+                f"{shown(path)} (the calibrate stage's output) is missing; run `dvc repro "
+                "calibrate`"
+            )
         else:
             try:
-                cal = iv.Calibration.load(path, iv.sha256_of(model.source))
+                cal = iv.Calibration.load(path, iv.sha256_of(model.files))
             except InputError as err:
                 why = str(err)
     if cal is None:
@@ -622,33 +661,36 @@ def mu_source(model: LoadedModel, mu_from: str = "pair") -> MuSource:
             if mu_from == "dual_pinn"
             else "; μ is the dual PINN's alone (the calibration names the CNN it is paired with)"
         )
-        return MuSource("dual_pinn", no_interval=f"no μ interval: {why}{suffix}")
+        return MuSource("dual_pinn", no_interval=f"no μ interval: {why}{suffix}", shown=shown)
     if mu_from == "dual_pinn":
-        return MuSource("dual_pinn", cal, path)
+        return MuSource("dual_pinn", cal, path, shown=shown)
 
     def alone(reason: str) -> MuSource:
-        return MuSource("dual_pinn", cal, path, warnings=(f"μ is the dual PINN's alone: {reason}",))
+        reasons = (f"μ is the dual PINN's alone: {reason}",)
+        return MuSource("dual_pinn", cal, path, warnings=reasons, shown=shown)
 
     if cal.pair is None:
         return alone(
-            f"{path} calibrates no CNN to pair it with (written before the pair); rerun `dvc "
-            "repro calibrate`"
+            f"{shown(path)} calibrates no CNN to pair it with (written before the pair); "
+            "rerun `dvc repro calibrate`"
         )
-    companion = Path(model.source).with_name(cal.pair.companion)
+    companion = model.files.with_name(cal.pair.companion)
     if not companion.is_file():
-        return alone(f"its CNN {companion}, which the calibration {path} names, is missing")
+        return alone(
+            f"its CNN {shown(companion)}, which the calibration {shown(path)} names, is missing"
+        )
     data = companion.read_bytes()  # hashed and loaded from the same bytes
     sha = hashlib.sha256(data).hexdigest()
     if sha != cal.pair.companion_sha256:
         return alone(
-            f"{companion} is not the CNN calibrated with it (sha256 {sha[:12]}…, calibrated "
+            f"{shown(companion)} is not the CNN calibrated with it (sha256 {sha[:12]}…, calibrated "
             f"{cal.pair.companion_sha256[:12]}…); rerun `dvc repro calibrate`"
         )
     try:
         cnn = Estimator.from_bytes(data, str(companion))
     except InputError as err:
         return alone(str(err))
-    return MuSource(iv.PAIR, cal.pair.calibration, path, cnn, companion)
+    return MuSource(iv.PAIR, cal.pair.calibration, path, cnn, companion, shown=shown)
 
 
 def with_mu_source(
@@ -673,7 +715,7 @@ def with_mu_source(
     members["cnn"] = {
         "mu_k": float(cnn[0]),
         "mu_s": float(cnn[1]),
-        "file": str(source.companion_path),
+        "file": source.shown(source.companion_path),
     }
     mu = iv.combine([np.array([[est.mu_k, est.mu_s]]), cnn[None]])[0]
     return replace(
@@ -735,7 +777,7 @@ def mu_interval(
         "mu_k": pair(bounds[0]),
         "mu_s": pair(bounds[1]),
         "mu_source": source.name,
-        "calibration": str(source.calibration_path),
+        "calibration": source.shown(source.calibration_path),
         "n_wells": cal.n_wells[group],
         "pooled": pooled,
     }

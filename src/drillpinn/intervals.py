@@ -77,6 +77,10 @@ COEFFICIENTS = ("mu_k", "mu_s")
 MU_FLOOR = 1e-3
 PAIR = "pinn_cnn"  # the combined μ's name (the evaluate row, `drillpinn estimate`'s mu_source)
 COMPANION = "cnn.estimator"  # the pair's second member, beside the dual PINN's file
+# the registered pair's (`serving_pair`) artifact: a folder holding the dual PINN as DUAL_FILE,
+# its calibration and COMPANION, which `drillpinn estimate --model models:/…` reads as files
+PAIR_ARTIFACT = "pair"
+DUAL_FILE = "dual_pinn.estimator"
 # the fewest residuals whose equal-tailed quantiles exist at every level: k_lo ≥ 1 at α = 0.05
 MIN_WELLS = math.ceil(2 / (1 - max(LEVELS))) - 1
 

@@ -27,10 +27,9 @@ from pathlib import Path
 from typing import Any
 
 from drillpinn.errors import InputError
+from drillpinn.intervals import DUAL_FILE, PAIR_ARTIFACT  # the folder's key, the dual PINN's name
 
 PAIR_MODEL = "drillpinn-pair"  # the registered name; `models:/drillpinn-pair@latest` serves it
-PAIR_ARTIFACT = "pair"  # the artifact key of the folder
-DUAL_FILE = "dual_pinn.estimator"  # the dual PINN's name inside the folder
 CODE = Path(__file__).with_name("pyfunc_pair_model.py")
 OUTPUT_COLUMNS = (
     "mu_k",

@@ -29,9 +29,11 @@ is resampled by linear interpolation onto the grid the model was trained on (200
 20 Hz); a shorter record is refused. See docs/estimate.md.
 
 --model takes a weights-only .estimator file (models/dual_pinn.estimator, written by the train
-stage) or an MLflow model URI: models:/drillpinn-dual-pinn@latest (the newest registered
-version) or runs:/<run id>/estimator, resolved against MLFLOW_TRACKING_URI or the project's
-sqlite:///<root>/mlflow.db. Pickles and checkpoints (.ckpt) are refused unread.
+stage) or an MLflow model URI: models:/drillpinn-pair@latest (the registered pair: the dual
+PINN, the CNN and their calibration, as the files give them), models:/drillpinn-dual-pinn@latest
+(the dual PINN alone: its own μ, no interval) or runs:/<run id>/estimator, resolved against
+MLFLOW_TRACKING_URI or the project's sqlite:///<root>/mlflow.db. Pickles and checkpoints
+(.ckpt) are refused unread.
 
 μ (--method network): by default the pair's, the geometric mean of the dual PINN's and the
 CNN's (the cnn.estimator beside --model, named by its calibration; docs/ensemble.md), with its
@@ -394,6 +396,6 @@ def _model_source(args: argparse.Namespace) -> str | None:
     if not Path(args.model).is_file():
         raise InputError(
             f"model file {args.model!r} does not exist; train one with `dvc repro train` or "
-            "pass --model PATH or an MLflow URI such as models:/drillpinn-dual-pinn@latest"
+            "pass --model PATH or an MLflow URI such as models:/drillpinn-pair@latest"
         )
     return None
