@@ -297,7 +297,7 @@ class LoadedModel:
     kind: str  # "file" or "mlflow"
     run_id: str | None = None
     files: Path | None = None
-    # the downloaded pair's temporary folder, removed when the model is
+    # the downloaded pair's temporary folder: removed once the model is garbage-collected
     download: Any = field(default=None, repr=False, compare=False)
 
     def __post_init__(self) -> None:
