@@ -33,14 +33,16 @@ simulate:
   survey:               # docs/surveys.md
     mode: drawn         # drawn: one survey per well (field scenario) | well: `well` for all
     drawn:              # mode drawn: vertical, kick-off, build, tangent, maybe a second segment
-      kickoff_m: [200.0, 1200.0]      # kick-off depth ~ U [m]
-      build_deg_per_30m: [1.0, 4.0]   # build (and drop) rate ~ U [deg/30 m]
-      final_inc_deg: [10.0, 75.0]     # inclination after the build ~ U [deg]; ≥ 10°: a
-                                      # vertical string has no friction to learn μ from
-      second_p: 0.3                   # wells with a second segment ...
+      # (widened 2026-12-25 on development sets, docs/surveys.md; unseen_shapes stays partly
+      # outside on every axis)
+      kickoff_m: [150.0, 1300.0]      # kick-off depth ~ U [m]
+      build_deg_per_30m: [0.5, 6.0]   # build (and drop) rate ~ U [deg/30 m]
+      final_inc_deg: [10.0, 90.0]     # inclination after the build ~ U [deg], up to horizontal;
+                                      # ≥ 10°: a vertical string has no friction to learn μ from
+      second_p: 0.5                   # wells with a second segment ...
       drop_p: 0.5                     # ... of which this fraction drops (S-shape), others build
-      tangent_m: [200.0, 1000.0]      # tangent before the second segment ~ U [m]
-      second_change_deg: [10.0, 30.0] # its inclination change ~ U [deg], kept within 0-90 deg
+      tangent_m: [150.0, 1200.0]      # tangent before the second segment ~ U [m]
+      second_change_deg: [10.0, 45.0] # its inclination change ~ U [deg], kept within 0-90 deg
   variant: reference    # reference | corrected (README: simulator variants)
   n_cells: 1000
   label_dt: 0.2         # state labels every label_dt seconds ...
