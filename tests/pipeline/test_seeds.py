@@ -21,9 +21,43 @@ def test_seed_aggregate_by_hand():
     assert "mu_s_rel_err" not in out["dual_pinn"] and out["replay"] == {}
 
 
+def test_summary_holds_the_suites_every_seed_has():
+    from drillpinn.pipeline.seeds import summarise, summary_markdown
+
+    def metrics(mu_k):
+        return {"dual_pinn": {"mu_k_rel_err": mu_k, "tau_rel_l2_surface": 0.01}}
+
+    runs = [metrics(0.05), metrics(0.07)]
+    suite_runs = [
+        {"paper": metrics(0.02), "rpm_40": metrics(0.03)},
+        {"paper": metrics(0.04)},  # the second seed never saw rpm_40: not averaged
+    ]
+    summary = summarise([42, 43], runs, suite_runs)
+    assert list(summary["suites"]) == ["paper"]
+    paper = summary["suites"]["paper"]
+    assert paper["metrics"]["dual_pinn"]["mu_k_rel_err"] == pytest.approx(
+        {"mean": 0.03, "std": 0.01, "n": 2}
+    )
+    assert [r["dual_pinn"]["mu_k_rel_err"] for r in paper["per_seed"]] == [0.02, 0.04]
+    assert summary["metrics"]["dual_pinn"]["mu_k_rel_err"]["mean"] == pytest.approx(0.06)
+    table = summary_markdown(summary)
+    head, suite = table.split("## Suite `paper`")
+    assert "| 6.00 % ± 1.00 % | 5.00 % | 7.00 % |" in head
+    assert "| 3.00 % ± 1.00 % | 2.00 % | 4.00 % |" in suite
+    assert "τ relative L2, surface" in suite
+    assert "unseen_shapes" not in table and "rpm_40" not in table
+    assert "suites" not in summarise([42], runs[:1], [])
+
+
 @pytest.mark.slow
 def test_evaluate_two_seeds_on_shrunk_pipeline(
-    shrunk_params, shrunk_data, shrunk_test_set, shrunk_calibration_set, tmp_path, monkeypatch
+    shrunk_params,
+    shrunk_data,
+    shrunk_test_set,
+    shrunk_calibration_set,
+    shrunk_suites,
+    tmp_path,
+    monkeypatch,
 ):
     from drillpinn.pipeline.seeds import evaluate_seeds, format_summary
 
@@ -42,6 +76,7 @@ def test_evaluate_two_seeds_on_shrunk_pipeline(
             uri,
             progress=False,
             calibration_dir=shrunk_calibration_set,
+            suites_dir=shrunk_suites,
         )
 
     with tracking.tracked_run("seeds"):
@@ -51,6 +86,11 @@ def test_evaluate_two_seeds_on_shrunk_pipeline(
     assert stat["n"] == 2 and stat["std"] > 0  # two seeds, two different models
     assert json.loads((tmp_path / "seeds" / "seeds.json").read_text()) == summary
     assert "dual_pinn" in format_summary(summary)
+    paper = summary["suites"]["paper"]["metrics"]
+    assert (
+        paper["dual_pinn"]["mu_k_rel_err"]["n"] == 2 and paper["pinn_cnn"]["mu_s_rel_err"]["n"] == 2
+    )
+    assert paper["dual_pinn"]["mu_k_rel_err"] != stat  # the suite's wells, not the test wells'
     per_seed = [r["dual_pinn"]["mu_k_rel_err"] for r in summary["per_seed"]]
     assert stat["mean"] == pytest.approx(sum(per_seed) / 2)
     table = (tmp_path / "seeds" / "seeds.md").read_text()

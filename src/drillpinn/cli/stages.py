@@ -61,7 +61,14 @@ def run_evaluate(args: argparse.Namespace) -> int:
 
     from drillpinn import tracking
     from drillpinn.config import load_params
-    from drillpinn.paths import CALIBRATION_DIR, DATA_DIR, REPORTS_DIR, SPLIT_DIR, TEST_DIR
+    from drillpinn.paths import (
+        CALIBRATION_DIR,
+        DATA_DIR,
+        REPORTS_DIR,
+        SPLIT_DIR,
+        SUITES_DIR,
+        TEST_DIR,
+    )
     from drillpinn.pipeline.seeds import evaluate_seeds, format_summary
     from drillpinn.tracking_check import check_tracking_uri
 
@@ -81,6 +88,7 @@ def run_evaluate(args: argparse.Namespace) -> int:
             work / REPORTS_DIR / "seeds",
             uri,
             calibration_dir=work / CALIBRATION_DIR,
+            suites_dir=work / SUITES_DIR,
         )
     print(format_summary(summary))
     return 0

@@ -35,10 +35,21 @@ HEADLINE = {
         "tau_rel_l2",
         "omega_mae",
         "tau_mae",
+        "omega_rel_l2_surface",
+        "tau_rel_l2_surface",
+        "bit_rpm_mae",
+        "stuck_fraction_err_pp",
+        "severity_err",
+        "peak_torque_rel_err",
+        "settling_omega_rel_l2",
     ),
     "cnn": ("mu_k_rel_err", "mu_s_rel_err", "mu_k_err_std", "mu_s_err_std"),
+    "pinn_cnn": ("mu_k_rel_err", "mu_s_rel_err"),  # the pair `drillpinn estimate` returns
     "replay": ("omega_rel_l2", "tau_rel_l2"),
 }
+# the out-of-distribution suites summarised beside the test wells in seeds.md (all of them are
+# in seeds.json): the paper protocol (issue 13's wells) and the shapes outside training
+SHOWN_SUITES = ("paper", "unseen_shapes")
 
 
 def aggregate(runs: list[dict[str, Any]]) -> dict[str, dict[str, dict[str, float]]]:
@@ -57,6 +68,44 @@ def aggregate(runs: list[dict[str, Any]]) -> dict[str, dict[str, dict[str, float
     return out
 
 
+def summarise(
+    seeds: list[int], runs: list[dict[str, Any]], suite_runs: list[dict[str, Any]]
+) -> dict[str, Any]:
+    """seeds.json's content: per-seed test-set metrics (`runs`) and suite metrics (`suite_runs`,
+    {suite: metrics} per seed) aggregated; a suite counts only if every seed has it."""
+    summary: dict[str, Any] = {
+        "seeds": seeds,
+        "metrics": aggregate(runs),
+        "per_seed": per_seed(runs),
+    }
+    suites = sorted(set.intersection(*(set(r) for r in suite_runs))) if suite_runs else []
+    if suites:
+        summary["suites"] = {
+            s: {
+                "metrics": aggregate([r[s] for r in suite_runs]),
+                "per_seed": per_seed([r[s] for r in suite_runs]),
+            }
+            for s in suites
+        }
+    return summary
+
+
+def _suite_dirs(params: Params, suites_dir: Path | None) -> dict[str, Path] | None:
+    """{suite: its directory} for every suite of `params`, checked before any training."""
+    if suites_dir is None:
+        return None
+    from drillpinn.suites import suite_names
+
+    dirs = {name: suites_dir / name for name in suite_names(params)}
+    missing = [n for n, d in dirs.items() if not (d / "manifest.parquet").is_file()]
+    if missing:
+        raise InputError(
+            f"the suites {', '.join(missing)} are missing from {suites_dir}; run "
+            "`dvc repro simulate_suites`"
+        )
+    return dirs
+
+
 def evaluate_seeds(
     params: Params,
     n_seeds: int,
@@ -68,9 +117,11 @@ def evaluate_seeds(
     progress: bool = True,
     *,
     calibration_dir: Path,
+    suites_dir: Path | None = None,
 ) -> dict[str, Any]:
     """Train and evaluate `n_seeds` times (each seed's μ intervals calibrated on the wells of
-    `calibration_dir`, as the calibrate stage does); returns and writes the aggregate."""
+    `calibration_dir`, as the calibrate stage does; with `suites_dir`, data/suites/, each seed
+    also on every suite of `params`); returns and writes the aggregate."""
     from drillpinn.evaluation.evaluate import evaluate
     from drillpinn.pipeline.calibrate import run_calibrate
     from drillpinn.pipeline.train import export_estimator
@@ -78,7 +129,9 @@ def evaluate_seeds(
 
     if n_seeds < 1:
         raise InputError(f"--seeds {n_seeds} must be at least 1")
-    runs = []
+    suites = _suite_dirs(params, suites_dir)
+    runs: list[dict[str, Any]] = []
+    suite_runs: list[dict[str, Any]] = []
     seeds = [params.train.seed + i for i in range(n_seeds)]
     for seed in seeds:
         # the frozen references (evaluate.references) are the same for every seed: not rerun
@@ -112,21 +165,14 @@ def evaluate_seeds(
             # … and the μ-interval calibration, as the calibrate stage writes it
             models = out / "models"
             run_calibrate(calibration_dir, models / "dual_pinn.estimator", models / "cnn.estimator")
-            evaluate(p, data_dir, test_dir, split_dir, out / "models", out / "reports")
-            # the claims are test-set figures (design.md decision 13)
+            evaluate(
+                p, data_dir, test_dir, split_dir, out / "models", out / "reports", suites=suites
+            )
+            # the claims are test-set figures (design.md decision 13), and the suites'
             full = json.loads((out / "reports" / "metrics_full.json").read_text())
             runs.append(full["test"])
-    summary = {
-        "seeds": seeds,
-        "metrics": aggregate(runs),
-        "per_seed": [
-            {
-                name: {k: r[name][k] for k in keys if k in r.get(name, {})}
-                for name, keys in HEADLINE.items()
-            }
-            for r in runs
-        ],
-    }
+            suite_runs.append(full.get("suites", {}))
+    summary = summarise(seeds, runs, suite_runs)
     files.write_json(work_dir / "seeds.json", summary)
     files.write_text(work_dir / "seeds.md", summary_markdown(summary))
     from drillpinn.evaluation import plots
@@ -135,30 +181,57 @@ def evaluate_seeds(
     return summary
 
 
+def per_seed(runs: list[dict[str, Any]]) -> list[dict[str, dict[str, float]]]:
+    """Each seed's headline values (the HEADLINE keys its metrics hold)."""
+    return [
+        {
+            name: {k: r[name][k] for k in keys if k in r.get(name, {})}
+            for name, keys in HEADLINE.items()
+        }
+        for r in runs
+    ]
+
+
 LABELS = {key: (label, kind) for key, label, kind in ROWS}
 
 
+def _table(block: dict[str, Any], seeds: list[int]) -> list[str]:
+    """One markdown table: estimator, metric, mean ± std, each seed's value, the paper's."""
+    lines = [
+        f"| estimator | metric | mean ± std | {' | '.join(f'seed {s}' for s in seeds)} | paper |",
+        "|---|---|---|" + "---|" * len(seeds) + "---|",
+    ]
+    for name, stats in block["metrics"].items():
+        for key, stat in stats.items():
+            label, kind = LABELS.get(key, (key, "num"))
+            per = [fmt_value(r.get(name, {}).get(key), kind) for r in block["per_seed"]]
+            paper = fmt_value(PAPER.get(key), kind) if name == "dual_pinn" else "–"
+            mean_std = f"{fmt_value(stat['mean'], kind)} ± {fmt_value(stat['std'], kind)}"
+            lines.append(f"| {name} | {label} | {mean_std} | " + " | ".join(per) + f" | {paper} |")
+    return lines
+
+
 def summary_markdown(summary: dict[str, Any]) -> str:
-    """seeds.md: mean ± std and the per-seed values of every headline metric."""
+    """seeds.md: mean ± std and the per-seed values of every headline metric, on the test wells
+    and on the SHOWN_SUITES."""
     seeds = summary["seeds"]
     lines = [
         "# Headline metrics over training seeds",
         "",
         f"Written by `drillpinn evaluate --seeds {len(seeds)}`: both estimators trained with "
         f"train.seed = {', '.join(map(str, seeds))} on the same data and split as the pipeline, "
-        "each evaluated like the `evaluate` stage on the held-out test wells. std is the "
-        "population standard deviation over the seeds.",
+        "each evaluated like the `evaluate` stage on the held-out test wells and the "
+        "out-of-distribution suites (`pinn_cnn`: the pair `drillpinn estimate` returns). std is "
+        "the population standard deviation over the seeds; every suite's figures are in "
+        "seeds.json.",
         "",
-        f"| estimator | metric | mean ± std | {' | '.join(f'seed {s}' for s in seeds)} | paper |",
-        "|---|---|---|" + "---|" * len(seeds) + "---|",
+        "## Test wells",
+        "",
+        *_table(summary, seeds),
     ]
-    for name, block in summary["metrics"].items():
-        for key, stat in block.items():
-            label, kind = LABELS.get(key, (key, "num"))
-            per = [fmt_value(r.get(name, {}).get(key), kind) for r in summary["per_seed"]]
-            paper = fmt_value(PAPER.get(key), kind) if name == "dual_pinn" else "–"
-            mean_std = f"{fmt_value(stat['mean'], kind)} ± {fmt_value(stat['std'], kind)}"
-            lines.append(f"| {name} | {label} | {mean_std} | " + " | ".join(per) + f" | {paper} |")
+    for suite in SHOWN_SUITES:
+        if suite in summary.get("suites", {}):
+            lines += ["", f"## Suite `{suite}`", "", *_table(summary["suites"][suite], seeds)]
     lines += ["", "![per-seed μ errors](seeds.png)", ""]
     return "\n".join(lines)
 
