@@ -33,7 +33,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         description="Without --seeds: evaluate models/ into reports/. With --seeds N: train "
         "both estimators N times (seeds train.seed … train.seed+N−1; a seed already trained "
         "with the same config and data is only re-evaluated) and report the headline metrics "
-        "as mean ± std in reports/seeds/ (seeds.json, seeds.md, seeds.png).",
+        "as mean ± std, on the test wells and every suite of data/suites, in reports/seeds/ "
+        "(seeds.json, seeds.md, seeds.png).",
     )
     p.add_argument(
         "--seeds", type=positive_int, metavar="N", help="train and evaluate N times and aggregate"
