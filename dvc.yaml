@@ -416,6 +416,7 @@ stages:
       - src/drillpinn/pipeline/__init__.py
       - src/drillpinn/pipeline/calibrate.py
       - src/drillpinn/pipeline/stage.py
+      - src/drillpinn/serving.py
       - src/drillpinn/serving_pair.py
       - src/drillpinn/shipped/__init__.py
       - src/drillpinn/sim/__init__.py
