@@ -116,3 +116,36 @@ def test_evaluate_two_seeds_on_shrunk_pipeline(
     changed = shrunk_params.train.model_copy(update={"lr": shrunk_params.train.lr / 2})
     assert fit_module.is_trained(shrunk_params.train, data, split, seed_dir)
     assert not fit_module.is_trained(changed, data, split, seed_dir)
+
+
+def test_missing_suites_are_refused_before_any_training(shrunk_params, tmp_path, monkeypatch):
+    from drillpinn.errors import InputError
+    from drillpinn.pipeline.evaluate import suite_dirs
+    from drillpinn.pipeline.seeds import evaluate_seeds
+    from drillpinn.suites import suite_names
+    from drillpinn.training import fit as fit_module
+
+    assert suite_dirs(shrunk_params, None) is None
+    names = suite_names(shrunk_params)
+    (tmp_path / "suites" / names[0]).mkdir(parents=True)
+    (tmp_path / "suites" / names[0] / "manifest.parquet").write_bytes(b"")
+    with pytest.raises(InputError, match=f"the suites {', '.join(names[1:])} are missing"):
+        suite_dirs(shrunk_params, tmp_path / "suites")
+
+    def no_training(*args, **kwargs):
+        raise AssertionError("trained before the suites were checked")
+
+    monkeypatch.setattr(fit_module, "fit", no_training)
+    with pytest.raises(InputError, match="are missing from"):
+        evaluate_seeds(
+            shrunk_params,
+            2,
+            tmp_path / "sim",
+            tmp_path / "test",
+            tmp_path / "split",
+            tmp_path / "seeds",
+            "sqlite:///unused.db",
+            calibration_dir=tmp_path / "calibration",
+            suites_dir=tmp_path / "suites",
+        )
+    assert not (tmp_path / "seeds").exists()  # nothing written

@@ -26,6 +26,21 @@ from drillpinn.pipeline.stage import set_threads, stage_main
 from drillpinn.suites import suite_names
 
 
+def suite_dirs(params: Params, suites_dir: Path | None) -> dict[str, Path] | None:
+    """{suite: its directory under `suites_dir`} for every suite of `params`, in report order,
+    each checked to hold a dataset (None without `suites_dir`)."""
+    if suites_dir is None:
+        return None
+    dirs = {name: suites_dir / name for name in suite_names(params)}
+    missing = [n for n, d in dirs.items() if not (d / "manifest.parquet").is_file()]
+    if missing:
+        raise InputError(
+            f"the suites {', '.join(missing)} are missing from {suites_dir}; run "
+            "`dvc repro simulate_suites`"
+        )
+    return dirs
+
+
 def run_evaluate(
     params: Params,
     data_dir: Path,
@@ -49,15 +64,7 @@ def run_evaluate(
     times = tracking.stage_wall_times(
         ("simulate", "simulate_test", "simulate_suites", "split", "train")
     )
-    suites = None
-    if suites_dir is not None:
-        suites = {name: suites_dir / name for name in suite_names(params)}
-        missing = [n for n, p in suites.items() if not (p / "manifest.parquet").is_file()]
-        if missing:
-            raise InputError(
-                f"the suites {', '.join(missing)} are missing from {suites_dir}; run "
-                "`dvc repro simulate_suites`"
-            )
+    suites = suite_dirs(params, suites_dir)
     metrics = evaluate(
         params,
         data_dir,

@@ -90,22 +90,6 @@ def summarise(
     return summary
 
 
-def _suite_dirs(params: Params, suites_dir: Path | None) -> dict[str, Path] | None:
-    """{suite: its directory} for every suite of `params`, checked before any training."""
-    if suites_dir is None:
-        return None
-    from drillpinn.suites import suite_names
-
-    dirs = {name: suites_dir / name for name in suite_names(params)}
-    missing = [n for n, d in dirs.items() if not (d / "manifest.parquet").is_file()]
-    if missing:
-        raise InputError(
-            f"the suites {', '.join(missing)} are missing from {suites_dir}; run "
-            "`dvc repro simulate_suites`"
-        )
-    return dirs
-
-
 def evaluate_seeds(
     params: Params,
     n_seeds: int,
@@ -124,12 +108,13 @@ def evaluate_seeds(
     also on every suite of `params`); returns and writes the aggregate."""
     from drillpinn.evaluation.evaluate import evaluate
     from drillpinn.pipeline.calibrate import run_calibrate
+    from drillpinn.pipeline.evaluate import suite_dirs
     from drillpinn.pipeline.train import export_estimator
     from drillpinn.training.fit import ESTIMATORS, fit, is_trained
 
     if n_seeds < 1:
         raise InputError(f"--seeds {n_seeds} must be at least 1")
-    suites = _suite_dirs(params, suites_dir)
+    suites = suite_dirs(params, suites_dir)  # checked before any training
     runs: list[dict[str, Any]] = []
     suite_runs: list[dict[str, Any]] = []
     seeds = [params.train.seed + i for i in range(n_seeds)]
