@@ -59,8 +59,12 @@ def test_evaluate_two_seeds_on_shrunk_pipeline(
     tmp_path,
     monkeypatch,
 ):
+    from drillpinn.pipeline import stage
     from drillpinn.pipeline.seeds import evaluate_seeds, format_summary
 
+    threads = []
+    pin = stage.set_threads
+    monkeypatch.setattr(stage, "set_threads", lambda n: threads.append(n) or pin(n))
     data, split = shrunk_data
     uri = f"sqlite:///{tmp_path / 'mlflow.db'}"
     tracking.configure(uri, tmp_path)
@@ -82,6 +86,7 @@ def test_evaluate_two_seeds_on_shrunk_pipeline(
     with tracking.tracked_run("seeds"):
         summary = two_seeds()
     assert summary["seeds"] == [shrunk_params.train.seed, shrunk_params.train.seed + 1]
+    assert threads == [shrunk_params.train.num_threads]  # the stages' count, before any work
     stat = summary["metrics"]["dual_pinn"]["mu_k_rel_err"]
     assert stat["n"] == 2 and stat["std"] > 0  # two seeds, two different models
     assert json.loads((tmp_path / "seeds" / "seeds.json").read_text()) == summary

@@ -109,12 +109,16 @@ def evaluate_seeds(
     from drillpinn.evaluation.evaluate import evaluate
     from drillpinn.pipeline.calibrate import run_calibrate
     from drillpinn.pipeline.evaluate import suite_dirs
+    from drillpinn.pipeline.stage import set_threads
     from drillpinn.pipeline.train import export_estimator
     from drillpinn.training.fit import ESTIMATORS, fit, is_trained
 
     if n_seeds < 1:
         raise InputError(f"--seeds {n_seeds} must be at least 1")
     suites = suite_dirs(params, suites_dir)  # checked before any training
+    # the stages' torch thread count: training and evaluation as the pipeline does them, bit for
+    # bit (without it torch's own default oversubscribes the cores beside the CNN's process)
+    set_threads(params.train.num_threads)
     runs: list[dict[str, Any]] = []
     suite_runs: list[dict[str, Any]] = []
     seeds = [params.train.seed + i for i in range(n_seeds)]
