@@ -162,8 +162,13 @@ def test_unseen_shapes_lie_on_their_own_drawn_surveys(suites_dir, shrunk_params)
     assert spec.cfg.survey.drawn != shrunk_params.simulate.survey.drawn  # its own ranges
     # partly outside the training ranges on every axis of the survey (params.yaml's promise)
     train = shrunk_params.simulate.survey.drawn
-    for axis in ("kickoff_m", "build_deg_per_30m", "final_inc_deg", "tangent_m",
-                 "second_change_deg"):
+    for axis in (
+        "kickoff_m",
+        "build_deg_per_30m",
+        "final_inc_deg",
+        "tangent_m",
+        "second_change_deg",
+    ):
         (lo_u, hi_u), (lo_t, hi_t) = getattr(u.survey, axis), getattr(train, axis)
         assert lo_u < lo_t or hi_u > hi_t, f"{axis}: {lo_u, hi_u} inside training {lo_t, hi_t}"
     assert u.survey.second_p > train.second_p and u.length[1] > 4000.0
