@@ -346,6 +346,7 @@ stages:
       - src/drillpinn/physics/profile.py
       - src/drillpinn/physics/residuals.py
       - src/drillpinn/physics/scaling.py
+      - src/drillpinn/physics/sideways.py
       - src/drillpinn/pipeline/__init__.py
       - src/drillpinn/pipeline/stage.py
       - src/drillpinn/pipeline/train.py
@@ -360,6 +361,7 @@ stages:
       - src/drillpinn/sim/surveys.py
       - src/drillpinn/sim/well.py
       - src/drillpinn/startup.py
+      - src/drillpinn/state_blend.py
       - src/drillpinn/survey_shape.py
       - src/drillpinn/tracking.py
       - src/drillpinn/tracking_check.py
@@ -413,6 +415,12 @@ stages:
       - src/drillpinn/models
       - src/drillpinn/normaliser.py
       - src/drillpinn/paths.py
+      - src/drillpinn/physics/__init__.py
+      - src/drillpinn/physics/collocation.py
+      - src/drillpinn/physics/profile.py
+      - src/drillpinn/physics/residuals.py
+      - src/drillpinn/physics/scaling.py
+      - src/drillpinn/physics/sideways.py
       - src/drillpinn/pipeline/__init__.py
       - src/drillpinn/pipeline/calibrate.py
       - src/drillpinn/pipeline/stage.py
@@ -427,6 +435,7 @@ stages:
       - src/drillpinn/sim/surveys.py
       - src/drillpinn/sim/well.py
       - src/drillpinn/startup.py
+      - src/drillpinn/state_blend.py
       - src/drillpinn/tracking.py
       - src/drillpinn/tracking_check.py
       - src/drillpinn/window.py
@@ -492,6 +501,7 @@ stages:
       - src/drillpinn/sim/surveys.py
       - src/drillpinn/sim/well.py
       - src/drillpinn/startup.py
+      - src/drillpinn/state_blend.py
       - src/drillpinn/suites.py
       - src/drillpinn/tracking.py
       - src/drillpinn/tracking_check.py

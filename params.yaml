@@ -117,6 +117,10 @@ train:                  # (tuned): Optuna trial 14 of study drillpinn-drawn-1, p
   inference_smoothing: adaptive  # local head, in the exported estimator: through a
                         # Savitzky-Golay filter picked per well by its measured noise
                         # (docs/state_head.md: trained central, read adaptive is best)
+  state_blend: sideways # dual PINN, in the exported estimator: the field blended with the
+                        # sideways march, depth weights fitted on the validation wells at
+                        # export (docs/state_blend.md: τ −1.4 pp, ω −0.4 pp on validation,
+                        # two seeds); none: the state network's field alone
   physics_inputs: true  # both estimators also get τ_m/T₁, (τ_m − J_TD·dω_TD/dt)/T₁ and log T₁,
                         # T₁ the friction torque per unit μ of the well (models/inputs.py)
   geometry_profile: 16  # network 2 also gets the inclination profile, 2·sin θ − 1 at 16 even

@@ -254,12 +254,13 @@ def shrunk_models(
 ) -> tuple[Path, str]:
     """Both estimators trained 1 epoch on the shrunk data and exported as the train stage does
     (models/<name>.ckpt and models/<name>.estimator, with the training windows' input
-    statistics), the dual PINN registered in MLflow and its μ intervals (its own and the pair's
+    statistics and the dual PINN's state blend fitted on the validation wells), the dual PINN
+    registered in MLflow and its μ intervals (its own and the pair's
     with the CNN) calibrated as the calibrate stage does (on the 4 calibration wells:
     unbounded at the reported level): (models_dir, tracking_uri)."""
     from drillpinn import tracking
     from drillpinn.pipeline.calibrate import run_calibrate
-    from drillpinn.pipeline.train import dataset_input_stats, export_trained
+    from drillpinn.pipeline.train import blend_wells, dataset_input_stats, export_trained
     from drillpinn.training.fit import FitBudget, fit
 
     data, split = shrunk_data
@@ -281,6 +282,7 @@ def shrunk_models(
             base / "models",
             trained,
             stats=dataset_input_stats(data, split, shrunk_params.train.augment.noise_max),
+            blend=blend_wells(shrunk_params, data, split),  # as the train stage exports
         )
     models = base / "models"
     run_calibrate(shrunk_calibration_set, models / "dual_pinn.estimator", models / "cnn.estimator")

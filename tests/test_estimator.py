@@ -4,6 +4,7 @@ Lightning or the training code."""
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import pathlib
 import pickle
@@ -133,7 +134,9 @@ def _old_estimate_window(module, window_surface, length, n_depths, well):
 def test_same_numbers_as_the_lightning_module_path(shrunk_models, wells):
     models, _ = shrunk_models
     ds, ids, surface, length = wells
-    dual = Estimator.load(models / "dual_pinn.estimator")
+    # the state network's field, as the old path had it (the state blend on top of it, which
+    # the old path never had, is checked in tests/test_state_blend.py)
+    dual = dataclasses.replace(Estimator.load(models / "dual_pinn.estimator"), blend=None)
     old = _old_module(models / "dual_pinn.ckpt")
 
     # evaluation: μ and the field of every well on the label grid, bit for bit

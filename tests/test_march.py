@@ -27,6 +27,12 @@ def test_read_linear_is_exact_on_a_ramp_and_held_outside():
     expected_slope = torch.tensor([[10.0], [-10.0]]).expand_as(u) * inside
     torch.testing.assert_close(slope, expected_slope)
     assert (slope[~inside] == 0).all()
+    # without the slope (a march without derivatives): the same values, no slope
+    only, none = read_linear(series, u, slope=False)
+    assert none is None
+    torch.testing.assert_close(only, value, rtol=0, atol=0)
+    only3, _ = read_linear(torch.stack([series, -series], dim=-1), u, slope=False)
+    torch.testing.assert_close(only3[..., 1], -value, rtol=0, atol=0)
 
 
 def test_read_linear_reads_channels_last_as_each_channel_alone():

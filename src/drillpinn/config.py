@@ -364,6 +364,12 @@ class TrainConfig(Section):
         description="local head, in the exported estimator: how it reads the measured boundary "
         "(not part of the training fingerprint: changing it only re-exports)"
     )
+    state_blend: Literal["none", "sideways"] = Field(
+        default="none",
+        description="dual PINN, in the exported estimator: the field as the state network gives "
+        "it (none) or blended with the sideways march by depth weights fitted on the validation "
+        "wells at export (sideways; state_blend.py; not part of the training fingerprint)",
+    )
     physics_inputs: bool = Field(
         description="both estimators also get τ_m/T₁, (τ_m − J_TD·dω_TD/dt)/T₁ and log T₁ "
         "(T₁: friction torque per unit μ of this L and survey; models/inputs.py)"

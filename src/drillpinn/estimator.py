@@ -15,7 +15,8 @@ nothing in it is ever unpickled or executed:
     tensor data                 the raw little-endian bytes of every tensor, in name order
 
 `metadata` holds the kind ("dual_pinn" or "cnn"), the network config, the normaliser, seq_len,
-duration, the label times and the envelope. The same estimator always gives the same bytes.
+duration, the label times, the envelope and, for a blended field, the blend's weights. The same
+estimator always gives the same bytes.
 A file that is anything else (a pickle, a PyTorch or Lightning checkpoint, another format
 version, a truncated file) is refused with an `InputError` naming the file and why.
 """
@@ -42,6 +43,7 @@ from drillpinn.models.dual import DualPINN
 from drillpinn.normaliser import Normaliser
 from drillpinn.sim.params import BHAParams
 from drillpinn.sim.well import WellProfile, wellB
+from drillpinn.state_blend import StateBlend
 
 MLFLOW_ARTIFACT = "estimator"  # the artifact key of the file in the logged MLflow model
 _DTYPES = ("<f4", "<f8", "<i8")  # what the networks hold (BatchNorm counts batches in int64)
@@ -98,6 +100,8 @@ class Estimator:
         seq_len: surface samples per window; duration: the window [s] (None: not recorded,
             older CNN checkpoints); t_label: (label_time,) the training label times [s].
         envelope: trained length range and survey.
+        blend: the depth weights of the sideways march in the field (`drillpinn.state_blend`,
+            fitted on the validation wells at export), or None: the state network's field.
     """
 
     kind: Kind
@@ -107,6 +111,7 @@ class Estimator:
     duration: float | None
     t_label: tuple[float, ...]
     envelope: Envelope
+    blend: StateBlend | None = None
 
     def __post_init__(self) -> None:
         self.network.eval()
@@ -204,7 +209,16 @@ class Estimator:
         out = self.network(s, scalars)
         mu = self.norm.mu_inverse(out.mu_hat.double()).numpy()
         state = self.norm.state_inverse(out.state.on_grid(t, x).double()).numpy()
-        return FieldEstimate(mu, state[..., 0], state[..., 1])  # state: (well, t, x, 2)
+        omega, tau = state[..., 0], state[..., 1]  # state: (well, t, x, 2)
+        if self.blend is not None:
+            from drillpinn.state_blend import estimator_march
+
+            wells = [self.envelope.well] * len(length) if wells is None else list(wells)
+            march = estimator_march(
+                self, self.blend, surface, length, wells, mu[:, 0], t.numpy(), x.numpy()
+            )
+            omega, tau = self.blend.apply((omega, tau), march, x.numpy())
+        return FieldEstimate(mu, omega, tau)
 
     # -----------------------------------------------------------------------------------------
     # files
@@ -225,7 +239,7 @@ class Estimator:
             envelope["surveys"] = env.surveys
         if env.shape_ranges is not None:
             envelope["shape_ranges"] = {k: list(v) for k, v in env.shape_ranges.items()}
-        return {
+        meta = {
             "kind": self.kind,
             "config": asdict(self.network.config),
             "norm": asdict(self.norm),
@@ -234,6 +248,9 @@ class Estimator:
             "t_label": list(self.t_label),
             "envelope": envelope,
         }
+        if self.blend is not None:  # absent, not null: older estimators keep their bytes
+            meta["blend"] = self.blend.to_dict()
+        return meta
 
     def to_bytes(self) -> bytes:
         """The file's content (see the module docstring); the same estimator, the same bytes."""
@@ -321,7 +338,8 @@ class Estimator:
         norm = Normaliser.from_dict(meta["norm"])
         duration = None if meta["duration"] is None else float(meta["duration"])
         t_label = tuple(float(t) for t in meta["t_label"])
-        return cls(kind, network, norm, int(meta["seq_len"]), duration, t_label, envelope)
+        blend = None if meta.get("blend") is None else StateBlend.from_dict(meta["blend"])
+        return cls(kind, network, norm, int(meta["seq_len"]), duration, t_label, envelope, blend)
 
     @classmethod
     def from_lightning_checkpoint(

@@ -33,12 +33,13 @@ import torch
 from torch import Tensor
 
 
-def read_linear(series: Tensor, u: Tensor) -> tuple[Tensor, Tensor]:
+def read_linear(series: Tensor, u: Tensor, slope: bool = True) -> tuple[Tensor, Tensor | None]:
     """A uniformly sampled record read between its samples.
 
     Args:
         series: (well, n) or (well, n, channel), sample i at u = i / (n − 1).
         u: (well, ...) where to read it, as a fraction of the record.
+        slope: also return the slope (else None: a march without derivatives skips it).
 
     Returns:
         The linear interpolant at u and its slope d/du, shaped u.shape (+ (channel,)). Outside
@@ -49,15 +50,19 @@ def read_linear(series: Tensor, u: Tensor) -> tuple[Tensor, Tensor]:
     pos = flat.clamp(0, 1) * (n - 1)
     index = pos.floor().long().clamp(0, n - 2)
     frac = pos - index.to(pos.dtype)
-    inside = ((flat >= 0) & (flat <= 1)).to(flat.dtype)
     if series.ndim == 3:  # channels last
         index = index.unsqueeze(-1).expand(-1, -1, series.shape[2])
-        frac, inside = frac.unsqueeze(-1), inside.unsqueeze(-1)
+        frac = frac.unsqueeze(-1)
     v0 = torch.gather(series, 1, index)
     v1 = torch.gather(series, 1, index + 1)
-    value, slope = v0 + frac * (v1 - v0), (v1 - v0) * (n - 1) * inside
     shape = (*u.shape, *series.shape[2:])
-    return value.reshape(shape), slope.reshape(shape)
+    value = (v0 + frac * (v1 - v0)).reshape(shape)
+    if not slope:
+        return value, None
+    inside = ((flat >= 0) & (flat <= 1)).to(flat.dtype)
+    if series.ndim == 3:
+        inside = inside.unsqueeze(-1)
+    return value, ((v1 - v0) * (n - 1) * inside).reshape(shape)
 
 
 class Reader(Protocol):

@@ -148,6 +148,20 @@ def test_steady_rotation_gives_the_torque_and_drag_profile(profile):
     scale = float(steady.tau.abs().max())
     np.testing.assert_allclose(out.tau.numpy(), expected, atol=2e-4 * scale)
     assert np.abs(out.tau[..., -1].numpy()).max() < 2e-4 * scale  # free bit
+    # the state blend's coarser source integral (state_blend.N_INTEGRATION): the same profile
+    # to 0.1 % of the surface torque (trapezoids of ~90 m over the build's curvature)
+    coarse = sideways_field(
+        w,
+        tm,
+        DT,
+        profile,
+        mu[:, 0],
+        torch.arange(2.0, 18.0, 1.0, dtype=torch.float64),
+        x,
+        n_integration=33,
+    )
+    np.testing.assert_allclose(coarse.tau.numpy(), expected, atol=1e-3 * scale)
+    assert not np.allclose(coarse.tau.numpy(), expected, atol=2e-4 * scale)  # coarser indeed
     # without the friction term the bit would carry the whole surface torque
     lossless = sideways_field(
         w, tm, DT, profile, torch.zeros(2, dtype=torch.float64), torch.tensor([5.0]), x

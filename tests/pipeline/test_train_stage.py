@@ -14,6 +14,7 @@ from drillpinn.data.dataset import read_dataset
 from drillpinn.estimator import Estimator
 from drillpinn.pipeline.train import (
     EXPORTED_KEYS,
+    blend_wells,
     dataset_input_stats,
     export_checkpoint,
     export_estimator,
@@ -54,7 +55,9 @@ def test_estimator_export_is_deterministic(shrunk_models, shrunk_data, shrunk_pa
     for name in ("dual_pinn", "cnn"):
         copy = tmp_path / name
         shutil.copytree(models / name, copy / name)  # another clone's models dir
-        written = export_estimator(copy, name, stats)
+        written = export_estimator(
+            copy, name, stats, blend=blend_wells(shrunk_params, *shrunk_data)
+        )
         assert written == copy / f"{name}.estimator"
         assert written.read_bytes() == (models / f"{name}.estimator").read_bytes()
 

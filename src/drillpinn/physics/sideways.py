@@ -68,8 +68,8 @@ def _lossless(
     (time,) and depths x (well, depth), in SI units: k = 1/c, read from the samples every dt."""
     duration = dt * (alpha0.shape[1] - 1)
 
-    def read(channel: int, times: Tensor) -> tuple[Tensor, Tensor]:
-        return read_linear(alpha0 if channel == 0 else beta0, times / duration)
+    def read(channel: int, times: Tensor) -> tuple[Tensor, Tensor | None]:
+        return read_linear(alpha0 if channel == 0 else beta0, times / duration, slope=False)
 
     def per_well(v: Tensor) -> Tensor:
         return v[:, None, None]
@@ -99,6 +99,7 @@ def sideways_field(
     mu_k: Tensor,
     t: Tensor,
     x: Tensor,
+    n_integration: int = _INTEGRATION_POINTS,
 ) -> SidewaysField:
     """The state marched from the measured surface (module docstring).
 
@@ -109,6 +110,8 @@ def sideways_field(
             τ_m − J_TD·dω_TD/dt [N m], on the same samples.
         profile: the wells' strings (`StringProfile`).
         mu_k: (well,) kinetic friction coefficient for the steady torque profile.
+        n_integration: depths per section on which the source integral is taken (the march
+            of ω there is most of the cost; `state_blend` takes fewer to fit a latency budget).
         t: (time,) output times [s]; x: (well, depth) output depths [m] within [0, L].
     """
     if omega_td.shape != tau_top.shape or omega_td.ndim != 2 or omega_td.shape[1] < 2:
@@ -126,7 +129,7 @@ def sideways_field(
 
     # the steady part of the sources, integrated on a depth grid with a node on each side of
     # the interface (the friction per metre jumps there) and read at x
-    u = torch.linspace(0.0, 1.0, _INTEGRATION_POINTS, dtype=dtype, device=x.device)[None, :]
+    u = torch.linspace(0.0, 1.0, n_integration, dtype=dtype, device=x.device)[None, :]
     lp, length = profile.lp[:, None], profile.length[:, None]
     below = torch.nextafter(lp, torch.zeros_like(lp))  # the last pipe node, in any precision
     xg = torch.cat([below * u, lp + (length - lp) * u], dim=1)

@@ -110,7 +110,7 @@ def evaluate_seeds(
     from drillpinn.pipeline.calibrate import run_calibrate
     from drillpinn.pipeline.evaluate import suite_dirs
     from drillpinn.pipeline.stage import set_threads
-    from drillpinn.pipeline.train import export_estimator
+    from drillpinn.pipeline.train import blend_wells, export_estimator
     from drillpinn.training.fit import ESTIMATORS, fit, is_trained
 
     if n_seeds < 1:
@@ -149,8 +149,9 @@ def evaluate_seeds(
                     uri,
                     progress=progress,
                 )
+            blend = blend_wells(p, data_dir, split_dir)
             for name in ESTIMATORS:  # the files evaluate reads, as the train stage writes them
-                export_estimator(out / "models", name)
+                export_estimator(out / "models", name, blend=blend)
             # … and the μ-interval calibration, as the calibrate stage writes it
             models = out / "models"
             run_calibrate(calibration_dir, models / "dual_pinn.estimator", models / "cnn.estimator")

@@ -17,7 +17,7 @@ Model export lives here, at the pipeline level, not in `fit`: `fit` returns what
 
 from __future__ import annotations
 
-from dataclasses import replace
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import TYPE_CHECKING
 
@@ -62,10 +62,11 @@ def run_train(
     noise = cfg.augment.noise_max if cfg.augment.enabled else 0.0
     stats = dataset_input_stats(data_dir, split_dir, noise)  # refuses missing inputs first
     models_dir.mkdir(parents=True, exist_ok=True)
+    blend = blend_wells(params, data_dir, split_dir)
     if resume and is_trained(cfg, data_dir, split_dir, models_dir, budget):
         results: dict[str, dict[str, float]] = {"reused": {"finished_models": 1.0}}
         for name in ESTIMATORS if is_rank_zero() else ():
-            export_estimator(models_dir, name, stats, cfg.inference_smoothing)
+            export_estimator(models_dir, name, stats, cfg.inference_smoothing, blend)
     else:
         trained = fit(
             cfg,
@@ -80,7 +81,11 @@ def run_train(
         )
         if is_rank_zero():  # DDP: rank 0 writes the outputs
             export_trained(
-                models_dir, trained, stats=stats, boundary_smoothing=cfg.inference_smoothing
+                models_dir,
+                trained,
+                stats=stats,
+                boundary_smoothing=cfg.inference_smoothing,
+                blend=blend,
             )
         results = {name: t.metrics for name, t in trained.items()}
     if shipped_file is not None and is_rank_zero():
@@ -138,16 +143,59 @@ def export_checkpoint(source: Path, target: Path) -> None:
     write_bytes(target, buf.getvalue())
 
 
+@dataclass(frozen=True)
+class BlendWells:
+    """Where the exported dual PINN's state blend is fitted (`train.state_blend: sideways`):
+    the validation wells of the training data, on the string they were simulated with."""
+
+    data_dir: Path
+    split_dir: Path
+    variant: str
+    n_cells: int
+
+
+def blend_wells(params: Params, data_dir: Path, split_dir: Path) -> BlendWells | None:
+    """The wells to fit the state blend on, or None if `train.state_blend` is none."""
+    if params.train.state_blend == "none":
+        return None
+    return BlendWells(data_dir, split_dir, params.simulate.variant, params.simulate.n_cells)
+
+
+def fit_state_blend(estimator, wells: BlendWells, progress: bool = False):
+    """`state_blend.fit_blend` on every validation well (`wells`); returns the StateBlend."""
+    import numpy as np
+
+    from drillpinn.data.dataset import read_dataset
+    from drillpinn.data.split import read_split
+    from drillpinn.state_blend import fit_blend
+
+    ds = read_dataset(wells.data_dir)
+    indices, _ = read_split(wells.split_dir)
+    ids = list(indices.val)
+    return fit_blend(
+        estimator,
+        np.asarray(ds.surface[ids]),
+        ds.manifest["length_m"].to_numpy()[ids],
+        ds.wells(ids),
+        (ds.omega[ids], ds.tau[ids]),
+        np.asarray(ds.x_label[ids]),
+        (wells.variant, wells.n_cells),
+        progress=progress,
+    )
+
+
 def export_estimator(
     models_dir: Path,
     name: str,
     stats: InputStats | None = None,
     boundary_smoothing: str | None = None,
+    blend: BlendWells | None = None,
 ) -> Path:
     """models/<name>/latest.ckpt → models/<name>.ckpt (path-free) and models/<name>.estimator
-    (with `stats`, the training windows' statistics, in its envelope, and the local head reading
+    (with `stats`, the training windows' statistics, in its envelope, the local head reading
     the measured boundary as `boundary_smoothing` says: `train.inference_smoothing`, default the
-    checkpoint's); returns the estimator file."""
+    checkpoint's, and, with `blend`, the dual PINN's field blended with the sideways march by
+    weights fitted on those wells); returns the estimator file."""
     from drillpinn.estimator import Estimator
     from drillpinn.estimator_file import SUFFIX
     from drillpinn.training.fit import LATEST
@@ -158,6 +206,8 @@ def export_estimator(
     estimator = Estimator.from_lightning_checkpoint(checkpoint, boundary_smoothing)
     if stats is not None:
         estimator = replace(estimator, envelope=replace(estimator.envelope, input_stats=stats))
+    if blend is not None and estimator.has_field:
+        estimator = replace(estimator, blend=fit_state_blend(estimator, blend))
     estimator.save(target)
     return target
 
@@ -168,6 +218,7 @@ def export_trained(
     registered_name: str | None = None,
     stats: InputStats | None = None,
     boundary_smoothing: str | None = None,
+    blend: BlendWells | None = None,
 ) -> dict[str, Path]:
     """Export what `fit` returned: each estimator's file (with `stats` in its envelope), logged
     as an MLflow model in the estimator's own (nested) run, the dual PINN registered as
@@ -179,7 +230,7 @@ def export_trained(
 
     out: dict[str, Path] = {}
     for name, t in trained.items():
-        path = export_estimator(models_dir, name, stats, boundary_smoothing)
+        path = export_estimator(models_dir, name, stats, boundary_smoothing, blend)
         register = (registered_name or REGISTERED_MODEL) if name == "dual_pinn" else None
         with mlflow.start_run(run_id=t.run_id, nested=mlflow.active_run() is not None):
             log_estimator(path, Estimator.load(path).seq_len, registered_name=register)

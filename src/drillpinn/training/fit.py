@@ -30,7 +30,8 @@ from drillpinn.config import RUN_ONLY, SimulateConfig, TrainConfig
 
 ESTIMATORS = ("dual_pinn", "cnn")
 LATEST = "latest"  # models/<name>/latest.ckpt: the end of the last completed epoch
-EXPORT_ONLY = {"inference_smoothing"}  # train params that change the export, not the training
+# train params that change the export, not the training
+EXPORT_ONLY = {"inference_smoothing", "state_blend"}
 
 
 @dataclass(frozen=True)
