@@ -171,7 +171,14 @@ def test_unseen_shapes_lie_on_their_own_drawn_surveys(suites_dir, shrunk_params)
     ):
         (lo_u, hi_u), (lo_t, hi_t) = getattr(u.survey, axis), getattr(train, axis)
         assert lo_u < lo_t or hi_u > hi_t, f"{axis}: {lo_u, hi_u} inside training {lo_t, hi_t}"
-    assert u.survey.second_p > train.second_p and u.length[1] > 4000.0
+    assert u.survey.second_p > train.second_p
+    # its lengths are training's (1500-6000 m), not out of distribution; they reach past the
+    # paper suite's (simulate.paper_length), the comparison issue 15's criterion makes
+    assert (u.length[0], u.length[1]) == (
+        shrunk_params.simulate.length_min,
+        shrunk_params.simulate.length_max,
+    )
+    assert u.length[1] > shrunk_params.simulate.paper_length[1]
     ds = read_dataset(suites_dir / "unseen_shapes")
     m = ds.manifest
     assert len(ds.surveys) == shrunk_params.suites.n_wells
