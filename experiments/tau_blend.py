@@ -14,9 +14,12 @@ wells), this scores
 
 separately for ω and τ, pooled relative L2 over the label grid (metrics.json's figure) and the
 mean over wells of each well's, and for τ also a weight linear in depth,
-w(x̂) = w₀ + (w₁ − w₀)·x̂. Both fields equal the measured boundary at the surface, so any blend
-keeps that boundary; the sideways torque does not vanish at the bit, so a blend with w(1) > 0
-gives up τ(t, L) = 0 by w(1) times the march's bit torque (its size is printed).
+w(x̂) = w₀ + (w₁ − w₀)·x̂; then the least-squares weights of that linear form, one weight per
+depth (the ceiling), and the form the export fits (`state_blend.basis`: τ's weight vanishes
+at the bit), each also on the windows from rest and mid-operation. Both fields equal the
+measured boundary at the surface, so any blend keeps that boundary; the sideways torque does
+not vanish at the bit, so a blend with w(1) > 0 gives up τ(t, L) = 0 by w(1) times the
+march's bit torque (its size is printed; the exported form keeps it).
 
 Writes experiments/results/tau_blend_NAME.json.
 """
@@ -132,6 +135,28 @@ def run(estimator: str, data: str, n: int) -> dict:
                 "own_w0_w1": [round(float(v), 4) for v in own],
                 "own_weights": round(errors(a[m] + wo * d[m], true[m])[0], 5),
             }
+    # the exported form (state_blend.basis: τ's weight vanishes at the bit, so τ(t, L) = 0
+    # stays exact), fitted as the export fits it
+    from drillpinn.state_blend import NormalEquations, basis
+
+    for name, true, a, b in (("omega", w_true, w_net, w_sw), ("tau", t_true, t_net, t_sw)):
+        sums = NormalEquations(name)
+        sums.add(true, a, b, x_hat)
+        c = sums.solve()
+        f0, f1 = basis(name, xh)
+        blended = a + (c[0] * f0 + c[1] * f1) * (b - a)
+        out[f"{name}_exported_form"] = {
+            "c0_c1": [round(v, 4) for v in c],
+            "errors": [round(v, 5) for v in errors(blended, true)],
+            "bit_rms_over_field_rms": round(
+                float(np.sqrt((blended[..., -1] ** 2).mean() / (true**2).mean())), 5
+            ),
+            **{
+                label: round(errors(blended[m], true[m])[0], 5)
+                for label, m in (("from_rest", from_rest), ("mid_operation", ~from_rest))
+                if m.sum() >= 5
+            },
+        }
     # the march's torque at the bit, relative to the field's RMS (what w(1) > 0 gives up)
     out["sideways_bit_tau_rel_rms"] = round(
         float(np.sqrt((t_sw[:, :, -1] ** 2).mean()) / np.sqrt((t_true**2).mean())), 5

@@ -6,9 +6,10 @@ surface, the steady torque profile with the dual PINN's μk; no training). Their
 nearly uncorrelated (pointwise correlation of the τ errors 0.11 on validation wells), so a
 weighted mean beats either (the ensemble argument). Per channel,
 
-    f(t, x) = (1 − w(x̂)) · f_net(t, x) + w(x̂) · f_march(t, x),   w(x̂) = w₀(1 − x̂) + w₁x̂,
+    f(t, x) = (1 − w(x̂)) · f_net(t, x) + w(x̂) · f_march(t, x),
 
-with (w₀, w₁) ∈ [0, 1]² fitted by least squares on the validation wells when the estimator is
+with w(x̂) = c₀(1 − x̂) + c₁x̂ for ω and (1 − x̂)·[c₀(1 − x̂) + c₁x̂] for τ (`basis`), each in
+[0, 1] at every depth, fitted by least squares on the validation wells when the estimator is
 exported (`train.state_blend: sideways`; ``pipeline/train.py``). The march is exact where its
 domain of dependence is short (near the surface) and misses the time-varying part of the
 friction lower down, where a string sticks; the network learns that part but not the wave
@@ -17,8 +18,8 @@ fronts' detail, hence a weight that falls with depth (docs/state_blend.md).
 What a blend keeps and gives up:
 - the surface: both fields equal the measured boundary there (ω_TD and τ_m − J_TD·dω_TD/dt,
   read through the same filter), so any blend does too;
-- the bit: the network's τ(t, L) = 0 exactly, the march's is not zero (its error at the bit),
-  so τ(t, L) = w₁·τ_march(t, L);
+- the bit: the network's τ(t, L) = 0 exactly and the march's is not (its error at the bit);
+  τ's weight vanishes at x̂ = 1, so the blend keeps τ(t, L) = 0 exactly;
 - the PDE: the torsional model is linear in (ω, τ) except for friction, so a convex
   combination of two fields that nearly satisfy it nearly satisfies it too.
 
@@ -29,7 +30,6 @@ The string the march is built on is the simulated one of the training data
 
 from __future__ import annotations
 
-import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
@@ -50,12 +50,38 @@ MU_K_FLOOR = 1e-3  # the march's steady friction needs μk > 0 (as `intervals.MU
 N_INTEGRATION = 33
 
 
+def basis(channel: str, x_hat: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The two functions (φ₀, φ₁) of x̂ whose combination w = c₀φ₀ + c₁φ₁ is `channel`'s weight.
+
+    ω: linear from the surface to the bit, (1 − x̂, x̂) (the bit's speed is free). τ: the same
+    times the distance to the bit, ((1 − x̂)², x̂(1 − x̂)), so w(1) = 0 and the blend keeps the
+    network's τ(t, L) = 0 exactly (Sukumar & Srivastava 2022's construction, here on the
+    weight). In both, c₀ = w(0) is the march's weight at the surface.
+    """
+    x = np.asarray(x_hat, dtype=np.float64)
+    if channel == "omega":
+        return 1 - x, x
+    if channel == "tau":
+        return (1 - x) ** 2, x * (1 - x)
+    raise ValueError(f"channel must be one of {CHANNELS}, got {channel!r}")
+
+
+_CHECK = np.linspace(0.0, 1.0, 201)  # depths on which a weight is checked to lie in [0, 1]
+
+
+def _weights_ok(channel: str, c: np.ndarray) -> np.ndarray:
+    """Whether each coefficient pair (..., 2) gives a weight in [0, 1] at every depth."""
+    f0, f1 = basis(channel, _CHECK)
+    w = c[..., :1] * f0 + c[..., 1:] * f1
+    return np.all((w >= -1e-12) & (w <= 1 + 1e-12), axis=-1) & np.all(np.isfinite(c), axis=-1)
+
+
 @dataclass(frozen=True)
 class StateBlend:
-    """Depth-linear weights of the sideways march in the exported field.
+    """The march's weight in the exported field, per channel w(x̂) = c₀φ₀(x̂) + c₁φ₁(x̂) (`basis`).
 
     Attributes:
-        omega, tau: (w₀, w₁), the march's weight at the surface (x̂ = 0) and at the bit (x̂ = 1).
+        omega, tau: (c₀, c₁) of each channel; c₀ = w(0). Every weight lies in [0, 1].
         variant: the simulator variant of the string the march is built on ("reference" |
             "corrected"); n_cells: its grid (the friction profile's nodes).
         n_wells: the validation wells the weights were fitted on (a record).
@@ -70,14 +96,18 @@ class StateBlend:
     def __post_init__(self) -> None:
         for name in CHANNELS:
             value = tuple(float(v) for v in getattr(self, name))
-            if len(value) != 2 or not all(math.isfinite(v) and 0.0 <= v <= 1.0 for v in value):
-                raise ValueError(f"StateBlend.{name} must be 2 weights in [0, 1], got {value!r}")
+            if len(value) != 2 or not _weights_ok(name, np.array(value)):
+                raise ValueError(
+                    f"StateBlend.{name} must be 2 coefficients whose weight lies in [0, 1] at "
+                    f"every depth, got {value!r}"
+                )
             object.__setattr__(self, name, value)
 
     def weight(self, channel: str, x_hat: np.ndarray) -> np.ndarray:
         """w(x̂) of `channel` at normalised depths x_hat (any shape)."""
-        w0, w1 = getattr(self, channel)
-        return w0 + (w1 - w0) * np.asarray(x_hat, dtype=np.float64)
+        c0, c1 = getattr(self, channel)
+        f0, f1 = basis(channel, x_hat)
+        return c0 * f0 + c1 * f1
 
     def apply(
         self,
@@ -118,14 +148,23 @@ class StateBlend:
         )
 
 
-class NormalEquations:
-    """Running sums of the least-squares problem for one channel's (w₀, w₁), well by well.
+# where the coefficients are searched when the unconstrained optimum gives a weight outside
+# [0, 1]: (c₀ range, c₁ range); τ's c₁ up to 4 reaches w = 1 at mid-depth (4·x̂(1 − x̂))
+_SEARCH = {"omega": ((0.0, 1.0), (0.0, 1.0)), "tau": ((0.0, 1.0), (0.0, 4.0))}
+_SEARCH_STEP = 0.005
 
-    Minimises Σ (a + w(x̂)(b − a) − y)² over (w₀, w₁): with d = b − a, r = y − a and the
-    features d(1 − x̂), d·x̂, the sums AᵀA (2 × 2), Aᵀr and rᵀr are all that is needed.
+
+class NormalEquations:
+    """Running sums of the least-squares problem for one channel's (c₀, c₁), well by well.
+
+    Minimises Σ (a + w(x̂)(b − a) − y)² over (c₀, c₁), w = c₀φ₀ + c₁φ₁ (`basis`): with
+    d = b − a, r = y − a and the features dφ₀, dφ₁, the sums AᵀA (2 × 2), Aᵀr and rᵀr are all
+    that is needed.
     """
 
-    def __init__(self) -> None:
+    def __init__(self, channel: str) -> None:
+        basis(channel, np.zeros(1))  # refuses an unknown channel
+        self.channel = channel
         self.ata = np.zeros((2, 2))
         self.atr = np.zeros(2)
         self.rtr = 0.0
@@ -134,36 +173,35 @@ class NormalEquations:
         """y (truth), a (network), b (march): (well, time, depth); x_hat: (well, depth)."""
         xh = np.asarray(x_hat, dtype=np.float64)[:, None, :]
         d, r = b - a, y - a
-        f = (d * (1 - xh), d * xh)
+        f = tuple(d * phi for phi in basis(self.channel, xh))
         for i in range(2):
             self.atr[i] += float((f[i] * r).sum())
             for j in range(2):
                 self.ata[i, j] += float((f[i] * f[j]).sum())
         self.rtr += float((r * r).sum())
 
-    def sse(self, w: np.ndarray) -> float:
-        return float(self.rtr - 2 * self.atr @ w + w @ self.ata @ w)
+    def sse(self, c: np.ndarray) -> np.ndarray:
+        """The squared error at coefficients c (..., 2)."""
+        c = np.asarray(c, dtype=np.float64)
+        return self.rtr - 2 * c @ self.atr + np.einsum("...i,ij,...j->...", c, self.ata, c)
 
     def solve(self) -> tuple[float, float]:
-        """The (w₀, w₁) in [0, 1]² of least squared error: the unconstrained optimum if it lies
-        in the square, else the best point of its edges (the problem is convex)."""
-        candidates = []
+        """The (c₀, c₁) of least squared error whose weight lies in [0, 1] at every depth: the
+        unconstrained optimum if it does, else the best point of a 0.005 grid of `_SEARCH`."""
         try:
-            candidates.append(np.linalg.solve(self.ata, self.atr))
+            best = np.linalg.solve(self.ata, self.atr)
         except np.linalg.LinAlgError:
-            pass
-        for fixed in (0, 1):  # each weight held on an edge, the other at its optimum
-            for value in (0.0, 1.0):
-                free = 1 - fixed
-                w = np.zeros(2)
-                w[fixed] = value
-                if self.ata[free, free] > 0:
-                    w[free] = (self.atr[free] - self.ata[free, fixed] * value) / self.ata[
-                        free, free
-                    ]
-                candidates.append(np.clip(w, 0.0, 1.0))
-        feasible = [w for w in candidates if np.all((w >= 0.0) & (w <= 1.0))]
-        best = min(feasible, key=self.sse)
+            best = np.array([np.nan, np.nan])
+        if not _weights_ok(self.channel, best):
+            (lo0, hi0), (lo1, hi1) = _SEARCH[self.channel]
+            n0 = round((hi0 - lo0) / _SEARCH_STEP) + 1
+            n1 = round((hi1 - lo1) / _SEARCH_STEP) + 1
+            grid = np.stack(
+                np.meshgrid(np.linspace(lo0, hi0, n0), np.linspace(lo1, hi1, n1), indexing="ij"),
+                axis=-1,
+            ).reshape(-1, 2)
+            grid = grid[_weights_ok(self.channel, grid)]
+            best = grid[int(np.argmin(self.sse(grid)))]
         return float(best[0]), float(best[1])
 
 
@@ -266,7 +304,7 @@ def fit_blend(
 
     bare = replace(estimator, blend=None)
     record = StateBlend((0.0, 0.0), (0.0, 0.0), string[0], int(string[1]))
-    sums = {c: NormalEquations() for c in CHANNELS}
+    sums = {c: NormalEquations(c) for c in CHANNELS}
     t_hat = bare.label_times().numpy().astype(np.float64)
     length = np.asarray(length, dtype=np.float64)
     for i in tqdm(range(0, len(length), chunk), desc="state blend fit", disable=not progress):
