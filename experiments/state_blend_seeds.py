@@ -8,7 +8,8 @@ For each exported checkpoint (e.g. models/dual_pinn.ckpt for seed 42 and
 experiments/runs/lc_dual_pinn_800_s43/models/dual_pinn.ckpt for seed 43): the estimator as the
 train stage exports it (`train.inference_smoothing`), its blend fitted on the 200 validation
 wells of data/sim exactly as the train stage fits it (`pipeline.train.fit_state_blend`), and
-on each of the paper suite (100 wells), the test wells (200) and the unseen_shapes suite (100):
+on each of the paper suite (100 wells), the test wells (200), the unseen_shapes suite (100)
+and the noise and logger suites (100 each; the blend's weights were fitted on clean windows):
 ω and τ relative L2 pooled over the label grid (the evaluate stage's figure), over the whole
 field, at the surface and at the bit, for the blended and the bare field, and the per-well
 difference blended − bare with its 95 % paired bootstrap interval. Then the mean over the
@@ -26,7 +27,9 @@ import numpy as np
 
 ROOT = Path(__file__).resolve().parents[1]
 SETS = (("paper", "data/suites/paper", 100), ("test", "data/test", 200),
-        ("unseen_shapes", "data/suites/unseen_shapes", 100))  # fmt: skip
+        ("unseen_shapes", "data/suites/unseen_shapes", 100),
+        ("noise_0.02", "data/suites/noise_0.02", 100), ("noise_0.1", "data/suites/noise_0.1", 100),
+        ("logger", "data/suites/logger", 100))  # fmt: skip
 
 
 def _fields(est, data: str, n: int):
