@@ -39,7 +39,6 @@ import numpy as np
 from drillpinn.sim.well import WellProfile
 
 if TYPE_CHECKING:
-    from drillpinn.estimator import Estimator
     from drillpinn.physics.profile import StringProfile
     from drillpinn.sim.params import StringParams
 
@@ -246,7 +245,7 @@ def march_field(
 
 
 def estimator_march(
-    estimator: Estimator,
+    estimator: Any,  # an `Estimator` (a layer above: not imported)
     blend: StateBlend,
     surface: np.ndarray,
     length: np.ndarray,
@@ -279,7 +278,7 @@ def estimator_march(
 
 
 def fit_blend(
-    estimator: Estimator,
+    estimator: Any,  # an `Estimator` (a layer above: not imported)
     surface: np.ndarray,
     length: np.ndarray,
     wells: Sequence[WellProfile],
