@@ -3,7 +3,8 @@
 Times one 100-s window of a simulated well (L = 3000 m, μs = 0.5, μk = 0.3, wellB): resampling
 the record onto the model's grid; μ only (network 1); μ + the full field (both networks) on the
 label times × `--n-depths` depths (also through the point-wise path, for the gain of the
-separable grid evaluation) and on a 1-s × `--n-depths` grid; and the model-based state
+separable grid evaluation, and, for a model with a state blend, without it: the march's
+cost) and on a 1-s × `--n-depths` grid; and the model-based state
 estimate of design.md decision 7 (the simulator re-run with the estimated μ and the window's
 motor torque, interpolated to the simulator's 100 Hz, on the label grid), all in the same run.
 With the calibrated CNN beside the model (models/cnn.estimator, named by its calibration), the
@@ -20,6 +21,7 @@ the default params.yaml architecture: latency does not depend on the weights.
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 import os
 import time
@@ -190,6 +192,11 @@ def main() -> None:
         ),
         "model-based baseline (re-simulation)": time_ms(baseline, max(3, n // 5)),
     }
+    if model.blend is not None:  # the state blend's cost: the same field without the march
+        bare = dataclasses.replace(model, blend=None)
+        lat[f"mu + field ({field.t.size} x {args.n_depths}), state network alone, no blend"] = (
+            time_ms(lambda: est.estimate_window(bare, window, LENGTH, args.n_depths), n)
+        )
     if pair.companion is not None:  # what `drillpinn estimate` returns by default
         lat["pair mu (dual PINN + CNN) + 90 % interval"] = time_ms(
             lambda: mu_with_interval(pair), n
