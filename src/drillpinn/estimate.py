@@ -880,6 +880,11 @@ def summary(
             "trained_length_range_source": envelope.length_source,
             "well": envelope.well.name,
             "well_source": envelope.well_source,
+            # how the network's field was formed: its state network's alone (null) or blended
+            # with the sideways march by these depth weights (docs/state_blend.md)
+            "state_blend": None
+            if model.estimator.blend is None
+            else model.estimator.blend.to_dict(),
         },
         "survey": survey,
         "driller": driller_quantities(est),

@@ -134,6 +134,9 @@ def test_round_trip_in_each_unit_set(trained, tmp_path, units, capsys):
     assert doc["window"]["resampling"].startswith("linear interpolation from 20 Hz")
     assert doc["model"]["trained_length_range_m"] == [1500.0, 6000.0]
     assert doc["model"]["well"] == "wellB"  # the default survey, not the one used
+    # the field is the blended one, and the JSON says so with the weights it used
+    assert doc["model"]["state_blend"] == trained.estimator.blend.to_dict()
+    assert doc["model"]["state_blend"]["n_wells"] > 0
     assert doc["survey"]["name"] == trained.well.name and doc["survey"]["given_to_networks"]
     # no plausibility warning in any unit set; the one note is the fixture's calibration on 2
     # validation wells, too few for a bounded 90 % interval
