@@ -45,7 +45,8 @@ if TYPE_CHECKING:
 CHANNELS = ("omega", "tau")
 MU_K_FLOOR = 1e-3  # the march's steady friction needs μk > 0 (as `intervals.MU_FLOOR`)
 # depths per section of the march's source integral: the evaluate stage's `sideways` row takes
-# 129; 33 changes τ by < 0.03 % of its peak (benchmarks/estimate.py) at a third of the cost
+# 129; 33 stays within 0.1 % of the surface torque in steady rotation
+# (tests/physics/test_sideways.py) and saves about a third of the march's time
 N_INTEGRATION = 33
 
 
